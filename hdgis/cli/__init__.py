@@ -1,0 +1,1 @@
+"""The ``hdgis`` command: a thin click layer over the library API."""

@@ -1,0 +1,91 @@
+"""Entry point of the ``hdgis`` command.
+
+Subcommands live one per module in :mod:`hdgis.cli` and are imported only when
+invoked, so ``hdgis --help`` stays fast and a broken optional dependency of one
+stage does not break the others.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import logging
+import sys
+import warnings
+
+import click
+
+from hdgis import __version__
+from hdgis.errors import HdgisError, HdgisWarning
+
+# name -> (module, attribute, one-line help). The help is repeated here so that
+# `hdgis --help` lists every command without importing any of them.
+SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
+    "xodr2gpkg": ("hdgis.cli.xodr", "xodr2gpkg", "Convert OpenDRIVE to the six GDAL-XODR layers in GeoPackage."),
+    "info": ("hdgis.cli.info", "info", "Summarise a GeoPackage, OpenDRIVE or LAS/LAZ file."),
+    "synth": ("hdgis.cli.synth", "synth", "Sample a labelled synthetic point cloud from the map."),
+    "simulate": ("hdgis.cli.simulate", "simulate", "Simulate a mobile-mapping LiDAR scan of the map."),
+    "render": ("hdgis.cli.render", "render", "Render a point cloud to PNG by class or intensity."),
+    "pipeline": ("hdgis.cli.pipeline", "pipeline", "Run PDAL JSON pipelines (PDAL or the native executor)."),
+    "register": ("hdgis.cli.register", "register", "Register the synthetic cloud to a scan with ICP."),
+    "transfer": ("hdgis.cli.transfer", "transfer", "Transfer labels from the synthetic cloud to the scan."),
+    "annotate": ("hdgis.cli.annotate", "annotate", "The whole chain: map + scan -> labelled scan and report."),
+    "evaluate": ("hdgis.cli.evaluate", "evaluate", "Score labels against a truth dimension or file."),
+}
+
+
+class LazyGroup(click.Group):
+    """A click group whose subcommands are imported on first use."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return [name for name, (module, _, _) in SUBCOMMANDS.items() if _module_exists(module)]
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        if name not in SUBCOMMANDS or not _module_exists(SUBCOMMANDS[name][0]):
+            return None
+        module, attribute, _ = SUBCOMMANDS[name]
+        return getattr(importlib.import_module(module), attribute)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        rows = [(name, SUBCOMMANDS[name][2]) for name in self.list_commands(ctx)]
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
+    def invoke(self, ctx: click.Context):  # noqa: D401 - click API
+        try:
+            return super().invoke(ctx)
+        except HdgisError as error:
+            click.echo(f"hdgis: error: {error}", err=True)
+            sys.exit(error.exit_code)
+
+
+def _module_exists(module: str) -> bool:
+    return importlib.util.find_spec(module) is not None
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    if issubclass(category, HdgisWarning):
+        click.echo(f"hdgis: warning: {message}", err=True)
+    else:
+        _default_showwarning(message, category, filename, lineno, file, line)
+
+
+_default_showwarning = warnings.showwarning
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="hdgis")
+@click.option("-v", "--verbose", count=True, help="More log output (repeatable).")
+@click.option("-q", "--quiet", count=True, help="Less log output (repeatable).")
+def cli(verbose: int, quiet: int) -> None:
+    """hdgis: annotate LiDAR point clouds from HD maps (OpenDRIVE), and back."""
+    level = max(logging.DEBUG, logging.WARNING - 10 * (verbose - quiet))
+    logging.basicConfig(level=level, format="hdgis: %(message)s", stream=sys.stderr)
+    warnings.showwarning = _show_warning
+    if quiet:
+        warnings.simplefilter("ignore", HdgisWarning)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    cli()

@@ -1,0 +1,116 @@
+"""Point clouds in memory and on disk (LAS 1.4 / LAZ through laspy).
+
+:class:`PointCloud` is deliberately small: float64 coordinates, a dict of
+per-point arrays named as laspy names them (``intensity``, ``classification``,
+``gps_time``, ...) plus any extra dimensions (``class_id``, ``truth``,
+``feature_id``, ``confidence``, ...), and a CRS. Files are written atomically.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import laspy
+import numpy as np
+import pyproj
+
+from hdgis._atomic import atomic_output
+from hdgis.errors import InputError
+
+#: Dimensions of LAS point format 6 that map onto laspy's own names.
+STANDARD_DIMS = {
+    "intensity", "return_number", "number_of_returns", "synthetic", "key_point",
+    "withheld", "overlap", "scanner_channel", "scan_direction_flag",
+    "edge_of_flight_line", "classification", "user_data", "scan_angle",
+    "point_source_id", "gps_time",
+}
+
+#: Descriptions written into the extra-bytes VLR for hdgis' own dimensions.
+EXTRA_DIM_DESCRIPTIONS = {
+    "class_id": "hdgis class id (catalog)",
+    "feature_id": "source map feature index",
+    "truth": "true hdgis class id",
+    "confidence": "label confidence 0..1",
+    "distance": "distance to label source m",
+    "prediction": "predicted hdgis class id",
+}
+
+
+@dataclass
+class PointCloud:
+    """N points: ``xyz`` (N, 3) float64, per-point ``dims``, and a CRS (or None)."""
+
+    xyz: np.ndarray
+    dims: dict[str, np.ndarray] = field(default_factory=dict)
+    crs: pyproj.CRS | None = None
+
+    def __post_init__(self) -> None:
+        self.xyz = np.ascontiguousarray(self.xyz, dtype=np.float64).reshape(-1, 3)
+        for name, values in self.dims.items():
+            if len(values) != len(self.xyz):
+                raise ValueError(f"dimension {name!r} has {len(values)} values for {len(self.xyz)} points")
+
+    def __len__(self) -> int:
+        return len(self.xyz)
+
+    def subset(self, index: np.ndarray) -> PointCloud:
+        """The points selected by a boolean mask or an index array."""
+        return PointCloud(self.xyz[index], {k: v[index] for k, v in self.dims.items()}, self.crs)
+
+
+def read_cloud(path: str | Path) -> PointCloud:
+    """Read a LAS/LAZ file: coordinates, every dimension, and the CRS."""
+    path = Path(path)
+    try:
+        las = laspy.read(path)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (laspy.errors.LaspyException, ValueError, OSError) as error:
+        raise InputError(f"{path}: not a readable LAS/LAZ file: {error}") from None
+    xyz = np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)])
+    dims: dict[str, np.ndarray] = {}
+    for name in las.point_format.dimension_names:
+        if name in ("X", "Y", "Z"):
+            continue
+        if name in STANDARD_DIMS or name in las.point_format.extra_dimension_names:
+            dims[name] = np.asarray(las[name]).copy()
+    try:
+        crs = las.header.parse_crs()
+    except Exception:  # a malformed CRS VLR must not make the points unreadable
+        crs = None
+    return PointCloud(xyz, dims, crs)
+
+
+def write_cloud(path: str | Path, cloud: PointCloud, overwrite: bool = False,
+                class_table: dict[int, str] | None = None, scale: float = 0.001) -> Path:
+    """Write ``cloud`` as LAS 1.4 point format 6 (LAZ when the name ends in .laz).
+
+    Coordinates are stored at ``scale`` (1 mm by default) with an offset at the
+    cloud's minimum, so projected coordinates of 10^6 m keep millimetres.
+    ``class_table`` (ASPRS code -> name) goes into the classification lookup VLR.
+    """
+    header = laspy.LasHeader(point_format=6, version="1.4")
+    extra = [n for n in cloud.dims if n not in STANDARD_DIMS]
+    for name in extra:
+        header.add_extra_dim(laspy.ExtraBytesParams(
+            name=name, type=cloud.dims[name].dtype,
+            description=EXTRA_DIM_DESCRIPTIONS.get(name, name)[:31]))
+    if len(cloud):
+        header.offsets = np.floor(cloud.xyz.min(axis=0))
+    header.scales = np.array([scale, scale, scale])
+    if cloud.crs is not None:
+        header.add_crs(cloud.crs)
+    if class_table:
+        lookup = laspy.vlrs.known.ClassificationLookupVlr()
+        for code, name in sorted(class_table.items()):
+            lookup[int(code)] = name[:15]
+        header.vlrs.append(lookup)
+    las = laspy.LasData(header)
+    las.x, las.y, las.z = cloud.xyz[:, 0], cloud.xyz[:, 1], cloud.xyz[:, 2]
+    for name, values in cloud.dims.items():
+        las[name] = values
+    path = Path(path)
+    with atomic_output(path, overwrite) as tmp:
+        las.write(tmp, do_compress=path.suffix.lower() == ".laz")
+    return path

@@ -1,0 +1,70 @@
+"""The six map layers as GeoDataFrames: the contract between the stages.
+
+Every stage that reads a map (synth, simulate, transfer, mapbuild) takes either
+an OpenDRIVE file or a GeoPackage of the layers of GDAL's XODR driver, through
+:func:`read_layers`. Triangulated layers (Lane, RoadMark, RoadObject,
+RoadSignal) hold one MultiPolygon Z per feature, each polygon one triangle;
+:func:`triangles` turns such a layer into a vertex array in one vectorised pass.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+
+import geopandas as gpd
+import numpy as np
+import shapely
+
+from hdgis.errors import InputError
+
+#: Dataset layer order of GDAL's XODR driver.
+LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
+#: The layers made of triangles.
+MESH_LAYERS = ("RoadMark", "RoadObject", "Lane", "RoadSignal")
+
+
+def read_layers(path: str | Path, layers: Iterable[str] | None = None,
+                **xodr_options) -> dict[str, gpd.GeoDataFrame]:
+    """The map's layers, from an ``.xodr`` (converted on the fly) or a GeoPackage.
+
+    ``xodr_options`` (``epsilon``, ``compat``, ...) apply to OpenDRIVE input only.
+    """
+    path = Path(path)
+    wanted = list(LAYER_ORDER if layers is None else layers)
+    unknown = sorted(set(wanted) - set(LAYER_ORDER))
+    if unknown:
+        raise InputError(f"unknown layer(s) {', '.join(unknown)}; layers are {', '.join(LAYER_ORDER)}")
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    if path.suffix.lower() == ".xodr":
+        from hdgis.xodr import read_xodr
+
+        return read_xodr(path, layers=wanted, **xodr_options)
+    import pyogrio
+
+    try:
+        present = {name for name, _ in pyogrio.list_layers(path)}
+    except Exception as error:  # pyogrio raises its own DataSourceError family
+        raise InputError(f"{path}: not a readable GeoPackage: {error}") from None
+    out = {}
+    for name in wanted:
+        if name in present:
+            out[name] = pyogrio.read_dataframe(path, layer=name)
+    return out
+
+
+def triangles(layer: gpd.GeoDataFrame | gpd.GeoSeries) -> tuple[np.ndarray, np.ndarray]:
+    """All triangles of a mesh layer: ``(vertices (M, 3, 3), feature row (M,))``.
+
+    Polygons that are not triangles (4 ring vertices, closed) are dropped; a
+    dissolved layer must be converted with ``dissolve_tin=False`` first.
+    """
+    geoms = np.asarray(layer.geometry.values if hasattr(layer, "geometry") else layer.values)
+    parts, feature = shapely.get_parts(geoms, return_index=True)
+    rings = shapely.get_exterior_ring(parts)
+    counts = shapely.get_num_coordinates(rings)
+    is_triangle = counts == 4
+    coords = shapely.get_coordinates(rings[is_triangle], include_z=True)
+    tri = coords.reshape(-1, 4, 3)[:, :3, :]
+    return np.ascontiguousarray(tri), feature[is_triangle]
