@@ -1,0 +1,185 @@
+"""Which points lie on a set of (nearly horizontal) triangles, in plan view.
+
+Road marks, crosswalks and parking spaces are coplanar with the lane under
+them, so the lane's points inside them must go. The test is vectorised with a
+spatial hash: every overlay triangle is entered into the grid cells it
+overlaps (bounding-box cells culled by the separating-axis test), each point
+looks up its cell (a bitmap, then a binary search) and is tested, exactly, only against the
+few triangles of that cell. Points far from every overlay cost one lookup.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Triangles with less plan-view area (m²) are vertical: they cover nothing.
+MIN_PLAN_AREA = 1e-10
+#: Pairs (triangle-cell or point-triangle) processed per chunk.
+_CHUNK = 1 << 22
+#: Grids of up to this many cells get a bitmap prefilter (a 64 MB bitmap at most).
+_DENSE_CELLS = 1 << 26
+#: Points queried per chunk (temporaries stay small and in cache-friendly pieces).
+_POINTS = 1 << 19
+
+
+def points_on_triangles(points: np.ndarray, tris: np.ndarray, z_tolerance: float,
+                        cell: float = 0.25) -> np.ndarray:
+    """Boolean mask of the ``points`` lying on any of ``tris``.
+
+    A point lies on a triangle when it is inside it in plan view (edges
+    included) and within ``z_tolerance`` metres of the triangle's plane,
+    measured vertically.
+
+    >>> tri = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]], float)
+    >>> points_on_triangles(np.array([[0.2, 0.2, 0.0], [0.8, 0.8, 0.0], [0.2, 0.2, 1.0]]), tri, 0.05).tolist()
+    [True, False, False]
+    """
+    return TriangleIndex(tris, cell).covers(points, z_tolerance)
+
+
+class TriangleIndex:
+    """A plan-view spatial hash of triangles, built once, queried chunk by chunk."""
+
+    def __init__(self, tris: np.ndarray, cell: float = 0.25) -> None:
+        self.cell = float(cell)
+        tris = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
+        self.empty = True
+        if len(tris) == 0:
+            return
+        finite = np.isfinite(tris).all(axis=(1, 2))
+        t = tris[finite].copy()
+        if len(t) == 0:
+            return
+        self.origin = t[:, :, :2].reshape(-1, 2).min(axis=0)
+        t[:, :, :2] -= self.origin
+        # Orient counter-clockwise in plan view; drop vertical triangles.
+        signed = 0.5 * ((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1])
+                        - (t[:, 2, 0] - t[:, 0, 0]) * (t[:, 1, 1] - t[:, 0, 1]))
+        keep = np.abs(signed) > MIN_PLAN_AREA
+        t, signed = t[keep], signed[keep]
+        if len(t) == 0:
+            return
+        flip = signed < 0
+        t[flip] = t[flip][:, [0, 2, 1]]
+        # Edge functions a x + b y + d >= 0 inside, normalised to unit (a, b).
+        p, q = t[:, :, :2], np.roll(t[:, :, :2], -1, axis=1)
+        a = -(q[:, :, 1] - p[:, :, 1])
+        b = q[:, :, 0] - p[:, :, 0]
+        norm = np.hypot(a, b)
+        a, b = a / norm, b / norm
+        d = -(a * p[:, :, 0] + b * p[:, :, 1])
+        # Plane z = z0 + gx (x - x0) + gy (y - y0) through the first vertex.
+        normal = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        gx, gy = -normal[:, 0] / normal[:, 2], -normal[:, 1] / normal[:, 2]
+        # Coefficients as rows (14, n): each gather below reads one contiguous row.
+        self.coef = np.stack([a[:, 0], b[:, 0], d[:, 0], a[:, 1], b[:, 1], d[:, 1],
+                              a[:, 2], b[:, 2], d[:, 2], t[:, 0, 0], t[:, 0, 1],
+                              t[:, 0, 2], gx, gy])
+        (self.keys, self.first, self.count, self.members,
+         (self.x_cells, self.y_cells)) = _cell_index(t, a, b, d, self.cell)
+        self.occupied = None
+        if self.x_cells * self.y_cells <= _DENSE_CELLS:
+            # A bitmap of the occupied cells rules out most points with one gather.
+            self.occupied = np.zeros(self.x_cells * self.y_cells, bool)
+            self.occupied[self.keys] = True
+        self.empty = False
+
+    def covers(self, points: np.ndarray, z_tolerance: float) -> np.ndarray:
+        """Boolean mask: the point lies on a triangle (plan view, within ``z_tolerance``)."""
+        hit = np.zeros(len(points), bool)
+        if self.empty:
+            return hit
+        for lo in range(0, len(points), _POINTS):
+            hit[lo:lo + _POINTS] = self._covers(points[lo:lo + _POINTS], z_tolerance)
+        return hit
+
+    def crossings_above(self, points: np.ndarray) -> np.ndarray:
+        """How many triangles a vertical ray up from each point crosses.
+
+        Odd means inside a closed mesh (ray parity); vertical faces, which a
+        vertical ray cannot cross, are not in the index anyway.
+        """
+        count = np.zeros(len(points), np.int64)
+        if self.empty:
+            return count
+        for lo in range(0, len(points), _POINTS):
+            chunk = points[lo:lo + _POINTS]
+            pt, tri, px, py = self._pairs(chunk, strict=True)
+            c = self.coef
+            z = c[11, tri] + c[12, tri] * (px - c[9, tri]) + c[13, tri] * (py - c[10, tri])
+            count[lo:lo + _POINTS] = np.bincount(pt[z > chunk[pt, 2]], minlength=len(chunk))
+        return count
+
+    def _covers(self, points: np.ndarray, z_tolerance: float) -> np.ndarray:
+        hit = np.zeros(len(points), bool)
+        pt, tri, px, py = self._pairs(points, strict=False)
+        c = self.coef
+        z = c[11, tri] + c[12, tri] * (px - c[9, tri]) + c[13, tri] * (py - c[10, tri])
+        hit[pt[np.abs(points[pt, 2] - z) <= z_tolerance]] = True
+        return hit
+
+    def _pairs(self, points: np.ndarray, strict: bool):
+        """(point, triangle) pairs whose plan-view test passes, with the point's x, y.
+
+        ``strict`` leaves out points exactly on an edge (ray parity must not
+        count a shared edge twice); otherwise edges are in, within 1e-9 m.
+        """
+        x = points[:, 0] - self.origin[0]
+        y = points[:, 1] - self.origin[1]
+        ix = np.floor(x / self.cell).astype(np.int64)
+        iy = np.floor(y / self.cell).astype(np.int64)
+        candidates = np.flatnonzero((ix >= 0) & (ix < self.x_cells) & (iy >= 0) & (iy < self.y_cells))
+        cell_key = ix[candidates] * self.y_cells + iy[candidates]
+        if self.occupied is not None:
+            busy = self.occupied[cell_key]
+            candidates, cell_key = candidates[busy], cell_key[busy]
+        slot = np.clip(np.searchsorted(self.keys, cell_key), 0, len(self.keys) - 1)
+        found = self.keys[slot] == cell_key
+        candidates, slot = candidates[found], slot[found]
+        n = self.count[slot]
+        pt = np.repeat(candidates, n)
+        within = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        tri = self.members[np.repeat(self.first[slot], n) + within]
+        px, py = x[pt], y[pt]
+        # One edge at a time on the surviving pairs: most fail the first or second.
+        c = self.coef
+        for k in range(3):
+            edge = c[3 * k, tri] * px + c[3 * k + 1, tri] * py + c[3 * k + 2, tri]
+            keep = edge > 0 if strict else edge >= -1e-9
+            pt, tri, px, py = pt[keep], tri[keep], px[keep], py[keep]
+        return pt, tri, px, py
+
+
+def _cell_index(t, a, b, d, cell):
+    """Sorted cell keys, and for each its slice of triangle ids (CSR)."""
+    lo = np.maximum(np.floor(t[:, :, :2].min(axis=1) / cell).astype(np.int64), 0)
+    hi = np.floor(t[:, :, :2].max(axis=1) / cell).astype(np.int64)
+    x_cells, y_cells = int(hi[:, 0].max()) + 1, int(hi[:, 1].max()) + 1
+    nx, ny = hi[:, 0] - lo[:, 0] + 1, hi[:, 1] - lo[:, 1] + 1
+    per_tri = nx * ny
+    all_keys, all_tris = [], []
+    bounds = np.concatenate([[0], np.cumsum(per_tri)])
+    cuts = np.unique(np.concatenate([np.searchsorted(bounds, np.arange(0, bounds[-1], _CHUNK), "right") - 1,
+                                     [len(t)]]))
+    half = 0.5 * cell
+    for c0, c1 in zip(cuts[:-1], cuts[1:]):
+        counts = per_tri[c0:c1]
+        tri = np.repeat(np.arange(c0, c1), counts)
+        k = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+        cx = lo[tri, 0] + k // ny[tri]
+        cy = lo[tri, 1] + k % ny[tri]
+        # Separating-axis cull: the cell is outside an edge if even its most
+        # inward corner is.
+        mx, my = (cx + 0.5) * cell, (cy + 0.5) * cell
+        overlaps = np.ones(len(tri), bool)
+        for e in range(3):
+            reach = half * (np.abs(a[tri, e]) + np.abs(b[tri, e]))
+            overlaps &= a[tri, e] * mx + b[tri, e] * my + d[tri, e] + reach >= 0
+        all_keys.append(cx[overlaps] * y_cells + cy[overlaps])
+        all_tris.append(tri[overlaps])
+    keys = np.concatenate(all_keys)
+    tris = np.concatenate(all_tris)
+    order = np.argsort(keys, kind="stable")
+    keys, tris = keys[order], tris[order]
+    unique, first, count = np.unique(keys, return_index=True, return_counts=True)
+    return unique, first, count, tris, (x_cells, y_cells)

@@ -1,0 +1,363 @@
+"""Map layers -> labelled synthetic point cloud (thesis section 4.2).
+
+Every triangle of the sampled mesh layers gets points by the configured
+method (:mod:`hdgis.synth.surface`); the objects of the volumetric classes are
+filled as well (:mod:`hdgis.synth.volume`); lane points under road marks,
+crosswalks and parking spaces are removed (:mod:`hdgis.synth.overlay`), so
+that a mark's points all carry the mark's class. Each point carries:
+
+``classification``
+    the ASPRS LAS code of its class (``Catalog.asprs``), uint8;
+``class_id``
+    the project class id of the catalog, int16;
+``feature_id``
+    the row of its source feature in its layer, int32 (-1: none);
+``layer_id``
+    the source layer, uint8, as its index in GDAL's dataset layer order
+    (:data:`hdgis.layers.LAYER_ORDER`: 2 RoadMark, 3 RoadObject, 4 Lane,
+    5 RoadSignal), so ``(layer_id, feature_id)`` names the feature.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import geopandas as gpd
+import numpy as np
+import pandas as pd
+
+from hdgis.catalog import UNMAPPED, Catalog, load_catalog
+from hdgis.errors import HdgisWarning, InputError
+from hdgis.lasio import PointCloud
+from hdgis.layers import LAYER_ORDER, read_layers, triangles
+from hdgis.synth import overlay, surface, volume
+from hdgis.synth.config import SynthConfig
+
+#: Internal class of features left out on purpose (never written).
+_SKIPPED = -998
+#: Layer code of the ``layer_id`` dimension: index in GDAL's layer order.
+LAYER_CODES = {name: i for i, name in enumerate(LAYER_ORDER)}
+
+
+@dataclass
+class LayerStats:
+    """What happened to one layer's triangles."""
+
+    layer: str
+    features: int = 0
+    triangles: int = 0
+    degenerate: int = 0        # zero-area or non-finite triangles, skipped
+    unmapped: int = 0          # triangles of features no catalog rule matches, skipped
+    unmapped_types: dict[str, int] = field(default_factory=dict)  # type -> features
+    skipped: int = 0           # triangles of features left out on purpose (unpainted marks)
+    area: float = 0.0          # m² sampled
+    volume: float = 0.0        # m³ filled
+    points: int = 0
+    overlay_removed: int = 0   # lane points removed under marks/crosswalks/parking
+    open_volumes: int = 0      # bodies of volumetric features that are not closed meshes
+
+
+@dataclass
+class ClassStats:
+    """Points, sampled area and filled volume of one class."""
+
+    class_id: int
+    name: str
+    points: int
+    area: float
+    volume: float
+
+
+@dataclass
+class SynthSummary:
+    """Per-layer and per-class figures of one synthesis."""
+
+    layers: dict[str, LayerStats]
+    classes: list[ClassStats]
+
+    @property
+    def points(self) -> int:
+        return sum(c.points for c in self.classes)
+
+    @property
+    def degenerate(self) -> int:
+        return sum(s.degenerate for s in self.layers.values())
+
+    @property
+    def unmapped(self) -> int:
+        return sum(s.unmapped for s in self.layers.values())
+
+    def table(self) -> str:
+        """A plain-text per-class table (what ``hdgis synth`` prints)."""
+        lines = [f"{'id':>4}  {'class':<14} {'points':>12} {'area m2':>12} {'volume m3':>10}"]
+        for c in self.classes:
+            lines.append(f"{c.class_id:>4}  {c.name:<14} {c.points:>12,} {c.area:>12,.1f} {c.volume:>10,.1f}")
+        total_area = sum(c.area for c in self.classes)
+        total_volume = sum(c.volume for c in self.classes)
+        lines.append(f"{'':>4}  {'total':<14} {self.points:>12,} {total_area:>12,.1f} {total_volume:>10,.1f}")
+        notes = []
+        for s in self.layers.values():
+            if s.degenerate:
+                notes.append(f"{s.layer}: {s.degenerate} degenerate triangles skipped")
+            if s.unmapped:
+                notes.append(f"{s.layer}: {s.unmapped} triangles of unmapped features skipped")
+            if s.skipped:
+                notes.append(f"{s.layer}: {s.skipped} triangles of unpainted marks left out")
+            if s.overlay_removed:
+                notes.append(f"{s.layer}: {s.overlay_removed:,} points under marks/overlays removed")
+            if s.open_volumes:
+                notes.append(f"{s.layer}: {s.open_volumes} bodies of volumetric objects not closed (surface only)")
+        return "\n".join(lines + notes)
+
+
+@dataclass
+class SynthResult:
+    """The cloud and its summary."""
+
+    cloud: PointCloud
+    summary: SynthSummary
+
+
+def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = None,
+           catalog: Catalog | str | Path | None = None, *, workers: int | None = None) -> SynthResult:
+    """Sample the mesh layers into a labelled cloud, with a summary of what was done.
+
+    Layers of ``config.layers`` absent from ``layers`` are skipped silently
+    (a map without signals is normal). Features that no catalog rule maps, and
+    degenerate triangles, are skipped with one :class:`HdgisWarning` per layer
+    naming them and the count of triangles skipped. ``workers`` threads
+    sample the chunks (default: the CPUs available, at most 4); the cloud does
+    not depend on it.
+    """
+    config = config or SynthConfig()
+    catalog = catalog if isinstance(catalog, Catalog) else load_catalog(catalog)
+    volumetric_ids = _class_ids(catalog, config.volumetric_classes, "volumetric class")
+    overlay_ids = _class_ids(catalog, config.overlay_classes, "overlay class")
+    crs = next((g.crs for g in layers.values() if getattr(g, "crs", None) is not None), None)
+
+    # Pass 1: triangles, classes and counts of every layer (cheap, per triangle).
+    stats: dict[str, LayerStats] = {}
+    plans: list[_LayerPlan] = []
+    overlay_tris: list[np.ndarray] = []
+    class_area: dict[int, float] = {}
+    class_volume: dict[int, float] = {}
+    volume_parts: list[dict[str, np.ndarray]] = []
+    for name in config.layers:
+        if name not in layers:
+            continue
+        gdf = layers[name]
+        st = stats[name] = LayerStats(name, features=len(gdf))
+        tris, row = triangles(gdf)
+        st.triangles = len(tris)
+        feature_class = _classify(catalog, name, gdf)
+        tri_class = feature_class[row] if len(row) else np.zeros(0, np.int64)
+        if name == "RoadMark" and config.skip_mark_types:
+            unpainted = np.isin(np.char.lower(_column(gdf, "Type").astype(str)),
+                                [t.lower() for t in config.skip_mark_types])
+            skipped = unpainted[row] if len(row) else np.zeros(0, bool)
+            st.skipped = int(skipped.sum())
+            feature_class = np.where(unpainted, _SKIPPED, feature_class)
+            tri_class = np.where(skipped, _SKIPPED, tri_class)
+        mapped = (tri_class != UNMAPPED) & (tri_class != _SKIPPED)
+        st.unmapped = int((tri_class == UNMAPPED).sum())
+        if st.unmapped:
+            types = _column(gdf, "Type")[feature_class == UNMAPPED]
+            st.unmapped_types = pd.Series(types).value_counts().to_dict()
+            listed = ", ".join(f"{t or '(empty)'} ({n})" for t, n in st.unmapped_types.items())
+            warnings.warn(f"layer {name}: {int((feature_class == UNMAPPED).sum())} features match no "
+                          f"rule of the class catalog {catalog.source} (types: {listed}); "
+                          f"{st.unmapped} triangles skipped", HdgisWarning, stacklevel=2)
+        ok, area = surface.valid_mask(tris)
+        st.degenerate = int((mapped & ~ok).sum())
+        if st.degenerate:
+            warnings.warn(f"layer {name}: {st.degenerate} degenerate triangles (zero area or "
+                          f"non-finite vertices) skipped", HdgisWarning, stacklevel=2)
+        usable = mapped & ok
+        is_volumetric = usable & np.isin(tri_class, volumetric_ids)
+        chosen = np.flatnonzero(usable & (~is_volumetric | config.volume_surface))
+        st.area = float(area[chosen].sum())
+        _add(class_area, tri_class[chosen], area[chosen])
+        plans.append(_LayerPlan(name, tris[chosen], area[chosen], tri_class[chosen], row[chosen],
+                                int(round(config.density * st.area))))
+        if name != "Lane":
+            overlay_tris.append(tris[usable & np.isin(tri_class, overlay_ids)])
+        if config.volume_density > 0 and is_volumetric.any():
+            vrng = np.random.default_rng([config.seed, 100 + LAYER_CODES[name]])
+            filled, st.volume, st.open_volumes = _fill(tris, row, tri_class, is_volumetric,
+                                                       config, vrng, name, class_volume)
+            volume_parts.extend(filled)
+
+    # Pass 2: stream the points chunk by chunk into preallocated arrays.
+    capacity = sum(p.total for p in plans) + sum(len(p["xyz"]) for p in volume_parts)
+    out = _Output(capacity, catalog)
+    index = None
+    if overlay_tris:
+        flat = np.concatenate(overlay_tris)
+        index = overlay.TriangleIndex(flat) if len(flat) else None
+    workers = _workers(workers)
+    for plan in plans:
+        rng = np.random.default_rng([config.seed, LAYER_CODES[plan.layer]])
+        removed = []
+
+        def label(points, which, plan=plan, removed=removed):
+            class_id, feature = plan.tri_class[which], plan.row[which]
+            if plan.layer == "Lane" and index is not None:
+                keep = ~index.covers(points, config.overlay_tolerance)
+                removed.append(int(len(keep) - keep.sum()))
+                points, class_id, feature = points[keep], class_id[keep], feature[keep]
+            return points, (class_id, feature)
+
+        for points, (class_id, feature) in surface.iter_samples(
+                plan.tris, plan.area, config.sampling, config.density, rng, config.gaussian_sigma,
+                workers=workers, post=label):
+            out.append(points, class_id, feature, LAYER_CODES[plan.layer])
+        stats[plan.layer].overlay_removed = sum(removed)
+    for part in volume_parts:
+        out.append(part["xyz"], part["class_id"], part["feature_id"], part["layer_id"])
+    cloud = out.cloud(crs)
+    layer_codes = cloud.dims["layer_id"]
+    for name, st in stats.items():
+        st.points = int((layer_codes == LAYER_CODES[name]).sum())
+    return SynthResult(cloud, SynthSummary(stats, _class_stats(cloud, catalog, class_area, class_volume)))
+
+
+@dataclass
+class _LayerPlan:
+    layer: str
+    tris: np.ndarray
+    area: np.ndarray
+    tri_class: np.ndarray
+    row: np.ndarray
+    total: int
+
+
+class _Output:
+    """Preallocated point arrays filled chunk by chunk (one copy of each point, ever)."""
+
+    def __init__(self, capacity: int, catalog: Catalog) -> None:
+        self.catalog = catalog
+        self.xyz = np.empty((capacity, 3))
+        self.class_id = np.empty(capacity, np.int16)
+        self.classification = np.empty(capacity, np.uint8)
+        self.feature_id = np.empty(capacity, np.int32)
+        self.layer_id = np.empty(capacity, np.uint8)
+        self.size = 0
+
+    def append(self, points: np.ndarray, class_id: np.ndarray, feature: np.ndarray,
+               code: int | np.ndarray) -> None:
+        lo, hi = self.size, self.size + len(points)
+        self.xyz[lo:hi] = points
+        self.class_id[lo:hi] = class_id
+        self.classification[lo:hi] = self.catalog.asprs(class_id)
+        self.feature_id[lo:hi] = feature
+        self.layer_id[lo:hi] = code
+        self.size = hi
+
+    def cloud(self, crs) -> PointCloud:
+        n = self.size
+        class_id = self.class_id[:n]
+        dims = {"classification": self.classification[:n], "class_id": class_id, "feature_id": self.feature_id[:n], "layer_id": self.layer_id[:n]}
+        return PointCloud(self.xyz[:n], dims, crs)
+
+
+def sample_layers(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = None,
+                  catalog: Catalog | str | Path | None = None) -> PointCloud:
+    """The labelled synthetic cloud of ``layers`` (see :func:`sample` for the summary)."""
+    return sample(layers, config, catalog).cloud
+
+
+def synthesize(map_path: str | Path, config: SynthConfig | None = None,
+               catalog: Catalog | str | Path | None = None, **xodr_options) -> PointCloud:
+    """The labelled synthetic cloud of a map file (``.xodr`` or ``.gpkg``).
+
+    ``xodr_options`` (``epsilon``, ...) go to :func:`hdgis.layers.read_layers`
+    for OpenDRIVE input.
+    """
+    config = config or SynthConfig()
+    return sample(read_layers(map_path, layers=config.layers, **xodr_options), config, catalog).cloud
+
+
+# ---- helpers ------------------------------------------------------------------
+
+def _workers(workers: int | None) -> int:
+    if workers is not None:
+        return max(1, int(workers))
+    return max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                      else (os.cpu_count() or 1)))
+
+
+def _class_ids(catalog: Catalog, names: tuple[str, ...], what: str) -> np.ndarray:
+    unknown = [n for n in names if n not in catalog.by_name]
+    if unknown:
+        raise InputError(f"{what} {', '.join(map(repr, unknown))} is not in the class catalog "
+                         f"{catalog.source}")
+    return np.array([catalog.by_name[n].id for n in names], np.int64)
+
+
+def _column(gdf: gpd.GeoDataFrame, name: str) -> np.ndarray:
+    if name not in gdf.columns:
+        return np.full(len(gdf), "", object)
+    return gdf[name].fillna("").astype(str).to_numpy(object)
+
+
+def _classify(catalog: Catalog, layer: str, gdf: gpd.GeoDataFrame) -> np.ndarray:
+    names = _column(gdf, "Name") if "Name" in gdf.columns else None
+    dynamic = None
+    if "Dynamic" in gdf.columns:
+        raw = gdf["Dynamic"]
+        if raw.dtype == object:
+            dynamic = raw.fillna("").astype(str).str.lower().isin(["1", "yes", "true"]).to_numpy()
+        else:
+            dynamic = pd.to_numeric(raw, errors="coerce").fillna(0).to_numpy() != 0
+    return catalog.classify(layer, _column(gdf, "Type"), names, dynamic)
+
+
+def _dims(points: np.ndarray, class_id: np.ndarray, feature: np.ndarray, layer: str) -> dict:
+    return {"xyz": points, "class_id": class_id.astype(np.int16),
+            "feature_id": feature.astype(np.int32),
+            "layer_id": np.full(len(points), LAYER_CODES[layer], np.uint8)}
+
+
+def _add(table: dict[int, float], keys: np.ndarray, values: np.ndarray) -> None:
+    if len(keys) == 0:
+        return
+    unique, inverse = np.unique(keys, return_inverse=True)
+    for key, total in zip(unique.tolist(), np.bincount(inverse, weights=values).tolist()):
+        table[key] = table.get(key, 0.0) + total
+
+
+def _fill(tris, row, tri_class, is_volumetric, config, rng, layer, class_volume):
+    """Fill each closed volumetric feature; returns (parts, volume, open count)."""
+    chosen = np.flatnonzero(is_volumetric)
+    order = chosen[np.argsort(row[chosen], kind="stable")]
+    features, starts = np.unique(row[order], return_index=True)
+    bounds = np.append(starts, len(order))
+    parts, total, open_count = [], 0.0, 0
+    for feature, lo, hi in zip(features.tolist(), bounds[:-1], bounds[1:]):
+        bodies, n_open = volume.closed_bodies(tris[order[lo:hi]])
+        open_count += n_open
+        cls = int(tri_class[order[lo]])
+        for body in bodies:
+            vol = volume.mesh_volume(body, rng)
+            points = volume.fill(body, vol, config.volume_density, config.sampling, rng)
+            parts.append(_dims(points, np.full(len(points), cls), np.full(len(points), feature), layer))
+            class_volume[cls] = class_volume.get(cls, 0.0) + vol
+            total += vol
+    if open_count:
+        warnings.warn(f"layer {layer}: {open_count} bodies of volumetric objects are not closed "
+                      f"meshes; only their surfaces are sampled", HdgisWarning, stacklevel=3)
+    return parts, total, open_count
+
+
+def _class_stats(cloud: PointCloud, catalog: Catalog, area: dict, vol: dict) -> list[ClassStats]:
+    ids, counts = np.unique(cloud.dims["class_id"], return_counts=True)
+    points = dict(zip(ids.tolist(), counts.tolist()))
+    out = []
+    for cid in sorted(set(points) | set(area) | set(vol)):
+        cls = catalog.by_id.get(cid)
+        out.append(ClassStats(cid, cls.name if cls else str(cid), points.get(cid, 0),
+                              area.get(cid, 0.0), vol.get(cid, 0.0)))
+    return out

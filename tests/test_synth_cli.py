@@ -1,0 +1,133 @@
+"""`hdgis synth`, the LAS it writes, and real map input."""
+
+from __future__ import annotations
+
+import os
+
+import laspy
+import numpy as np
+import pyogrio
+import pytest
+from click.testing import CliRunner
+
+from hdgis.catalog import load_catalog
+from hdgis.cli.main import cli
+from hdgis.lasio import read_cloud, write_cloud
+from hdgis.layers import read_layers
+from hdgis.synth import LAYER_CODES, SynthConfig, sample, synthesize
+from synth_helpers import small_map
+
+from conftest import REFERENCE_XODR, SAMPLE_DATA
+
+PARKING = REFERENCE_XODR / "esmini__parking_demo.gpkg"
+
+
+@pytest.fixture
+def map_gpkg(tmp_path):
+    path = tmp_path / "map.gpkg"
+    for name, gdf in small_map().items():
+        pyogrio.write_dataframe(gdf, path, layer=name)
+    return path
+
+
+def test_written_las_reads_back_identically(tmp_path):
+    catalog = load_catalog()
+    cloud = sample(small_map(), SynthConfig(density=20.0)).cloud
+    cloud.xyz += [500_000.0, 5_700_000.0, 50.0]
+    path = write_cloud(tmp_path / "s.laz", cloud, class_table=catalog.lookup_table())
+    back = read_cloud(path)
+    np.testing.assert_allclose(back.xyz, cloud.xyz, atol=0.0005 + 1e-9)  # 1 mm LAS scale
+    for name in ("classification", "class_id", "feature_id", "layer_id"):
+        assert back.dims[name].dtype == cloud.dims[name].dtype, name
+        np.testing.assert_array_equal(back.dims[name], cloud.dims[name])
+    assert back.crs == cloud.crs
+    las = laspy.read(path)
+    assert las.header.point_format.id == 6 and str(las.header.version) == "1.4"
+    lookup = [v for v in las.header.vlrs if isinstance(v, laspy.vlrs.known.ClassificationLookupVlr)]
+    assert lookup and lookup[0][11] == "driving"
+
+
+def test_cli_writes_the_cloud_and_prints_the_summary(map_gpkg, tmp_path):
+    out = tmp_path / "synth.laz"
+    result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(out), "--density", "20",
+                                      "--volume-density", "10", "--seed", "1"])
+    assert result.exit_code == 0, result.output
+    assert "roadmark" in result.output and "tree" in result.output and "total" in result.output
+    cloud = read_cloud(out)
+    expected = synthesize(map_gpkg, SynthConfig(density=20.0, volume_density=10.0, seed=1))
+    assert len(cloud) == len(expected)
+    np.testing.assert_array_equal(cloud.dims["class_id"], expected.dims["class_id"])
+    assert f"{len(cloud):,} points" in result.output
+
+
+def test_cli_refuses_density_zero_and_writes_nothing(map_gpkg, tmp_path):
+    out = tmp_path / "synth.laz"
+    result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(out), "--density", "0"])
+    assert result.exit_code == 2
+    assert "density" in result.output and "Traceback" not in result.output
+    assert os.listdir(tmp_path) == ["map.gpkg"]
+
+
+def test_cli_keeps_an_existing_output_without_overwrite(map_gpkg, tmp_path):
+    out = tmp_path / "synth.laz"
+    out.write_bytes(b"precious")
+    result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(out), "--density", "5"])
+    assert result.exit_code == 1 and "--overwrite" in result.output
+    assert out.read_bytes() == b"precious"
+    assert sorted(os.listdir(tmp_path)) == ["map.gpkg", "synth.laz"]
+    result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(out), "--density", "5",
+                                      "--overwrite"])
+    assert result.exit_code == 0 and len(read_cloud(out)) > 0
+
+
+def test_cli_unwritable_folder_leaves_nothing(map_gpkg, tmp_path):
+    missing = tmp_path / "no" / "such" / "synth.laz"
+    result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(missing)])
+    assert result.exit_code == 1 and "does not exist" in result.output
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if os.access(locked, os.W_OK):
+            pytest.skip("running as a user who can write anywhere")
+        result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(locked / "s.laz")])
+        assert result.exit_code == 1 and "not writable" in result.output
+        assert os.listdir(locked) == []
+    finally:
+        locked.chmod(0o700)
+
+
+def test_cli_missing_map_is_an_input_error(tmp_path):
+    result = CliRunner().invoke(cli, ["synth", str(tmp_path / "none.gpkg"), "-o", str(tmp_path / "s.laz")])
+    assert result.exit_code == 2 and "no such file" in result.output
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.skipif(not PARKING.exists(), reason="reference GPKG absent")
+@pytest.mark.filterwarnings("ignore::hdgis.errors.HdgisWarning")
+def test_reference_gpkg_marks_win_and_counts_hold():
+    import shapely
+
+    layers = read_layers(PARKING)
+    result = sample(layers, SynthConfig(density=10.0, volume_density=5.0))
+    cloud, summary = result.cloud, result.summary
+    catalog = load_catalog()
+    assert summary.layers["Lane"].degenerate > 0  # the driver's slivers
+    for name, st in summary.layers.items():
+        expected = 10.0 * st.area + (5.0 * st.volume if st.volume else 0)
+        got = st.points + st.overlay_removed
+        assert abs(got - expected) <= 0.01 * expected + 2, name
+    marks = shapely.union_all(shapely.get_parts(layers["RoadMark"].geometry.values))
+    inside = shapely.contains_xy(shapely.buffer(marks, -1e-3), cloud.xyz[:, 0], cloud.xyz[:, 1])
+    lane = cloud.dims["layer_id"] == LAYER_CODES["Lane"]
+    assert inside.sum() > 0 and not (lane & inside).any()
+    names = {catalog.by_id[i].name for i in np.unique(cloud.dims["class_id"]).tolist()}
+    assert {"driving", "roadmark", "tree", "parking", "crosswalk"} <= names
+
+
+@pytest.mark.skipif(not (SAMPLE_DATA / "town.xodr").exists(), reason="sample_data/town.xodr absent")
+@pytest.mark.filterwarnings("ignore::hdgis.errors.HdgisWarning")
+def test_sample_town_from_opendrive():
+    cloud = synthesize(SAMPLE_DATA / "town.xodr", SynthConfig(density=2.0, volume_density=1.0))
+    names = {load_catalog().by_id[i].name for i in np.unique(cloud.dims["class_id"]).tolist()}
+    assert {"driving", "roadmark", "tree", "building"} <= names
