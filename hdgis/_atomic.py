@@ -38,8 +38,11 @@ def atomic_output(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
     extension (GDAL, laspy) works on it.
     """
     path = check_output(path, overwrite)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp",
-                                    dir=path.parent if str(path.parent) else ".")
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp",
+                                        dir=path.parent if str(path.parent) else ".")
+    except OSError as error:
+        raise OutputError(f"{path}: cannot write here: {error.strerror}") from None
     os.close(fd)
     tmp = Path(tmp_name)
     tmp.unlink()  # writers such as GDAL refuse to open an existing empty file
