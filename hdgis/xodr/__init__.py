@@ -1,0 +1,159 @@
+"""OpenDRIVE (.xodr) -> the six OGC layers of GDAL's XODR driver.
+
+Contract: ../shared/specs/xodr-layers.md (layer names, order, fields, types).
+
+Two engines produce the layers: ``"native"`` (this package: numpy + lxml, following
+libOpenDRIVE's algorithms) and ``"gdal"`` (GDAL's own XODR driver, where a GDAL
+built with it is importable). ``"auto"`` takes GDAL when available, else native.
+
+The native engine has two modes:
+
+* default: what a user should get — header ``<offset>`` applied, every geometry
+  sampled to the chord tolerance ``epsilon``, "broken" marks without ``<line>``
+  dashed (:data:`hdgis.xodr.road.DEFAULT_BROKEN_PATTERN`, 3 m dash / 9 m gap),
+  lateral ``<shape>`` applied, all signals kept;
+* ``compat="gdal"``: libOpenDRIVE 0.6 / GDAL behaviour, to measure parity feature by
+  feature (fixed 0.01 rad arc steps, spirals every 10·eps, offset ignored, shape
+  ignored, broken marks without ``<line>`` solid, duplicate signal ids dropped).
+
+Example
+-------
+>>> from hdgis.xodr import read_xodr                    # doctest: +SKIP
+>>> layers = read_xodr("map.xodr", epsilon=0.1)         # doctest: +SKIP
+>>> list(layers)                                         # doctest: +SKIP
+['ReferenceLine', 'LaneBorder', 'RoadMark', 'RoadObject', 'Lane', 'RoadSignal']
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import geopandas as gpd
+import pyproj
+
+from hdgis.errors import InputError
+from hdgis.xodr.build import FIELDS, LAYER_ORDER, build_layers
+from hdgis.xodr.model import OpenDriveMap, parse_xodr
+
+__all__ = ["read_xodr", "convert", "parse_xodr", "OpenDriveMap", "LAYER_ORDER", "FIELDS"]
+
+_ENGINES = ("auto", "native", "gdal")
+
+
+def _check_options(epsilon, layers, compat, engine) -> list[str] | None:
+    try:
+        eps = float(epsilon)
+    except (TypeError, ValueError):
+        raise InputError(f"epsilon must be a number > 0, got {epsilon!r}") from None
+    if not math.isfinite(eps) or eps <= 0:
+        raise InputError(f"epsilon must be a finite number > 0, got {epsilon!r}")
+    if compat not in (None, "gdal"):
+        raise InputError(f"compat must be None or 'gdal', got {compat!r}")
+    if engine not in _ENGINES:
+        raise InputError(f"engine must be one of {', '.join(_ENGINES)}, got {engine!r}")
+    if layers is None:
+        return None
+    if isinstance(layers, str):
+        layers = [layers]
+    unknown = sorted(set(layers) - set(LAYER_ORDER))
+    if unknown:
+        raise InputError(f"unknown layer(s) {', '.join(unknown)}; layers are {', '.join(LAYER_ORDER)}")
+    return list(layers)
+
+
+def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | None = None,
+              dissolve_tin: bool = False, compat: str | None = None,
+              apply_offset: bool | None = None, crs: str | pyproj.CRS | None = None,
+              engine: str = "auto") -> dict[str, gpd.GeoDataFrame]:
+    """The map's layers as GeoDataFrames, in GDAL's layer order.
+
+    Parameters
+    ----------
+    path : OpenDRIVE file.
+    epsilon : linear-approximation tolerance in metres (> 0). GDAL's default is 1.0;
+        ours is 0.1.
+    layers : subset of :data:`LAYER_ORDER` (default: all six).
+    dissolve_tin : Lane and RoadMark as one Polygon Z per feature, RoadSignal as Point Z.
+    compat : ``"gdal"`` to reproduce GDAL/libOpenDRIVE 0.6 (see the module docstring).
+    apply_offset : apply the header ``<offset>``; ``None`` means yes unless ``compat="gdal"``.
+    crs : CRS to set instead of the one from ``<geoReference>``.
+    engine : ``"native"``, ``"gdal"`` or ``"auto"`` (GDAL when it has the XODR driver).
+
+    Returns
+    -------
+    dict of layer name -> GeoDataFrame (empty layers included).
+    """
+    wanted = _check_options(epsilon, layers, compat, engine)
+    if engine in ("auto", "gdal"):
+        try:
+            from hdgis.xodr import gdal_engine
+        except ImportError:
+            gdal_engine = None
+        available = gdal_engine is not None and gdal_engine.gdal_available()
+        if engine == "gdal" and not available:
+            raise InputError("engine 'gdal' requested but no GDAL with the XODR driver is importable")
+        if available:
+            return gdal_engine.read_with_gdal(path, epsilon=epsilon, layers=wanted,
+                                              dissolve_tin=dissolve_tin, compat=compat,
+                                              apply_offset=apply_offset, crs=crs)
+    gdal_mode = compat == "gdal"
+    if apply_offset is None:
+        apply_offset = not gdal_mode
+    odr = parse_xodr(path, keep_duplicate_signals=not gdal_mode)
+    return build_layers(odr, eps=float(epsilon), compat=gdal_mode, layers=wanted,
+                        dissolve_tin=dissolve_tin, apply_offset=apply_offset, crs=crs)
+
+
+def convert(path: str | Path, output: str | Path, *, overwrite: bool = False,
+            styles: bool = True, **options) -> Path:
+    """Write the layers of ``path`` to the GeoPackage ``output`` (atomically); returns ``output``.
+
+    ``options`` are those of :func:`read_xodr`. Empty layers are written too, each
+    with its CRS, in GDAL's layer order. With ``styles``, QGIS styles are embedded
+    when :mod:`hdgis.xodr.styles` is available.
+    """
+    import pyogrio
+
+    from hdgis._atomic import atomic_output, check_output
+
+    output = check_output(output, overwrite)
+    layers = read_xodr(path, **options)
+    with atomic_output(output, overwrite) as tmp:
+        # SQLite syncs to disk at every layer creation otherwise (~0.1 s each); the file is a
+        # temporary one, synced once below before it replaces the target
+        previous = pyogrio.get_gdal_config_option("OGR_SQLITE_SYNCHRONOUS")
+        pyogrio.set_gdal_config_options({"OGR_SQLITE_SYNCHRONOUS": "OFF"})
+        try:
+            for name, gdf in layers.items():
+                geometry_type = _geometry_type(name, options.get("dissolve_tin", False))
+                pyogrio.write_dataframe(gdf, tmp, layer=name, driver="GPKG",
+                                        geometry_type=geometry_type, promote_to_multi=False)
+        finally:
+            pyogrio.set_gdal_config_options({"OGR_SQLITE_SYNCHRONOUS": previous})
+        _fsync(tmp)
+        if styles:
+            try:
+                from hdgis.xodr.styles import embed_styles
+            except ImportError:
+                embed_styles = None
+            if embed_styles is not None:
+                embed_styles(tmp)
+    return Path(output)
+
+
+def _fsync(path: Path) -> None:
+    import os
+
+    with open(path, "rb+") as handle:
+        os.fsync(handle.fileno())
+
+
+def _geometry_type(layer: str, dissolve: bool) -> str:
+    if layer in ("ReferenceLine", "LaneBorder"):
+        return "LineString Z"
+    if dissolve and layer in ("Lane", "RoadMark"):
+        return "Polygon Z"
+    if dissolve and layer == "RoadSignal":
+        return "Point Z"
+    return "MultiPolygon Z"

@@ -1,0 +1,303 @@
+"""Assemble the six layers of GDAL's XODR driver from a parsed map.
+
+Field names, order and dtypes, layer order and feature order follow GDAL 3.10+
+(roads by id string, lane sections by s, lanes by id; objects and signals by id
+within their road). Mesh layers are MultiPolygon Z with one triangle per polygon.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import geopandas as gpd
+import numpy as np
+import pandas as pd
+import pyproj
+import shapely
+
+from hdgis.errors import XodrError, XodrWarning
+from hdgis.xodr.model import OpenDriveMap
+from hdgis.xodr.road import RoadGeometry
+
+__all__ = ["LAYER_ORDER", "FIELDS", "build_layers", "map_crs"]
+
+LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
+
+#: Field name -> numpy/pandas dtype, per layer, in GDAL's order.
+FIELDS: dict[str, dict[str, str]] = {
+    "ReferenceLine": {"ID": "object", "Length": "float64", "Junction": "object"},
+    "LaneBorder": {"ID": "int32", "RoadID": "object", "Type": "object", "Predecessor": "int32",
+                   "Successor": "int32"},
+    "RoadMark": {"RoadID": "object", "LaneID": "int32", "Type": "object"},
+    "RoadObject": {"ObjectID": "object", "RoadID": "object", "Type": "object", "Name": "object"},
+    "Lane": {"LaneID": "int32", "RoadID": "object", "Type": "object", "Predecessor": "int32",
+             "Successor": "int32"},
+    "RoadSignal": {"SignalID": "object", "RoadID": "object", "Type": "object", "SubType": "object",
+                   "HOffset": "float64", "Pitch": "float64", "Roll": "float64", "Orientation": "object",
+                   "Name": "object", "Dynamic": "bool"},
+}
+
+
+def map_crs(odr: OpenDriveMap, override=None) -> pyproj.CRS | None:
+    """The map's CRS from ``<geoReference>`` (PROJ string or EPSG code), or ``override``."""
+    if override is not None:
+        try:
+            return pyproj.CRS.from_user_input(override)
+        except pyproj.exceptions.CRSError as error:
+            from hdgis.errors import InputError
+
+            raise InputError(f"invalid CRS {override!r}: {error}") from None
+    text = (odr.proj or "").strip()
+    if not text:
+        warnings.warn(f"{odr.path}: no <geoReference>: layers have no CRS (set one with crs=/--crs)",
+                      XodrWarning, stacklevel=3)
+        return None
+    try:
+        if text.lower().startswith("epsg:"):
+            return pyproj.CRS.from_user_input(text.upper())
+        return pyproj.CRS.from_user_input(text)
+    except pyproj.exceptions.CRSError:
+        pass
+    if "+proj" not in text:
+        warnings.warn(f"{odr.path}: <geoReference> {text[:60]!r} is not a usable PROJ string: "
+                      "layers have no CRS (set one with crs=/--crs)", XodrWarning, stacklevel=3)
+        return None
+    try:
+        return pyproj.CRS.from_proj4(text)
+    except pyproj.exceptions.CRSError as error:
+        warnings.warn(f"{odr.path}: <geoReference> not understood ({error}); layers have no CRS",
+                      XodrWarning, stacklevel=3)
+        return None
+
+
+class _MeshCollector:
+    """Triangles of many features, turned into MultiPolygons in one vectorised pass."""
+
+    def __init__(self) -> None:
+        self.tris: list[np.ndarray] = []
+        self.owner: list[np.ndarray] = []
+        self.n = 0
+
+    def add(self, tris: np.ndarray) -> None:
+        if len(tris):
+            self.tris.append(tris)
+            self.owner.append(np.full(len(tris), self.n))
+        self.n += 1
+
+    def geometries(self, transform) -> np.ndarray:
+        out = np.full(self.n, None, dtype=object)
+        if not self.tris:
+            out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
+            return out
+        tris = np.concatenate(self.tris)
+        owner = np.concatenate(self.owner)
+        finite = np.isfinite(tris).all(axis=(1, 2))
+        if not finite.all():  # corrupt input values: such triangles cannot be written
+            tris, owner = tris[finite], owner[finite]
+            if not len(tris):
+                out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
+                return out
+        rings = np.concatenate([tris, tris[:, :1]], axis=1)
+        rings = transform(rings.reshape(-1, 3)).reshape(-1, 4, 3)
+        polys = shapely.polygons(rings)
+        present, compact = np.unique(owner, return_inverse=True)
+        multi = shapely.multipolygons(polys, indices=compact)
+        out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
+        out[present] = multi
+        return out
+
+
+def _lines(lines: list[np.ndarray], transform) -> np.ndarray:
+    lines = [ln[np.isfinite(ln).all(axis=1)] if len(ln) else ln for ln in lines]
+    out = np.empty(len(lines), dtype=object)
+    ok = [i for i, ln in enumerate(lines) if len(ln) >= 2]
+    if ok:
+        coords = np.concatenate([lines[i] for i in ok])
+        idx = np.repeat(np.arange(len(ok)), [len(lines[i]) for i in ok])
+        out[ok] = shapely.linestrings(transform(coords), indices=idx)
+    for i, ln in enumerate(lines):
+        if len(ln) < 2:
+            out[i] = shapely.from_wkt("LINESTRING Z EMPTY")
+    return out
+
+
+def _frame(layer: str, rows: dict[str, list], geoms: np.ndarray, crs) -> gpd.GeoDataFrame:
+    data = {}
+    for name, dtype in FIELDS[layer].items():
+        data[name] = pd.Series(rows.get(name, []), dtype=dtype)
+    df = pd.DataFrame(data)
+    return gpd.GeoDataFrame(df, geometry=gpd.GeoSeries(geoms if len(geoms) else [], crs=crs), crs=crs)
+
+
+def build_layers(odr: OpenDriveMap, *, eps: float, compat: bool, layers=None, dissolve_tin: bool = False,
+                 apply_offset: bool = False, crs=None) -> dict[str, gpd.GeoDataFrame]:
+    """The requested layers (default: all six) as GeoDataFrames, in GDAL's layer order."""
+    wanted = [name for name in LAYER_ORDER if layers is None or name in layers]
+    need = set(wanted)
+    crs_obj = map_crs(odr, crs)
+    transform = _offset_transform(odr.offset if apply_offset else None)
+
+    rows = {name: {f: [] for f in FIELDS[name]} for name in LAYER_ORDER}
+    ref_lines, border_lines = [], []
+    marks, objects, lanes_mesh, signals = _MeshCollector(), _MeshCollector(), _MeshCollector(), _MeshCollector()
+    signal_points = []
+    for road in odr.roads:
+        try:
+            _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, border_lines, marks,
+                           objects, lanes_mesh, signals, signal_points)
+        except (ValueError, IndexError, OverflowError, ZeroDivisionError, FloatingPointError,
+                KeyError, MemoryError) as error:
+            # corrupt numbers inside a well-formed file: name the road, never a traceback
+            raise XodrError(f"road {road.id!r}: cannot evaluate its geometry: {error}", odr.path,
+                            road.sourceline) from None
+    return _assemble(wanted, rows, ref_lines, border_lines, marks, objects, lanes_mesh, signals,
+                     signal_points, dissolve_tin, transform, crs_obj)
+
+
+def _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, border_lines, marks, objects,
+                   lanes_mesh, signals, signal_points) -> None:
+    """Append one road's features to the per-layer collectors."""
+    geo = RoadGeometry(road, eps, compat)
+    if "ReferenceLine" in need:
+        ref_lines.append(geo.reference_line())
+        r = rows["ReferenceLine"]
+        r["ID"].append(road.id)
+        r["Length"].append(road.length)
+        r["Junction"].append(road.junction)
+    # features are planned first, then all their surface points evaluated in one pass
+    pending_borders, pending_lanes, pending_marks = [], [], []
+    for index, sec in enumerate(road.sections):
+        for lane in sec.lanes.values():
+            if "LaneBorder" in need:
+                pending_borders.append(geo.lane_border(index, lane))
+                r = rows["LaneBorder"]
+                r["ID"].append(lane.id)
+                r["RoadID"].append(road.id)
+                r["Type"].append(lane.type)
+                r["Predecessor"].append(lane.predecessor)
+                r["Successor"].append(lane.successor)
+            if "Lane" in need and lane.id != 0:
+                pending_lanes.append(geo.lane_mesh(index, lane))
+                r = rows["Lane"]
+                r["LaneID"].append(lane.id)
+                r["RoadID"].append(road.id)
+                r["Type"].append(lane.type)
+                r["Predecessor"].append(lane.predecessor)
+                r["Successor"].append(lane.successor)
+            if "RoadMark" in need:
+                for piece in geo.mark_pieces(index, lane):
+                    pending_marks.append(geo.mark_mesh(index, lane, piece))
+                    r = rows["RoadMark"]
+                    r["RoadID"].append(road.id)
+                    r["LaneID"].append(lane.id)
+                    r["Type"].append(piece.type)
+    pts = geo.resolve()
+    border_lines.extend(f(pts) for f in pending_borders)
+    for f in pending_lanes:
+        lanes_mesh.add(f(pts))
+    for f in pending_marks:
+        marks.add(f(pts))
+    pending_objects, pending_signals = [], []
+    if "RoadObject" in need:
+        for obj in road.objects:
+            pending_objects.append(geo.object_mesh(obj))
+            r = rows["RoadObject"]
+            r["ObjectID"].append(obj.id)
+            r["RoadID"].append(road.id)
+            r["Type"].append(obj.type)
+            r["Name"].append(obj.name)
+    if "RoadSignal" in need:
+        for sig in road.signals:
+            if dissolve_tin:
+                signal_points.append(geo.signal_point(sig))
+            else:
+                pending_signals.append(geo.signal_mesh(sig))
+            r = rows["RoadSignal"]
+            r["SignalID"].append(sig.id)
+            r["RoadID"].append(road.id)
+            r["Type"].append(sig.type)
+            r["SubType"].append(sig.subtype)
+            r["HOffset"].append(sig.h_offset)
+            r["Pitch"].append(sig.pitch)
+            r["Roll"].append(sig.roll)
+            r["Orientation"].append(sig.orientation)
+            r["Name"].append(sig.name)
+            r["Dynamic"].append(sig.dynamic)
+    placed = geo.resolve_placements()
+    for f in pending_objects:
+        objects.add(f(placed))
+    for f in pending_signals:
+        signals.add(f(placed))
+
+
+
+def _assemble(wanted, rows, ref_lines, border_lines, marks, objects, lanes_mesh, signals, signal_points,
+              dissolve_tin, transform, crs_obj) -> dict[str, gpd.GeoDataFrame]:
+    out: dict[str, gpd.GeoDataFrame] = {}
+    for name in wanted:
+        if name == "ReferenceLine":
+            geoms = _lines(ref_lines, transform)
+        elif name == "LaneBorder":
+            geoms = _lines(border_lines, transform)
+        elif name == "RoadMark":
+            geoms = marks.geometries(transform)
+            if dissolve_tin:
+                geoms = _dissolve(geoms)
+        elif name == "RoadObject":
+            geoms = objects.geometries(transform)
+        elif name == "Lane":
+            geoms = lanes_mesh.geometries(transform)
+            if dissolve_tin:
+                geoms = _dissolve(geoms)
+        else:
+            if dissolve_tin:
+                pts = np.array(signal_points).reshape(-1, 3)
+                geoms = shapely.points(transform(pts)) if len(pts) else np.empty(0, dtype=object)
+            else:
+                geoms = signals.geometries(transform)
+        out[name] = _frame(name, rows[name], geoms, crs_obj)
+    return out
+
+
+def _dissolve(geoms: np.ndarray) -> np.ndarray:
+    """One Polygon Z per feature: the union of its triangles (largest part if it falls apart)."""
+    out = np.empty(len(geoms), dtype=object)
+    for i, g in enumerate(geoms):
+        if g is None or g.is_empty:
+            out[i] = shapely.from_wkt("POLYGON Z EMPTY")
+            continue
+        parts = shapely.get_parts(g)
+        u = shapely.union_all(shapely.make_valid(parts))
+        if u.geom_type != "Polygon":
+            polys = [p for p in shapely.get_parts(u) if p.geom_type == "Polygon"]
+            u = max(polys, key=lambda p: p.area) if polys else shapely.from_wkt("POLYGON Z EMPTY")
+        if not u.has_z and not u.is_empty:
+            # interpolate z from the triangles' vertices at the dissolved outline
+            src = shapely.get_coordinates(g, include_z=True)
+            from scipy.spatial import cKDTree
+
+            tree = cKDTree(src[:, :2])
+            xy = shapely.get_coordinates(u)
+            _, k = tree.query(xy)
+            u = shapely.set_coordinates(u, np.column_stack([xy, src[k, 2]]))
+        out[i] = u
+    return out
+
+
+def _offset_transform(offset):
+    """Header <offset> (x, y, z, hdg): rotate by hdg, then shift; identity when absent."""
+    if not offset or all(v == 0 for v in offset):
+        return lambda c: c
+    ox, oy, oz, hdg = offset
+    ch, sh = math.cos(hdg), math.sin(hdg)
+
+    def apply(c: np.ndarray) -> np.ndarray:
+        c = np.array(c, dtype=float, copy=True)
+        x, y = c[:, 0].copy(), c[:, 1].copy()
+        c[:, 0] = ch * x - sh * y + ox
+        c[:, 1] = sh * x + ch * y + oy
+        c[:, 2] += oz
+        return c
+
+    return apply

@@ -1,0 +1,641 @@
+"""The parsed OpenDRIVE model: roads, lane sections, lanes, marks, objects, signals.
+
+:func:`parse_xodr` reads a file (or bytes) into an :class:`OpenDriveMap`. It keeps
+what the six layers need, in libOpenDRIVE's order (roads, objects and signals by
+id string, lane sections by s, lanes by id), with each element's source line for
+messages. Problems inside a well-formed file never raise a traceback: an invalid
+geometry drops the road with an :class:`~hdgis.errors.XodrWarning` naming road,
+element and line; unknown elements are reported once per element name.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hdgis.errors import XodrError, XodrWarning
+from hdgis.xodr._poly import CubicSpline
+from hdgis.xodr.planview import Arc, Geometry, Line, ParamPoly3, Poly3, Spiral
+
+__all__ = ["OpenDriveMap", "Road", "LaneSection", "Lane", "RoadMarkGroup", "RoadMarkLine",
+           "RoadObject", "ObjectRepeat", "ObjectCorner", "RoadSignal", "parse_xodr", "load_root"]
+
+
+@dataclass
+class RoadMarkLine:
+    s_offset: float
+    t_offset: float
+    length: float
+    width: float | None
+    space: float | None
+    rule: str | None = None
+
+
+@dataclass
+class RoadMarkGroup:
+    s_offset: float
+    type: str
+    color: str
+    width: float | None
+    weight: str | None
+    lines: list[RoadMarkLine] | None  # None: no <type>; [] a <type> without <line>
+    type_name: str = ''
+    s_raw: float = 0.0  # s0 + sOffset as written (the dash phase outside compat mode)
+    explicit: list[RoadMarkLine] | None = None
+    sourceline: int | None = None
+
+
+@dataclass
+class Lane:
+    id: int
+    type: str
+    level: bool
+    predecessor: int
+    successor: int
+    width: CubicSpline
+    heights: list[tuple[float, float, float]]  # absolute s, inner, outer
+    marks: list[RoadMarkGroup]
+    outer_border: CubicSpline = field(default_factory=CubicSpline.empty)
+    sourceline: int | None = None
+
+
+@dataclass
+class LaneSection:
+    s0: float
+    lanes: dict[int, Lane]  # ascending lane id
+    sourceline: int | None = None
+
+
+@dataclass
+class ObjectRepeat:
+    s0: float
+    length: float
+    distance: float
+    t_start: float
+    t_end: float
+    width_start: float | None
+    width_end: float | None
+    height_start: float
+    height_end: float
+    z_start: float
+    z_end: float
+
+
+@dataclass
+class ObjectCorner:
+    kind: str  # "local" (u, v, z) or "road" (s, t, dz)
+    a: float
+    b: float
+    z: float
+    height: float
+
+
+@dataclass
+class RoadObject:
+    id: str
+    road_id: str
+    s0: float
+    t0: float
+    z0: float
+    length: float | None
+    width: float | None
+    radius: float | None
+    height: float | None
+    hdg: float
+    pitch: float
+    roll: float
+    type: str
+    name: str
+    orientation: str
+    repeats: list[ObjectRepeat]
+    outlines: list[list[ObjectCorner]]
+    sourceline: int | None = None
+
+
+@dataclass
+class RoadSignal:
+    id: str
+    road_id: str
+    s0: float
+    t0: float
+    z_offset: float
+    dynamic: bool
+    type: str
+    subtype: str
+    orientation: str
+    height: float
+    width: float
+    h_offset: float
+    pitch: float
+    roll: float
+    name: str
+    sourceline: int | None = None
+
+
+@dataclass
+class ShapeRecord:
+    s: float
+    t: float
+    a: float
+    b: float
+    c: float
+    d: float
+
+
+@dataclass
+class Road:
+    id: str
+    length: float
+    junction: str
+    name: str
+    geometries: list[Geometry]
+    elevation: CubicSpline
+    superelevation: CubicSpline
+    lane_offset: CubicSpline
+    shapes: list[ShapeRecord]
+    sections: list[LaneSection]
+    objects: list[RoadObject]
+    signals: list[RoadSignal]
+    sourceline: int | None = None
+
+    def __post_init__(self) -> None:
+        self.geom_s0 = np.array([g.s for g in self.geometries], dtype=float)
+
+
+@dataclass
+class OpenDriveMap:
+    """A parsed OpenDRIVE file."""
+
+    path: str
+    roads: list[Road]
+    proj: str | None
+    offset: tuple[float, float, float, float] | None
+    rev: tuple[int, int] = (1, 4)
+
+
+# -- XML ---------------------------------------------------------------------------------------
+
+def load_root(source: str | Path | bytes):
+    """The ``<OpenDRIVE>`` root element; refuses bad XML and foreign roots with file:line:column."""
+    try:
+        from hdgis.xodr.xml import load_xml  # the secure loader (entities refused, located errors)
+    except ImportError:  # pragma: no cover - fallback while the loader does not exist
+        load_xml = None
+    if load_xml is not None:
+        return load_xml(bytes(source) if isinstance(source, bytearray) else source)
+    from lxml import etree
+
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, huge_tree=False,
+                             load_dtd=False, remove_comments=True)
+    name = "<bytes>" if isinstance(source, (bytes, bytearray)) else str(source)
+    try:
+        if isinstance(source, (bytes, bytearray)):
+            root = etree.fromstring(bytes(source), parser)
+        else:
+            if not Path(source).is_file():
+                raise XodrError("no such file", name)
+            root = etree.parse(str(source), parser).getroot()
+    except etree.XMLSyntaxError as error:
+        line, col = (error.position if error.position else (None, None))
+        raise XodrError(f"not well-formed XML: {error.msg}", name, line, col) from None
+    if root is None or root.tag != "OpenDRIVE":
+        raise XodrError(f"root element is <{getattr(root, 'tag', None)}>, expected <OpenDRIVE>", name,
+                        getattr(root, "sourceline", None))
+    return root
+
+
+# -- attribute helpers -------------------------------------------------------------------------
+
+#: Coordinates, lengths and coefficients beyond this (metres) are refused as corrupt.
+MAX_ABS = 1e9
+
+
+def _num(el, name: str, default: float = math.nan) -> float:
+    """The attribute as a float; NaN when unparsable, infinite or beyond :data:`MAX_ABS`."""
+    v = el.get(name)
+    if v is None:
+        return default
+    try:
+        f = float(v)
+    except ValueError:
+        return math.nan
+    return f if math.isfinite(f) and abs(f) <= MAX_ABS else math.nan
+
+
+def _opt(el, name: str) -> float | None:
+    v = el.get(name)
+    if v is None:
+        return None
+    try:
+        f = float(v)
+    except ValueError:
+        return None
+    return f if math.isfinite(f) and abs(f) <= MAX_ABS else None
+
+
+def _int(el, name: str, default: int = 0) -> int:
+    v = el.get(name)
+    if v is None:
+        return default
+    try:
+        f = float(v)
+    except ValueError:
+        return default
+    if not math.isfinite(f) or abs(f) > 2**31 - 1:
+        return default
+    return int(f)
+
+
+def _bool(el, name: str) -> bool:
+    return (el.get(name) or "").strip().lower() in ("true", "1", "yes")
+
+
+class _Reporter:
+    """Warnings for one file: one per unknown element kind, located ones otherwise."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.unknown: set[str] = set()
+
+    def warn(self, message: str, el=None) -> None:
+        line = getattr(el, "sourceline", None)
+        where = f"{self.path}:{line}" if line else self.path
+        warnings.warn(f"{where}: {message}", XodrWarning, stacklevel=4)
+
+    def unknown_child(self, el, known: set[str]) -> None:
+        for child in el:
+            tag = child.tag if isinstance(child.tag, str) else None
+            if tag is None or tag in known or tag.startswith("{") or tag in ("userData", "include",
+                                                                             "dataQuality"):
+                continue
+            key = f"{el.tag}/{tag}"
+            if key not in self.unknown:
+                self.unknown.add(key)
+                self.warn(f"unknown element <{tag}> in <{el.tag}> ignored (reported once)", child)
+
+
+_KNOWN = {
+    "OpenDRIVE": {"header", "road", "controller", "junction", "junctionGroup", "station"},
+    "road": {"link", "type", "planView", "elevationProfile", "lateralProfile", "lanes", "objects",
+             "signals", "surface", "railroad"},
+    "planView": {"geometry"},
+    "geometry": {"line", "arc", "spiral", "poly3", "paramPoly3"},
+    "lateralProfile": {"superelevation", "crossfall", "shape"},
+    "lanes": {"laneOffset", "laneSection"},
+    "laneSection": {"left", "center", "right"},
+    "lane": {"link", "width", "border", "roadMark", "material", "visibility", "speed", "access",
+             "height", "rule"},
+}
+
+
+# -- parser ------------------------------------------------------------------------------------
+
+def _spline(records) -> CubicSpline:
+    return CubicSpline.from_records(records)
+
+
+def _parse_geometry(g, road_id: str, rep: _Reporter, road_length: float = math.inf) -> Geometry | None:
+    s, x, y, hdg, length = (_num(g, k) for k in ("s", "x", "y", "hdg", "length"))
+    try:
+        raw_length = float(g.get("length", "nan"))
+    except ValueError:
+        raw_length = math.nan
+    if math.isnan(length) and raw_length > 0 and not math.isnan(s) and s <= road_length:
+        # a finite start but an absurd length (1e300, inf): only the road's extent is used
+        length = max(road_length - s, 0.0)
+        rep.warn(f"road {road_id}: <geometry> length {g.get('length')} beyond any road; "
+                 f"clamped to the road's end ({length:g} m)", g)
+    kids = [c for c in g if isinstance(c.tag, str)]
+    what = f"road {road_id}: <geometry>"
+    if not kids:
+        rep.warn(f"{what} has no geometry element; road dropped", g)
+        return None
+    kind = kids[0]
+    if any(math.isnan(v) for v in (s, x, y, hdg, length)) or length < 0 or s < 0:
+        rep.warn(f"{what} has invalid s/x/y/hdg/length "
+                 f"(s={g.get('s')}, length={g.get('length')}); road dropped", g)
+        return None
+    line = g.sourceline
+    if kind.tag == "line":
+        return Line(s, x, y, hdg, length, line)
+    if kind.tag == "arc":
+        k = _num(kind, "curvature")
+        if math.isnan(k):
+            rep.warn(f"{what} <arc> without a valid curvature; road dropped", kind)
+            return None
+        return Arc(s, x, y, hdg, length, line, curvature=k) if k != 0 else Line(s, x, y, hdg, length, line)
+    if kind.tag == "spiral":
+        k0, k1 = _num(kind, "curvStart"), _num(kind, "curvEnd")
+        if math.isnan(k0) or math.isnan(k1):
+            rep.warn(f"{what} <spiral> without valid curvStart/curvEnd; road dropped", kind)
+            return None
+        if abs(k0) < 1e-6 and abs(k1) < 1e-6:
+            return Line(s, x, y, hdg, length, line)
+        if abs(k1 - k0) < 1e-6 or length == 0:
+            return Arc(s, x, y, hdg, length, line, curvature=k0)
+        return Spiral(s, x, y, hdg, length, line, curv_start=k0, curv_end=k1)
+    if kind.tag == "poly3":
+        a, b, c, d = (_num(kind, k) for k in "abcd")
+        if any(math.isnan(v) for v in (a, b, c, d)):
+            rep.warn(f"{what} <poly3> with invalid coefficients; road dropped", kind)
+            return None
+        return Poly3(s, x, y, hdg, length, line, a=a, b=b, c=c, d=d)
+    if kind.tag == "paramPoly3":
+        cu = tuple(_num(kind, k + "U") for k in "abcd")
+        cv = tuple(_num(kind, k + "V") for k in "abcd")
+        if any(math.isnan(v) for v in cu + cv):
+            rep.warn(f"{what} <paramPoly3> with invalid coefficients; road dropped", kind)
+            return None
+        prange = (kind.get("pRange") or g.get("pRange") or "normalized").strip().lower()
+        if length == 0:
+            return Line(s, x, y, hdg, length, line)
+        return ParamPoly3(s, x, y, hdg, length, line, coef_u=cu, coef_v=cv,
+                          normalized=prange != "arclength")
+    rep.warn(f"{what} has unknown geometry <{kind.tag}>; road dropped", kind)
+    return None
+
+
+def _cubic_records(nodes, road_id: str, rep: _Reporter, what: str, s_key: str = "s", base: float = 0.0):
+    out = []
+    for n in nodes:
+        s0 = _num(n, s_key)
+        vals = [_num(n, k, 0.0) for k in "abcd"]
+        if math.isnan(s0) or s0 < 0 or any(math.isnan(v) for v in vals):
+            rep.warn(f"road {road_id}: <{what}> with invalid s/a/b/c/d ignored", n)
+            continue
+        out.append((base + s0, *vals))
+    return out
+
+
+def _parse_lanes(road_el, road_id: str, lane_offset: CubicSpline, rep: _Reporter) -> list[LaneSection]:
+    sections: dict[float, LaneSection] = {}
+    lanes_el = road_el.find("lanes")
+    if lanes_el is None:
+        return []
+    rep.unknown_child(lanes_el, _KNOWN["lanes"])
+    for ls_el in lanes_el.iterfind("laneSection"):
+        s0 = _num(ls_el, "s")
+        if math.isnan(s0) or s0 < 0:
+            rep.warn(f"road {road_id}: <laneSection> with invalid s ignored", ls_el)
+            continue
+        if s0 in sections:
+            continue
+        rep.unknown_child(ls_el, _KNOWN["laneSection"])
+        lanes: dict[int, Lane] = {}
+        for lane_el in ls_el.iter("lane"):
+            lane_id = _int(lane_el, "id", 0)
+            if lane_id in lanes:
+                continue
+            rep.unknown_child(lane_el, _KNOWN["lane"])
+            link = lane_el.find("link")
+            pred = succ = 0
+            if link is not None:
+                p, q = link.find("predecessor"), link.find("successor")
+                pred = _int(p, "id", 0) if p is not None else 0
+                succ = _int(q, "id", 0) if q is not None else 0
+            widths = _cubic_records(lane_el.iterfind("width"), road_id, rep, "width", "sOffset", s0)
+            if not widths and lane_el.find("border") is not None:
+                # <border> gives the outer border itself; kept as a width relative to the
+                # inner border would need the inner lanes: approximated below (see _borders)
+                pass
+            width = _spline(widths)
+            if lane_id == 0:
+                width = CubicSpline.empty() if not len(width) else CubicSpline(width.knots, 0 * width.coef)
+            borders = _cubic_records(lane_el.iterfind("border"), road_id, rep, "border", "sOffset", s0)
+            heights = []
+            for h in lane_el.iterfind("height"):
+                so, inner, outer = _num(h, "sOffset"), _num(h, "inner", 0.0), _num(h, "outer", 0.0)
+                if math.isnan(so) or so < 0 or math.isnan(inner) or math.isnan(outer):
+                    continue
+                if not any(k == s0 + so for k, _, _ in heights):
+                    heights.append((s0 + so, inner, outer))
+            heights.sort()
+            marks = []
+            for rm in lane_el.iterfind("roadMark"):
+                so = _num(rm, "sOffset", 0.0)
+                if math.isnan(so):
+                    continue
+                lines = None
+                type_el = rm.find("type")
+                if type_el is not None:
+                    lines = []
+                    for ln in type_el.iterfind("line"):
+                        lines.append(RoadMarkLine(_num(ln, "sOffset", 0.0), _num(ln, "tOffset", 0.0),
+                                                  _num(ln, "length", 0.0), _opt(ln, "width"),
+                                                  _opt(ln, "space"), ln.get("rule")))
+                explicit = None
+                ex_el = rm.find("explicit")
+                if ex_el is not None:
+                    explicit = [RoadMarkLine(_num(ln, "sOffset", 0.0), _num(ln, "tOffset", 0.0),
+                                             _num(ln, "length", 0.0), _opt(ln, "width"), None,
+                                             ln.get("rule")) for ln in ex_el.iterfind("line")]
+                # a negative sOffset (seen in surveyed maps) starts the mark at the section start
+                marks.append(RoadMarkGroup(s0 + max(so, 0.0), rm.get("type") or "", rm.get("color") or "",
+                                           _opt(rm, "width"), rm.get("weight"), lines,
+                                           explicit=explicit, sourceline=rm.sourceline, s_raw=s0 + so,
+                                           type_name=(type_el.get("name") or "") if type_el is not None else ""))
+            lane = Lane(lane_id, lane_el.get("type") or "", _bool(lane_el, "level"), pred, succ, width,
+                        heights, marks, sourceline=lane_el.sourceline)
+            lane._border_records = borders  # type: ignore[attr-defined]
+            lanes[lane_id] = lane
+        if 0 not in lanes:
+            rep.warn(f"road {road_id}: <laneSection s={ls_el.get('s')}> has no centre lane 0; "
+                     "one was added", ls_el)
+            lanes[0] = Lane(0, "none", False, 0, 0, CubicSpline.empty(), [], [])
+        lanes = dict(sorted(lanes.items()))
+        _borders(lanes, lane_offset)
+        sections[s0] = LaneSection(s0, lanes, ls_el.sourceline)
+    return [sections[k] for k in sorted(sections)]
+
+
+def _borders(lanes: dict[int, Lane], lane_offset: CubicSpline) -> None:
+    """Outer border of every lane: cumulated widths from lane 0 outwards, plus the lane offset."""
+    ids = sorted(lanes)
+    for side in (1, -1):
+        prev = None
+        for lane_id in (i for i in (ids if side > 0 else ids[::-1]) if i * side > 0):
+            lane = lanes[lane_id]
+            records = getattr(lane, "_border_records", [])
+            if not len(lane.width) and records:
+                # <border>: the lane's outer border as a lateral distance outwards from the
+                # centre lane (files write positive values on the right side too)
+                border = _spline(records)
+                lane.outer_border = border if side > 0 else border.negate()
+                prev = lane.outer_border
+                continue
+            width = lane.width if side > 0 else lane.width.negate()
+            lane.outer_border = width if prev is None else prev.add(width)
+            prev = lane.outer_border
+    for lane in lanes.values():
+        lane.outer_border = lane.outer_border.add(lane_offset)
+
+
+def _check_crossing_borders(sections: list[LaneSection], road_length: float, road_id: str,
+                            rep: _Reporter) -> None:
+    """Warn where a lane's width goes negative: its outer border crosses its inner one."""
+    for i, sec in enumerate(sections):
+        end = sections[i + 1].s0 if i + 1 < len(sections) else road_length
+        if not end > sec.s0:
+            continue
+        s = np.linspace(sec.s0, end, 65)
+        for lane in sec.lanes.values():
+            if lane.id == 0:
+                continue
+            inner = sec.lanes.get(lane.id - 1 if lane.id > 0 else lane.id + 1, sec.lanes[0])
+            width = (lane.outer_border(s) - inner.outer_border(s)) * (1 if lane.id > 0 else -1)
+            worst = int(np.argmin(width))
+            if width[worst] < -1e-6:
+                rep.warn(f"road {road_id}: lane {lane.id} <width> of the laneSection at s={sec.s0:g} "
+                         f"becomes negative ({width[worst]:.3f} m at s={s[worst]:.2f}): its outer border "
+                         "crosses the inner one", lane)
+
+
+def _parse_objects(road_el, road_id: str, rep: _Reporter) -> list[RoadObject]:
+    out: dict[str, RoadObject] = {}
+    objs = road_el.find("objects")
+    if objs is None:
+        return []
+    for o in objs.iterfind("object"):
+        oid = o.get("id") or ""
+        if oid in out:
+            rep.warn(f"road {road_id}: duplicate <object id={oid!r}> ignored", o)
+            continue
+        s0, t0 = _num(o, "s"), _num(o, "t", 0.0)
+        if math.isnan(s0) or math.isnan(t0):
+            rep.warn(f"road {road_id}: <object id={oid!r}> without valid s/t ignored", o)
+            continue
+        repeats = []
+        obj_h, obj_z, obj_w = _num(o, "height", 0.0), _num(o, "zOffset", 0.0), _opt(o, "width")
+        for r in o.iterfind("repeat"):
+            # absent repeat attributes fall back to the object's own values
+            vals = dict(s=_num(r, "s", s0), length=_num(r, "length", 0.0), distance=_num(r, "distance", 0.0),
+                        t_start=_num(r, "tStart", t0), t_end=_num(r, "tEnd", t0),
+                        height_start=_num(r, "heightStart", obj_h), height_end=_num(r, "heightEnd", obj_h),
+                        z_start=_num(r, "zOffsetStart", obj_z), z_end=_num(r, "zOffsetEnd", obj_z))
+            if any(math.isnan(v) for v in vals.values()):
+                rep.warn(f"road {road_id}: <object id={oid!r}> <repeat> with invalid values ignored", r)
+                continue
+            w0, w1 = _opt(r, "widthStart"), _opt(r, "widthEnd")
+            repeats.append(ObjectRepeat(vals["s"], vals["length"], vals["distance"], vals["t_start"],
+                                        vals["t_end"], obj_w if w0 is None else w0,
+                                        obj_w if w1 is None else w1,
+                                        vals["height_start"], vals["height_end"], vals["z_start"],
+                                        vals["z_end"]))
+        outlines = []
+        parent = o.find("outlines") if o.find("outlines") is not None else o
+        for ol in parent.iterfind("outline"):
+            corners = []
+            for c in ol.iterfind("cornerLocal"):
+                corners.append(ObjectCorner("local", _num(c, "u", 0.0), _num(c, "v", 0.0),
+                                            _num(c, "z", 0.0), _num(c, "height", 0.0)))
+            for c in ol.iterfind("cornerRoad"):
+                corners.append(ObjectCorner("road", _num(c, "s", 0.0), _num(c, "t", 0.0),
+                                            _num(c, "dz", 0.0), _num(c, "height", 0.0)))
+            bad = [c for c in corners if not all(math.isfinite(v) for v in (c.a, c.b, c.z, c.height))]
+            if bad:
+                rep.warn(f"road {road_id}: <object id={oid!r}> <outline>: {len(bad)} corner(s) with "
+                         "invalid coordinates ignored", ol)
+                corners = [c for c in corners if c not in bad]
+            outlines.append(corners)
+        out[oid] = RoadObject(oid, road_id, s0, t0, _num(o, "zOffset", 0.0), _opt(o, "length"),
+                              _opt(o, "width"), _opt(o, "radius"), _opt(o, "height"),
+                              _num(o, "hdg", 0.0), _num(o, "pitch", 0.0), _num(o, "roll", 0.0),
+                              o.get("type") or "", o.get("name") or "", o.get("orientation") or "",
+                              repeats, outlines, o.sourceline)
+    return [out[k] for k in sorted(out)]
+
+
+def _parse_signals(road_el, road_id: str, rep: _Reporter, keep_duplicates: bool) -> list[RoadSignal]:
+    sigs = road_el.find("signals")
+    if sigs is None:
+        return []
+    out: dict[str, list[RoadSignal]] = {}
+    for sg in sigs.iterfind("signal"):
+        sid = sg.get("id") or ""
+        if sid in out and not keep_duplicates:
+            # GDAL's libOpenDRIVE keeps the first repeat as "<id>_dup" and drops the rest
+            sid = sid + "_dup"
+            if sid in out:
+                continue
+        s0 = _num(sg, "s")
+        if math.isnan(s0):
+            rep.warn(f"road {road_id}: <signal id={sid!r}> without valid s ignored", sg)
+            continue
+        out.setdefault(sid, []).append(RoadSignal(
+            sid, road_id, s0, _num(sg, "t", 0.0), _num(sg, "zOffset", 0.0), _bool(sg, "dynamic"),
+            sg.get("type") or "none", sg.get("subtype") or "none", sg.get("orientation") or "none",
+            _num(sg, "height", 0.0), _num(sg, "width", 0.0), _num(sg, "hOffset", 0.0),
+            _num(sg, "pitch", 0.0), _num(sg, "roll", 0.0), sg.get("name") or "", sg.sourceline))
+    return [sig for k in sorted(out) for sig in out[k]]
+
+
+def parse_xodr(source: str | Path | bytes, *, keep_duplicate_signals: bool = True) -> OpenDriveMap:
+    """Parse an OpenDRIVE file (path or bytes) into an :class:`OpenDriveMap`."""
+    root = load_root(source)
+    name = "<bytes>" if isinstance(source, (bytes, bytearray)) else str(source)
+    rep = _Reporter(name)
+    rep.unknown_child(root, _KNOWN["OpenDRIVE"])
+    header = root.find("header")
+    proj = None
+    offset = None
+    rev = (1, 4)
+    if header is not None:
+        rev = (_int(header, "revMajor", 1), _int(header, "revMinor", 4))
+        geo = header.find("geoReference")
+        if geo is not None:
+            text = "".join(geo.itertext()).strip()
+            proj = text or None
+        off = header.find("offset")
+        if off is not None:
+            offset = tuple(_num(off, k, 0.0) for k in ("x", "y", "z", "hdg"))
+    roads: dict[str, Road] = {}
+    for road_el in root.iterfind("road"):
+        road_id = road_el.get("id") or ""
+        if road_id in roads:
+            rep.warn(f"duplicate road id {road_id!r} ignored", road_el)
+            continue
+        length = _num(road_el, "length")
+        if math.isnan(length) or length < 0:
+            rep.warn(f"road {road_id}: invalid length {road_el.get('length')!r}; road dropped", road_el)
+            continue
+        rep.unknown_child(road_el, _KNOWN["road"])
+        pv = road_el.find("planView")
+        geoms: dict[float, Geometry] = {}
+        bad = False
+        if pv is not None:
+            rep.unknown_child(pv, _KNOWN["planView"])
+            for g in pv.iterfind("geometry"):
+                geom = _parse_geometry(g, road_id, rep, length)
+                if geom is None:
+                    bad = True
+                    continue
+                geoms[geom.s] = geom
+        if bad:
+            continue
+        elevation = _spline(_cubic_records(road_el.iterfind("elevationProfile/elevation"), road_id, rep,
+                                           "elevation"))
+        lat = road_el.find("lateralProfile")
+        superelev = CubicSpline.empty()
+        shapes: list[ShapeRecord] = []
+        if lat is not None:
+            rep.unknown_child(lat, _KNOWN["lateralProfile"])
+            superelev = _spline(_cubic_records(lat.iterfind("superelevation"), road_id, rep,
+                                               "superelevation"))
+            for sh in lat.iterfind("shape"):
+                vals = [_num(sh, k, 0.0) for k in ("s", "t", "a", "b", "c", "d")]
+                if not any(math.isnan(v) for v in vals):
+                    shapes.append(ShapeRecord(*vals))
+        lane_offset = _spline(_cubic_records(road_el.iterfind("lanes/laneOffset"), road_id, rep,
+                                             "laneOffset"))
+        sections = _parse_lanes(road_el, road_id, lane_offset, rep)
+        _check_crossing_borders(sections, length, road_id, rep)
+        objects = _parse_objects(road_el, road_id, rep)
+        signals = _parse_signals(road_el, road_id, rep, keep_duplicate_signals)
+        roads[road_id] = Road(road_id, length, road_el.get("junction") or "", road_el.get("name") or "",
+                              [geoms[k] for k in sorted(geoms)], elevation, superelev, lane_offset,
+                              shapes, sections, objects, signals, road_el.sourceline)
+    return OpenDriveMap(name, [roads[k] for k in sorted(roads)], proj, offset, rev)

@@ -1,0 +1,617 @@
+"""Road-surface geometry: reference line, lane borders, lane, mark, object and signal meshes.
+
+All evaluation is vectorised over arrays of ``s`` (and ``t``). The road frame at
+``s`` follows libOpenDRIVE: ``e_s`` is the 3-D tangent (planView tangent plus the
+elevation slope), ``e_t`` the horizontal normal rotated by the superelevation about
+``e_s``, ``e_h = e_s × e_t``; a point ``(s, t, h)`` is ``p0(s) + t·e_t + h·e_h``.
+On the road surface ``h`` carries lane height (linear from inner to outer border),
+the ``level`` correction and, outside ``compat`` mode, the lateral ``<shape>``.
+
+Meshes are returned as triangle arrays ``(M, 3, 3)`` (float64).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hdgis.xodr._poly import MAX_SAMPLES, CubicSpline, TooManySamples
+from hdgis.xodr.model import Lane, LaneSection, Road, RoadMarkGroup, RoadObject, RoadSignal
+
+__all__ = ["RoadGeometry", "MarkPiece", "now", "SIGNAL_THICKNESS", "DEFAULT_BROKEN_PATTERN"]
+
+#: Thickness of a signal's box (m), as GDAL/libOpenDRIVE model it.
+SIGNAL_THICKNESS = 0.2
+#: Dash / gap (m) used outside compat mode for a "broken" mark without ``<line>`` records
+#: (the 3 m / 9 m pattern of the OpenDRIVE examples and of many rural centre lines).
+DEFAULT_BROKEN_PATTERN = (3.0, 9.0)
+_STANDARD_WIDTH, _BOLD_WIDTH = 0.12, 0.25
+
+
+@dataclass
+class MarkPiece:
+    """One road-mark strip: [s0, s1] along the lane's outer border, shifted by ``t``."""
+
+    s0: float
+    s1: float
+    t: float
+    width: float
+    type: str
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 0, n, 1.0)
+
+
+def _strip_triangles(a: np.ndarray, b: np.ndarray, flip: bool) -> np.ndarray:
+    """Two triangles per interval of the vertex rows ``a`` and ``b`` (n, 3): (2n-2, 3, 3)."""
+    if len(a) < 2:
+        return np.empty((0, 3, 3))
+    a0, a1, b0, b1 = a[:-1], a[1:], b[:-1], b[1:]
+    if flip:
+        t1 = np.stack([b0, a1, b1], axis=1)
+        t2 = np.stack([b0, a0, a1], axis=1)
+    else:
+        t1 = np.stack([b0, b1, a1], axis=1)
+        t2 = np.stack([b0, a1, a0], axis=1)
+    return np.stack([t1, t2], axis=1).reshape(-1, 3, 3)
+
+
+class RoadGeometry:
+    """Evaluates one road; ``compat`` reproduces libOpenDRIVE 0.6 (GDAL) sampling and quirks."""
+
+    def __init__(self, road: Road, eps: float, compat: bool) -> None:
+        self.road = road
+        self.eps = eps
+        self.compat = compat
+        self._ref_cache: dict[tuple[float, float], np.ndarray] = {}
+        self._geom_samples: dict[int, np.ndarray] = {}
+        # widest lateral extent of the road: default sampling keeps every lane border (not just
+        # the reference line) within the chord tolerance
+        self._t_max = 0.0
+        if not compat:
+            for sec in road.sections:
+                probe = np.linspace(sec.s0, road.length, 9)
+                for lane in sec.lanes.values():
+                    if len(lane.outer_border):
+                        vals = np.abs(lane.outer_border(probe))
+                        self._t_max = max(self._t_max, float(np.nanmax(vals)) if len(vals) else 0.0)
+            self._t_max = min(self._t_max, 1e4)
+        self._req: list[tuple[int, np.ndarray, np.ndarray]] = []
+        self._place_req: list[tuple] = []
+        self._spline_cache: dict[tuple[int, float, float], np.ndarray] = {}
+        self._sec_end = []
+        for i, sec in enumerate(road.sections):
+            if i + 1 < len(road.sections):
+                self._sec_end.append(float(np.nextafter(road.sections[i + 1].s0, -np.inf)))
+            else:
+                self._sec_end.append(road.length)
+
+    # -- reference line ------------------------------------------------------------------------
+    def _geom_index(self, s: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self.road.geom_s0, s, side="right") - 1, 0,
+                       max(len(self.road.geometries) - 1, 0))
+
+    def ref_xy(self, s: np.ndarray) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        out = np.zeros(s.shape + (2,))
+        if not self.road.geometries:
+            return out
+        idx = self._geom_index(s)
+        for i in np.unique(idx):
+            m = idx == i
+            g = self.road.geometries[i]
+            out[m] = g.xy(s[m], self.compat) if g.kind == "paramPoly3" else g.xy(s[m])
+        return out
+
+    def ref_tangent(self, s: np.ndarray) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        out = np.zeros(s.shape + (2,))
+        if not self.road.geometries:
+            return out
+        idx = self._geom_index(s)
+        for i in np.unique(idx):
+            m = idx == i
+            out[m] = self.road.geometries[i].tangent(s[m], self.compat)
+        return out
+
+    def sample_spline(self, spline: CubicSpline, s0: float, s1: float, eps: float | None = None) -> np.ndarray:
+        eps = self.eps if eps is None else eps
+        key = (id(spline), s0, s1, eps)
+        hit = self._spline_cache.get(key)
+        if hit is None:
+            hit = spline.sample_s(eps, s0, s1)
+            self._spline_cache[key] = hit
+        return hit
+
+    def ref_samples(self, s_start: float, s_end: float) -> np.ndarray:
+        """libOpenDRIVE's ``RefLine::approximate_linear`` (geometry and elevation samples)."""
+        key = (s_start, s_end)
+        hit = self._ref_cache.get(key)
+        if hit is not None:
+            return hit
+        road = self.road
+        if s_start == s_end or not road.geometries:
+            out = np.empty(0)
+        else:
+            i_end = int(np.searchsorted(road.geom_s0, s_end, side="left"))
+            i_start = max(int(np.searchsorted(road.geom_s0, s_start, side="right")) - 1, 0)
+            vals = [np.array([s_start])]
+            for i in range(i_start, i_end):
+                sv = self._geom_samples.get(i)
+                if sv is None:
+                    sv = self._geom_samples[i] = road.geometries[i].sample(self.eps, self.compat,
+                                                                           self._t_max)
+                sv = sv[(sv > s_start) & (sv < s_end)]
+                vals.append(sv)
+                if i + 1 != i_end:  # drop the piece's end: the next piece starts there
+                    # libOpenDRIVE pops the last value pushed, whatever it was
+                    j = len(vals) - 1
+                    while j >= 0 and not len(vals[j]):
+                        j -= 1
+                    if j >= 0:
+                        vals[j] = vals[j][:-1]
+            elev = self.sample_spline(road.elevation, s_start, s_end)
+            vals.append(elev[(elev > s_start) & (elev < s_end)])
+            vals.append(np.array([s_end]))
+            out = np.unique(np.concatenate(vals))
+        self._ref_cache[key] = out
+        return out
+
+    def frame(self, s: np.ndarray):
+        """p0 (n, 3), e_s, e_t, e_h (n, 3) at s."""
+        s = np.asarray(s, dtype=float)
+        xy = self.ref_xy(s)
+        z = self.road.elevation(s)
+        tan = self.ref_tangent(s)
+        d = np.column_stack([tan, self.road.elevation.grad(s)])
+        e_s = _normalize(d)
+        e0, e1, e2 = e_s[:, 0], e_s[:, 1], e_s[:, 2]
+        e_t_base = np.column_stack([-e1, e0, np.zeros(len(s))])
+        e_h_base = np.column_stack([-e2 * e0, -e2 * e1, e0 * e0 + e1 * e1])  # e_s x e_t_base
+        if len(self.road.superelevation):
+            theta = self.road.superelevation(s)[:, None]
+            e_t = _normalize(np.cos(theta) * e_t_base + np.sin(theta) * e_h_base)
+        else:
+            e_t = _normalize(e_t_base)
+        t0, t1, t2 = e_t[:, 0], e_t[:, 1], e_t[:, 2]
+        e_h = _normalize(np.column_stack([e1 * t2 - e2 * t1, e2 * t0 - e0 * t2, e0 * t1 - e1 * t0]))
+        p0 = np.column_stack([xy, z])
+        return p0, e_s, e_t, e_h
+
+    def xyz(self, s, t, h) -> np.ndarray:
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        p0, _, e_t, e_h = self.frame(s)
+        t = np.broadcast_to(np.asarray(t, dtype=float), s.shape)[:, None]
+        h = np.broadcast_to(np.asarray(h, dtype=float), s.shape)[:, None]
+        return p0 + t * e_t + h * e_h
+
+    def reference_line(self) -> np.ndarray:
+        s = self.ref_samples(0.0, self.road.length)
+        if not len(s):
+            return np.empty((0, 3))
+        p0, *_ = self.frame(s)
+        return p0
+
+    # -- lanes ---------------------------------------------------------------------------------
+    def section_end(self, index: int) -> float:
+        return self._sec_end[index]
+
+    @staticmethod
+    def inner_lane(sec: LaneSection, lane: Lane) -> Lane:
+        inner_id = lane.id - 1 if lane.id > 0 else (lane.id + 1 if lane.id < 0 else 0)
+        return sec.lanes.get(inner_id, sec.lanes[0])
+
+    def _lane_at(self, sec: LaneSection, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """libOpenDRIVE's LaneSection::get_lane(s, t), vectorised: index into sorted lane ids."""
+        ids = np.array(list(sec.lanes), dtype=int)
+        borders = np.stack([lane.outer_border(s) for lane in sec.lanes.values()])  # (L, n)
+        n = len(s)
+        big = np.inf
+        ge = borders >= t[None, :]
+        key = np.where(ge, borders, big).min(axis=0)
+        none = ~np.isfinite(key)
+        key[none] = borders.max(axis=0)[none]
+        rank = np.arange(len(ids))[:, None]
+
+        def last_with(value):
+            # lanes sharing a border value: libOpenDRIVE 0.6 keeps the first (lowest id)
+            hit = np.where(borders == value[None, :], rank, len(ids)).min(axis=0)
+            return np.minimum(hit, len(ids) - 1)  # NaN borders match nothing
+
+        pick = last_with(key)
+        bmin = borders.min(axis=0)
+        back = (ids[pick] <= 0) & (key != bmin) & (t != key)
+        if back.any():
+            below = np.where(borders < key[None, :], borders, -big).max(axis=0)
+            pick = np.where(back, last_with(below), pick)
+        zero = np.searchsorted(ids, 0)
+        on_zero = borders[zero] == t
+        pick[on_zero] = zero
+        return pick if n else np.empty(0, dtype=int)
+
+    def _shape_h(self, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Lateral ``<shape>``: polynomials in t at each s, linear in s between records."""
+        shapes = self.road.shapes
+        out = np.zeros(len(s))
+        if not shapes or self.compat:
+            return out
+        s_list = sorted({rec.s for rec in shapes})
+
+        def at(s_rec):
+            recs = sorted((r for r in shapes if r.s == s_rec), key=lambda r: r.t)
+            t_starts = np.array([r.t for r in recs])
+            k = np.clip(np.searchsorted(t_starts, t, side="right") - 1, 0, len(recs) - 1)
+            coef = np.array([[r.a, r.b, r.c, r.d] for r in recs])[k]
+            dt = t - t_starts[k]
+            return coef[:, 0] + dt * (coef[:, 1] + dt * (coef[:, 2] + dt * coef[:, 3]))
+
+        values = np.stack([at(sr) for sr in s_list])  # (R, n)
+        s_arr = np.array(s_list)
+        j = np.searchsorted(s_arr, s, side="right") - 1
+        lo = np.clip(j, 0, len(s_arr) - 1)
+        hi = np.clip(j + 1, 0, len(s_arr) - 1)
+        span = s_arr[hi] - s_arr[lo]
+        w = np.where(span > 0, (s - s_arr[lo]) / np.where(span > 0, span, 1.0), 0.0)
+        w = np.clip(w, 0.0, 1.0)
+        cols = np.arange(len(s))
+        return (1 - w) * values[lo, cols] + w * values[hi, cols]
+
+    def surface(self, sec: LaneSection, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Points (n, 3) on the road surface at (s, t) of lane section ``sec`` (evaluated now)."""
+        index = self.road.sections.index(sec)
+        handle = self.request(index, s, t)
+        return self.resolve()[handle]
+
+    # Surface points are requested per feature and evaluated in one vectorised pass per
+    # road (:meth:`resolve`): the per-call overhead of numpy dominates otherwise.
+    def request(self, index: int, s: np.ndarray, t: np.ndarray) -> int:
+        """Queue surface points (s, t) of section ``index``; returns a handle for :meth:`resolve`."""
+        self._req.append((index, np.asarray(s, dtype=float), np.asarray(t, dtype=float)))
+        return len(self._req) - 1
+
+    def resolve(self) -> list[np.ndarray]:
+        """Evaluate every queued request; the list is indexed by handle. Clears the queue.
+
+        In compat mode, like libOpenDRIVE, each s is evaluated in the lane section that
+        contains it (a lane-height key past the section's end lands in the next one).
+        """
+        reqs, self._req = self._req, []
+        if not reqs:
+            return []
+        sizes = np.array([len(r[1]) for r in reqs])
+        s = np.clip(np.concatenate([r[1] for r in reqs]), 0.0, self.road.length)
+        t = np.concatenate([r[2] for r in reqs])
+        which = np.repeat(np.array([r[0] for r in reqs]), sizes)
+        if self.compat and len(self.road.sections) > 1:
+            s0s = np.array([x.s0 for x in self.road.sections])
+            which = np.clip(np.searchsorted(s0s, s, side="right") - 1, 0, len(s0s) - 1)
+        h = np.zeros(len(s))
+        for k in np.unique(which):
+            m = which == k
+            h[m] = self._surface_h(self.road.sections[k], s[m], t[m])
+        h += self._shape_h(s, t)
+        pts = self.xyz(s, t, h) if len(s) else np.empty((0, 3))
+        return np.split(pts, np.cumsum(sizes)[:-1])
+
+    def _surface_h(self, sec: LaneSection, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Height above the road plane: level lanes and lane height (inner -> outer)."""
+        lanes = list(sec.lanes.values())
+        h = np.zeros(len(s))
+        need_lane = any(lane.level or lane.heights for lane in lanes)
+        if need_lane and len(s):
+            pick = self._lane_at(sec, s, t)
+            theta = self.road.superelevation(s)
+            for k in np.unique(pick):
+                lane = lanes[k]
+                if not (lane.level or lane.heights):
+                    continue
+                m = pick == k
+                t_inner = self.inner_lane(sec, lane).outer_border(s[m])
+                if lane.level:
+                    h[m] = np.tan(theta[m]) * (t[m] - t_inner)
+                if lane.heights:
+                    keys = np.array([hh[0] for hh in lane.heights])
+                    j = np.searchsorted(keys, s[m], side="right") - 1
+                    ok = j >= 0
+                    jj = np.clip(j, 0, None)
+                    inner_k = np.array([hh[1] for hh in lane.heights])
+                    outer_k = np.array([hh[2] for hh in lane.heights])
+                    inner, outer = inner_k[jj], outer_k[jj]
+                    if self.compat and len(keys) > 1:
+                        # libOpenDRIVE 0.6 ramps heights linearly in s between records
+                        nxt = np.clip(jj + 1, 0, len(keys) - 1)
+                        span = keys[nxt] - keys[jj]
+                        p = np.where(span > 0, (s[m] - keys[jj]) / np.where(span > 0, span, 1.0), 0.0)
+                        inner = inner + p * (inner_k[nxt] - inner)
+                        outer = outer + p * (outer_k[nxt] - outer)
+                    t_outer = lane.outer_border(s[m])
+                    diff = t_outer - t_inner
+                    tn = np.where(diff != 0, (t[m] - t_inner) / np.where(diff != 0, diff, 1.0), 0.0)
+                    h[m] += np.where(ok, tn * (outer - inner) + inner, 0.0)
+        return h
+
+    def _lane_height_keys(self, lane: Lane) -> np.ndarray:
+        return np.array([hh[0] for hh in lane.heights], dtype=float)
+
+    def _superelev_samples(self, lane: Lane, s0: float, s1: float) -> np.ndarray:
+        if not len(self.road.superelevation):
+            return np.empty(0)
+        key = ("max", id(lane.outer_border), s0, s1)
+        t_max = self._spline_cache.get(key)
+        if t_max is None:
+            t_max = self._spline_cache[key] = lane.outer_border.get_max(s0, s1)
+        with np.errstate(divide="ignore"):
+            tol = math.atan(self.eps / abs(t_max)) if t_max != 0 else math.pi / 2
+        return self.sample_spline(self.road.superelevation, s0, s1, tol)
+
+    def border_samples(self, lane: Lane, s0: float, s1: float) -> np.ndarray:
+        parts = [self.ref_samples(s0, s1), self.sample_spline(lane.outer_border, s0, s1),
+                 self._lane_height_keys(lane), self._superelev_samples(lane, s0, s1)]
+        s = _unique(np.concatenate(parts))
+        if not self.compat:  # lane height keys of other places never leave the piece
+            s = s[(s >= s0) & (s <= s1)]
+        return s
+
+    def lane_border(self, index: int, lane: Lane):
+        """Outer border of ``lane`` in section ``index``: a finisher giving a (n, 3) polyline.
+
+        Call the returned function with :meth:`resolve`'s result (see :func:`now`).
+        """
+        sec = self.road.sections[index]
+        s0, s1 = sec.s0, self.section_end(index)
+        s = self.border_samples(lane, s0, s1)
+        if not len(s):
+            return lambda pts: np.empty((0, 3))
+        handle = self.request(index, s, lane.outer_border(s))
+        return lambda pts: pts[handle]
+
+    def lane_mesh(self, index: int, lane: Lane):
+        """Triangle strip between the lane's inner and outer border: a finisher giving (M, 3, 3)."""
+        sec = self.road.sections[index]
+        s0, s1 = sec.s0, self.section_end(index)
+        inner = self.inner_lane(sec, lane)
+        parts = [self.ref_samples(s0, s1), self.sample_spline(lane.outer_border, s0, s1),
+                 self.sample_spline(inner.outer_border, s0, s1),
+                 self.sample_spline(self.road.lane_offset, s0, s1),
+                 self._lane_height_keys(lane), self._superelev_samples(lane, s0, s1)]
+        s = _unique(np.concatenate(parts))
+        if not self.compat:
+            s = s[(s >= s0) & (s <= s1)]
+        s = _thin(s, self.eps)
+        if len(s) < 2:
+            return lambda pts: np.empty((0, 3, 3))
+        t_out = lane.outer_border(s)
+        # libOpenDRIVE 0.6 puts the inner vertex exactly on the neighbour's border (so it
+        # takes the neighbour's lane height); we nudge it into the lane, as newer versions do
+        t_in = inner.outer_border(s) if self.compat else np.nextafter(inner.outer_border(s), t_out)
+        handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_out, t_in]))
+        n, flip = len(s), lane.id < 0
+        return lambda pts: _strip_triangles(pts[handle][:n], pts[handle][n:], flip=flip)
+
+    # -- road marks ----------------------------------------------------------------------------
+    def mark_pieces(self, index: int, lane: Lane) -> list[MarkPiece]:
+        """libOpenDRIVE's Lane::get_roadmarks; outside compat mode "broken" gets dashes."""
+        sec = self.road.sections[index]
+        s_start, s_end = sec.s0, self.section_end(index)
+        # a multimap by start s, document order on ties (libOpenDRIVE 0.6); the first group
+        # is the last one starting at or before the section start
+        # (GDAL's output fits an ordered set: identical <roadMark>s collapse, and on a tie
+        # the narrower/unpainted group sorts first)
+        seen, groups = set(), []
+        for g in sorted(lane.marks, key=lambda g: (g.s_offset, g.width or 0.0, g.color)):
+            ident = (g.s_offset, g.type, g.width, g.color, g.weight, g.type_name,
+                     tuple((ln.s_offset, ln.t_offset, ln.length, ln.width, ln.space) for ln in g.lines or ()))
+            if ident not in seen:
+                seen.add(ident)
+                groups.append(g)
+        keys = [g.s_offset for g in groups]
+        if s_start == s_end or not keys:
+            return []
+        i0 = max(int(np.searchsorted(keys, s_start, side="right")) - 1, 0)
+        i1 = int(np.searchsorted(keys, s_end, side="left"))
+        pieces: list[MarkPiece] = []
+        for i in range(i0, i1):
+            g = groups[i]
+            g_s0 = keys[i]
+            g_start = max(g_s0, s_start)
+            g_end = s_end if i + 1 == i1 else min(keys[i + 1], s_end)
+            if not self.compat and g.type.strip().lower() in ("none", ""):
+                continue  # no paint: GDAL still meshes a 0.12 m strip for it
+            width = _STANDARD_WIDTH
+            if g.width is not None and g.width > 0:  # width 0 counts as absent
+                width = g.width
+            elif (g.weight or "standard") == "bold":
+                width = _BOLD_WIDTH
+            lines = g.lines
+            # GDAL's RoadMark "Type" is libOpenDRIVE 0.6's group type + <type name>
+            mtype = g.type + g.type_name if self.compat else g.type
+            if not self.compat and g.explicit:
+                for ln in g.explicit:
+                    a = g_s0 + ln.s_offset
+                    b = min(a + ln.length, s_end)
+                    if b > a:
+                        pieces.append(MarkPiece(a, b, ln.t_offset, ln.width or width, mtype))
+                continue
+            if lines:
+                if self.compat:  # GDAL emits a group's lines by (length, space, tOffset)
+                    lines = sorted(lines, key=lambda ln: (ln.length, ln.space or 0.0, ln.t_offset, ln.s_offset))
+                for ln in lines:
+                    if ln.length < 1e-9:
+                        if self.compat:
+                            continue
+                        # a <line> of length 0 means a continuous line (ASAM): one strip
+                        pieces.append(MarkPiece(max(g_s0 + ln.s_offset, g_start), g_end, ln.t_offset,
+                                                ln.width if ln.width else width, mtype))
+                        continue
+                    w = ln.width if (ln.width is not None and ln.width > 0) else width
+                    space = ln.space or 0.0
+                    a = g_s0 + ln.s_offset
+                    if not self.compat and g.s_raw < g_s0 and space > 0:
+                        # keep the dash phase of a mark that started before this section
+                        period = ln.length + space
+                        a = g.s_raw + ln.s_offset
+                        a += max(math.floor((g_start - a) / period), 0) * period
+                        if a + ln.length <= g_start:
+                            a += period
+                    end_limit = s_end if self.compat else g_end
+                    period = ln.length + space
+                    if (g_end - a) / max(period, 1e-12) > MAX_SAMPLES:
+                        raise TooManySamples(f"a road mark <line> of length {ln.length:g} would repeat "
+                                             f"more than {MAX_SAMPLES} times")
+                    if space < 1e-9 and not self.compat:
+                        # space 0: a continuous line over the whole group (ASAM); libOpenDRIVE 0.6
+                        # repeats the piece back to back, newer versions stop after one piece
+                        if g_end > a:
+                            pieces.append(MarkPiece(a, g_end, ln.t_offset, w, mtype))
+                        continue
+                    while a < g_end:
+                        pieces.append(MarkPiece(a, min(end_limit, a + ln.length), ln.t_offset, w, mtype))
+                        if period <= 0:
+                            break
+                        a += period
+                continue
+            if self.compat:
+                pieces.append(MarkPiece(g_start, g_end, 0.0, width, mtype))
+                continue
+            pieces.extend(_default_pattern(mtype, g_start, g_end, width))
+        return [p for p in pieces if p.s1 > p.s0 or self.compat]
+
+    def mark_mesh(self, index: int, lane: Lane, piece: MarkPiece):
+        """Strip of the mark's width along the shifted outer border: a finisher giving (M, 3, 3)."""
+        empty = lambda pts: np.empty((0, 3, 3))  # noqa: E731
+        if piece.width < 1e-9:
+            return empty
+        s = self.border_samples(lane, piece.s0, piece.s1)
+        if not self.compat:
+            s = s[(s >= piece.s0) & (s <= piece.s1)]
+        if len(s) < 2:
+            return empty
+        t_a = lane.outer_border(s) + piece.width * 0.5 + piece.t
+        t_b = t_a - piece.width
+        handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_a, t_b]))
+        n = len(s)
+        return lambda pts: _strip_triangles(pts[handle][:n], pts[handle][n:], flip=False)
+
+    # -- signals and objects -------------------------------------------------------------------
+    def _place(self, local: np.ndarray, rot: np.ndarray, s: float, t: float, z: float) -> np.ndarray:
+        """Local (u, v, z) vertices rotated by ``rot`` and set into the road frame at (s, t, z)."""
+        p0, e_s, e_t, e_h = self.frame(np.array([s]))
+        p0 = p0[0] + t * e_t[0] + z * e_h[0]
+        base = np.column_stack([e_s[0], e_t[0], e_h[0]])
+        return local @ rot.T @ base.T + p0
+
+    def place_later(self, local: np.ndarray, tris: np.ndarray, rot: np.ndarray, s: float, t: float,
+                    z: float) -> int:
+        """Queue a placement (see :meth:`_place`); :meth:`resolve_placements` gives its triangles."""
+        self._place_req.append((local @ rot.T, tris, s, t, z))
+        return len(self._place_req) - 1
+
+    def resolve_placements(self) -> list[np.ndarray]:
+        """Triangles (M, 3, 3) of every queued placement, one frame evaluation for all."""
+        reqs, self._place_req = self._place_req, []
+        if not reqs:
+            return []
+        s = np.array([r[2] for r in reqs])
+        t = np.array([r[3] for r in reqs])[:, None]
+        z = np.array([r[4] for r in reqs])[:, None]
+        p0, e_s, e_t, e_h = self.frame(s)
+        origin = p0 + t * e_t + z * e_h
+        out = []
+        for k, (local, tris, *_rest) in enumerate(reqs):
+            base = np.column_stack([e_s[k], e_t[k], e_h[k]])
+            out.append((local @ base.T + origin[k])[tris])
+        return out
+
+    def signal_mesh(self, sig: RoadSignal):
+        """A finisher: call it with :meth:`resolve_placements`' result."""
+        rot = _euler(sig.roll, sig.pitch, sig.h_offset)
+        verts, tris = _box(sig.width, SIGNAL_THICKNESS, sig.height)
+        handle = self.place_later(verts, tris, rot, sig.s0, sig.t0, sig.z_offset)
+        return lambda placed: placed[handle]
+
+    def signal_point(self, sig: RoadSignal) -> np.ndarray:
+        return self.xyz(np.array([sig.s0]), sig.t0, sig.z_offset)[0]
+
+    def object_mesh(self, obj: RoadObject) -> np.ndarray:
+        from hdgis.xodr.objects import object_mesh
+
+        return object_mesh(self, obj)
+
+
+def now(geo: "RoadGeometry", finisher):
+    """Evaluate one deferred feature immediately (convenience for tests and notebooks)."""
+    return finisher(geo.resolve())
+
+
+def _unique(values: np.ndarray) -> np.ndarray:
+    """Sorted unique finite values (a NaN never enters libOpenDRIVE's std::set)."""
+    values = np.unique(values)
+    return values[~np.isnan(values)]
+
+
+def _thin(s: np.ndarray, eps: float) -> np.ndarray:
+    """Drop samples closer than eps to the kept predecessor (the last sample always stays)."""
+    if len(s) < 3:
+        return s
+    keep = [0]
+    last = s[0]
+    n = len(s)
+    # mostly well-spaced samples: do the cheap vectorised test first
+    gaps = np.diff(s)
+    if np.all(gaps[:-1] > eps):
+        return s
+    for i in range(1, n - 1):
+        if s[i] - last <= eps:
+            continue
+        keep.append(i)
+        last = s[i]
+    keep.append(n - 1)
+    return s[keep]
+
+
+def _default_pattern(mark_type: str, s0: float, s1: float, width: float) -> list[MarkPiece]:
+    """Pieces of a mark without <line> records: dashes for "broken", two strips for doubles."""
+    kinds = [k for k in mark_type.lower().split() if k]
+    if not kinds or kinds[0] in ("none",):
+        return []
+    if len(kinds) >= 2 and all(k in ("solid", "broken") for k in kinds[:2]):
+        offsets = (width, -width)  # centres one width apart each side: a gap of one width
+        kinds = kinds[:2]
+    else:
+        offsets = (0.0,)
+        kinds = kinds[:1]
+    pieces = []
+    dash, gap = DEFAULT_BROKEN_PATTERN
+    for kind, off in zip(kinds, offsets):
+        if kind == "broken":
+            a = s0
+            while a < s1:
+                pieces.append(MarkPiece(a, min(a + dash, s1), off, width, mark_type))
+                a += dash + gap
+        else:
+            pieces.append(MarkPiece(s0, s1, off, width, mark_type))
+    return pieces
+
+
+def _euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    su, cu = math.sin(roll), math.cos(roll)
+    sv, cv = math.sin(pitch), math.cos(pitch)
+    sw, cw = math.sin(yaw), math.cos(yaw)
+    return np.array([[cv * cw, su * sv * cw - cu * sw, su * sw + cu * sv * cw],
+                     [cv * sw, cu * cw + su * sv * sw, cu * sv * sw - su * cw],
+                     [-sv, su * cv, cu * cv]])
+
+
+_BOX_TRIS = np.array([0, 3, 1, 3, 2, 1, 4, 5, 7, 7, 5, 6, 7, 6, 3, 3, 6, 2, 5, 4, 1, 1, 4, 0, 0, 4, 7,
+                      7, 3, 0, 1, 6, 5, 1, 2, 6]).reshape(-1, 3)
+
+
+def _box(w: float, l: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+    verts = np.array([[l / 2, w / 2, 0], [-l / 2, w / 2, 0], [-l / 2, -w / 2, 0], [l / 2, -w / 2, 0],
+                      [l / 2, w / 2, h], [-l / 2, w / 2, h], [-l / 2, -w / 2, h], [l / 2, -w / 2, h]],
+                     dtype=float)
+    return verts, _BOX_TRIS
