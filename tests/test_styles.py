@@ -107,19 +107,28 @@ def test_lane_categories_have_the_catalog_colours():
 
 def test_categories_are_the_literal_rule_types_and_opendrive_types():
     catalog = load_catalog()
-    objects = [c.value for c in layer_categories("RoadObject", catalog)]
-    for value in ("streetlamp", "pole", "guidepost", "tree", "bush", "building", "railing",
-                  "parkingspace", "crosswalk", "roadmark", "gantry", "trafficisland",
-                  "car", "soundbarrier"):
-        assert value in objects
-    assert len(objects) == len(set(objects))
-    assert not any(ch in v for v in objects for ch in "*?[")  # wildcards are skipped
+    lanes = [c.value for c in layer_categories("Lane", catalog)]
+    for value in ("driving", "onramp", "parking", "sidewalk", "shoulder", "biking", "median",
+                  "restricted", "bidirectional", "border", "curb", "stop"):
+        assert value in lanes
+    assert len(lanes) == len(set(lanes))
+    assert not any(ch in v for v in lanes for ch in "*?[")  # wildcards are skipped
     marks = {c.value: c for c in layer_categories("RoadMark", catalog)}
     assert {"solid", "broken", "solid solid", "botts dots", ""} <= set(marks)
     assert {c.class_name for c in marks.values()} == {"roadmark"}
     # Labels keep OpenDRIVE's spelling although matching is on lower-cased types
     labels = {c.value: c.label for c in layer_categories("Lane", catalog)}
     assert labels["onramp"] == "onRamp"
+
+
+def test_object_categories_are_classes_because_names_matter():
+    # A "pole" named "streetLamp" is a lamp: Type alone cannot say so.
+    values = [c.value for c in layer_categories("RoadObject")]
+    assert values[:3] == ["streetLamp", "pole", "tree"]
+    assert {"building", "barrier", "parking", "crosswalk", "obstacle", ""} <= set(values)
+    expression = styles.classification_expression("RoadObject")
+    assert "regexp_match(lower(coalesce(\"Name\", '')), '^(?:streetlamp.*)$')" in expression
+    assert expression.endswith("ELSE 'obstacle' END")
 
 
 def test_signal_categories_are_classes_from_the_rules():

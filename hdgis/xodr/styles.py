@@ -100,6 +100,11 @@ class Category:
 
 # ---- categories from the catalog ---------------------------------------------------------
 
+#: Layers whose catalog rules look at more than Type (signal codes, Dynamic, object
+#: Name: a "pole" named "streetLamp" is a lamp), so they are categorised by class.
+_BY_CLASS = ("RoadObject", "RoadSignal")
+
+
 def _rules(layer: str, catalog: Catalog) -> list[Rule]:
     return [rule for rule in catalog.rules if rule.layer == layer]
 
@@ -123,7 +128,7 @@ def layer_categories(layer: str, catalog: Catalog | None = None) -> list[Categor
     For Lane, RoadMark and RoadObject the values are lower-cased types: the literal
     (wildcard-free) types of the layer's rules in rule order, then the standard
     OpenDRIVE types not named yet; each gets the class :meth:`Catalog.classify`
-    gives it (name empty, not dynamic). For RoadSignal the values are the names of
+    gives it (name empty, not dynamic). For RoadObject and RoadSignal the values are the names of
     the classes its rules map to (see :func:`classification_expression`).
     """
     catalog = catalog or load_catalog()
@@ -132,7 +137,7 @@ def layer_categories(layer: str, catalog: Catalog | None = None) -> list[Categor
                          "Lane, RoadMark, RoadObject, RoadSignal")
     other_name, other_color = _fallback_class(layer, catalog)
     categories: list[Category] = []
-    if layer == "RoadSignal":
+    if layer in _BY_CLASS:
         seen: set[str] = set()
         for rule in _rules(layer, catalog):
             name, color = _class_of(catalog, rule.class_id)
@@ -172,14 +177,14 @@ def _field_matches(field: str, patterns: tuple[str, ...]) -> str:
 def classification_expression(layer: str, catalog: Catalog | None = None) -> str:
     """The QGIS expression a layer's categorised renderer classifies on.
 
-    RoadSignal: the layer's rules, first match wins, as a ``CASE`` yielding the
+    RoadObject and RoadSignal: the layer's rules, first match wins, as a ``CASE`` yielding the
     class name (names and types matched case-insensitively, like the catalog).
 
     >>> print(classification_expression("Lane"))
     lower("Type")
     """
     catalog = catalog or load_catalog()
-    if layer != "RoadSignal":
+    if layer not in _BY_CLASS:
         return 'lower("Type")'
     whens, default = [], None
     for rule in _rules(layer, catalog):
