@@ -83,6 +83,69 @@ def bench_c2c(map_path: Path, density: float = 100.0, seed: int = 0) -> None:
     print(format_c2c_table(table))
 
 
+def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repeat: int = 2) -> dict[str, float]:
+    """Rays per second of the LiDAR simulator (``hdgis simulate``) and its peak memory.
+
+    Times the world building, the Embree scene build and the scan (ray casting
+    and everything per return) separately, best of ``repeat`` runs after a
+    warm-up, driving at most ``max_length`` metres of the map; also times bare
+    Embree on the same rays' worth of random beams, for reference.
+    """
+    import resource
+
+    from hdgis.simulate import SimulationConfig, run_simulation
+    from hdgis.simulate.scanner import scan
+
+    map_path = map_path or default_map()
+    layers = read_layers(map_path)
+    config = SimulationConfig(max_length=max_length)
+    t0 = time.perf_counter()
+    sim = run_simulation(layers, config)
+    cold = time.perf_counter() - t0
+    best = {"world": np.inf, "scene": np.inf, "scan": np.inf, "total": np.inf}
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        sim = run_simulation(layers, config)
+        best["total"] = min(best["total"], time.perf_counter() - t0)
+        for key in ("world", "scene", "scan"):
+            best[key] = min(best[key], sim.timings[key])
+    rays, points = sim.rays, len(sim.cloud)
+    cpu0 = time.process_time()
+    t0 = time.perf_counter()
+    scan(sim.world, sim.passes, config)
+    scan_wall, scan_cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    t0 = time.perf_counter()
+    scan(sim.world, sim.passes, config, workers=2)
+    scan_2 = time.perf_counter() - t0
+    # Bare Embree: the same number of beams from the trajectory, in batches like the scanner's.
+    rng = np.random.default_rng(0)
+    scene = sim.world.scene()
+    track = np.concatenate([p.xyz for p in sim.passes]).astype(np.float32)
+    n = min(rays, 4_000_000)
+    origin = track[rng.integers(0, len(track), n)] + np.float32([0, 0, config.sensor_height])
+    az, el = rng.uniform(0, 2 * np.pi, n), np.radians(rng.uniform(*config.fov, n))
+    direction = np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]).astype(np.float32)
+    dist = np.full(n, config.max_range, np.float32)
+    t0 = time.perf_counter()
+    for i in range(0, n, 400_000):
+        scene.run(origin[i:i + 400_000], direction[i:i + 400_000], dists=dist[i:i + 400_000], output=1)
+    embree = n / (time.perf_counter() - t0)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    driven = sum(p.length for p in sim.passes)
+    print(f"simulate {map_path.name}: {driven:.0f} m driven in {len(sim.passes)} pass(es), "
+          f"{len(sim.world):,} triangles, {rays:,} beams -> {points:,} points")
+    print(f"simulate best of {repeat}: total {best['total']:.2f} s (cold {cold:.2f} s); world {best['world']:.2f} s, "
+          f"Embree scene {best['scene']:.2f} s, scan {best['scan']:.2f} s -> "
+          f"{rays / best['scan'] / 1e6:.2f} M rays/s scan, {rays / best['total'] / 1e6:.2f} M rays/s end to end")
+    print(f"simulate scan alone: {rays / scan_wall / 1e6:.2f} M rays/s wall, {rays / scan_cpu / 1e6:.2f} M rays/s "
+          f"per CPU second (single-threaded), {rays / scan_2 / 1e6:.2f} M rays/s wall with 2 worker processes; "
+          f"bare Embree {embree / 1e6:.2f} M rays/s; "
+          f"peak memory {peak:.0f} MiB (process max RSS)")
+    return {"rays_per_s_scan": rays / best["scan"], "rays_per_s_total": rays / best["total"],
+            "rays_per_s_scan_2_workers": rays / scan_2,
+            "embree_rays_per_s": embree, "peak_mib": peak}
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--map", type=Path, default=None, help="map for the synth timing")
@@ -91,6 +154,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--c2c", type=Path, default=None, metavar="MAP",
                         help="also print the C2C table (thesis Table 5.1) for MAP")
     parser.add_argument("--no-synth", action="store_true", help="skip the synth timing")
+    parser.add_argument("--no-simulate", action="store_true", help="skip the LiDAR simulator timing")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore", HdgisWarning)
     print(f"cpus available: {len(os.sched_getaffinity(0))}, load average {os.getloadavg()[0]:.1f}")
@@ -98,6 +162,8 @@ def main(argv: list[str] | None = None) -> None:
         bench_synth(args.map or default_map(), args.density, args.repeat)
     if args.c2c:
         bench_c2c(args.c2c, args.density)
+    if not args.no_simulate:
+        bench_simulate(args.map)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,97 @@
+"""``hdgis simulate MAP -o SCAN.laz``: a simulated mobile-mapping scan with known truth."""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+import click
+
+from hdgis.errors import InputError
+
+log = logging.getLogger("hdgis.simulate")
+
+
+def _pair(text: str, what: str) -> tuple[float, float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise click.BadParameter(f"expected {what}, got {text!r}") from None
+    if len(values) == 1 and values[0] == 0:
+        return (0.0, 0.0)
+    if len(values) != 2:
+        raise click.BadParameter(f"expected {what}, got {text!r}")
+    return values[0], values[1]
+
+
+@click.command("simulate")
+@click.argument("map_path", metavar="MAP.xodr|MAP.gpkg", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="Scan to write (.laz or .las); SCAN.transform.json is written beside it.")
+@click.option("--speed", type=float, default=None, help="Vehicle speed, m/s (default 12).")
+@click.option("--rate", type=float, default=None, help="Scanner revolutions per second (default 10).")
+@click.option("--beams", type=int, default=None, help="Laser channels (default 32).")
+@click.option("--fov", default=None, metavar="LOW,HIGH", help="Vertical field of view, degrees (default -25,15).")
+@click.option("--h-res", "horizontal_resolution", type=float, default=None,
+              help="Azimuth step between firings, degrees (default 2.0; real sensors 0.1-0.4).")
+@click.option("--range", "max_range", type=float, default=None, help="Maximum range, m (default 80).")
+@click.option("--noise", "range_noise", type=float, default=None, help="Range noise sigma, m (default 0.02).")
+@click.option("--spacing", "trajectory_spacing", type=float, default=None,
+              help="Trajectory resampling step, m (default 0.5).")
+@click.option("--lanes", type=click.Choice(["outer", "right", "all"]), default=None,
+              help="Driving lanes to drive: outermost of each direction (default), one direction, or all.")
+@click.option("--max-length", type=float, default=None, help="Stop after driving this many metres.")
+@click.option("--clutter", "clutter_density", type=float, default=None,
+              help="Amount of unmapped clutter (cars, people, bushes, furniture): 1 = default, 0 = none.")
+@click.option("--map-error", type=float, default=None,
+              help="Largest offset of façades, poles, trees and signs from the map, m (default 0.2).")
+@click.option("--misregistration", default=None, metavar="METRES,DEGREES",
+              help="Georeferencing error applied to the scan (default 1.5,1.0); 0 for none.")
+@click.option("--no-second-returns", is_flag=True, help="Record first returns only.")
+@click.option("--seed", type=int, default=None, help="Random seed (default 0); same seed, same scan.")
+@click.option("--workers", type=int, default=None,
+              help="Processes casting rays (default 1); the scan does not depend on it.")
+@click.option("--classes", "classes_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Class catalog TOML (default: the shipped one).")
+@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+def simulate(map_path: Path, output: Path, fov: str | None, misregistration: str | None,
+             no_second_returns: bool, classes_path: Path | None, overwrite: bool, **options) -> None:
+    """Simulate a mobile-mapping LiDAR survey of MAP and write it to the -o scan.
+
+    The map is made real first (rough roads, curbs, terrain, real tree crowns,
+    façades and poles off the map by up to --map-error, parked cars, people...),
+    then a spinning multi-beam scanner is driven along the driving lanes and the
+    echoes are ray-cast with Embree. Each point carries its true class in the
+    extra dimension `truth` (-1 for unmapped clutter and terrain) and the ASPRS
+    code of it in Classification. The whole scan is then displaced by a known
+    rigid error, written to SCAN.transform.json:
+    points_scan = matrix @ points_true.
+    """
+    from hdgis._atomic import check_output
+    from hdgis.catalog import load_catalog
+    from hdgis.simulate import SimulationConfig, run_simulation, write_scan
+    from hdgis.simulate.georef import transform_path
+
+    check_output(output, overwrite)
+    check_output(transform_path(output), overwrite)
+    if output.suffix.lower() not in (".las", ".laz"):
+        raise InputError(f"{output}: the scan must be written as .las or .laz")
+    settings = {k: v for k, v in options.items() if v is not None}
+    if fov is not None:
+        settings["fov"] = _pair(fov, "LOW,HIGH degrees")
+    if misregistration is not None:
+        settings["misregistration"] = _pair(misregistration, "METRES,DEGREES or 0")
+    if no_second_returns:
+        settings["second_return_probability"] = 0.0
+    config = SimulationConfig(**settings)
+    catalog = load_catalog(classes_path)
+    start = time.perf_counter()
+    sim = run_simulation(map_path, config, catalog)
+    laz, sidecar = write_scan(output, sim, catalog, overwrite=overwrite)
+    driven = sum(p.length for p in sim.passes)
+    elapsed = time.perf_counter() - start
+    click.echo(f"{laz}: {len(sim.cloud):,} points from {sim.rays:,} beams, {len(sim.passes)} pass(es), "
+               f"{driven:.0f} m driven, {len(sim.world):,} triangles, {elapsed:.1f} s")
+    click.echo(f"{sidecar}: translation {', '.join(f'{v:.3f}' for v in sim.transform_info['translation'])} m, "
+               f"yaw {sim.transform_info['rotation_deg']['yaw']:.3f} deg")

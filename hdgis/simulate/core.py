@@ -1,0 +1,165 @@
+"""simulate(): map -> realistic world -> trajectory -> scan -> misregistered point cloud."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import geopandas as gpd
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from hdgis.catalog import Catalog, load_catalog
+from hdgis.errors import InputError
+from hdgis.lasio import PointCloud, write_cloud
+from hdgis.layers import read_layers
+from hdgis.simulate import georef
+from hdgis.simulate.config import SimulationConfig
+from hdgis.simulate.scanner import Returns, scan
+from hdgis.simulate.trajectory import Pass, build_passes
+from hdgis.simulate.world import World, WorldBuilder
+
+log = logging.getLogger("hdgis.simulate")
+
+
+@dataclass
+class Simulation:
+    """Everything a simulation produced; :func:`simulate` returns its first two fields."""
+
+    cloud: PointCloud
+    transform: np.ndarray  # 4x4, points_scan = transform @ points_true
+    transform_info: dict
+    world: World
+    passes: list[Pass]  # local coordinates (world.origin)
+    returns: Returns
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def rays(self) -> int:
+        return self.returns.rays
+
+
+def _crs(layers: dict[str, gpd.GeoDataFrame]):
+    for gdf in layers.values():
+        if gdf is not None and gdf.crs is not None:
+            return gdf.crs
+    return None
+
+
+def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
+                   config: SimulationConfig | None = None, catalog: Catalog | None = None) -> Simulation:
+    """Simulate a survey of the map and keep every intermediate product."""
+    config = config or SimulationConfig()
+    catalog = catalog or load_catalog()
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    layers = (read_layers(map_path_or_layers) if isinstance(map_path_or_layers, (str, Path))
+              else dict(map_path_or_layers))
+    try:
+        passes = build_passes(layers, catalog, config.lanes, config.trajectory_spacing,
+                              config.min_pass_length, config.max_length)
+    except InputError as error:
+        if isinstance(map_path_or_layers, (str, Path)):
+            raise InputError(f"{map_path_or_layers}: {error}") from None
+        raise
+    timings["trajectory"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    builder = WorldBuilder(layers, passes, config, catalog, config.seed)
+    origin = builder.origin
+    builder.build_ground()
+    local = [Pass(p.xyz - origin, p.s) for p in passes]
+    for p in local:  # the vehicle rides on the real road, not on the mapped one
+        z = builder.ground(p.xyz[:, :2])
+        z = np.where(np.isfinite(z), z, p.xyz[:, 2])
+        p.xyz[:, 2] = gaussian_filter1d(z, 1.0 / max(config.trajectory_spacing, 1e-3), mode="nearest") \
+            if len(z) > 4 else z
+    builder.build_objects()
+    builder.build_signals()
+    builder.build_clutter(local)
+    world = builder.out.world(origin)
+    if not len(world):
+        where = f"{map_path_or_layers}: " if isinstance(map_path_or_layers, (str, Path)) else ""
+        raise InputError(f"{where}nothing to scan: no Lane, RoadMark, RoadObject or RoadSignal triangles "
+                         "near the trajectory")
+    timings["world"] = time.perf_counter() - t0
+    log.info("world: %d triangles, %d passes, %.0f m driven", len(world), len(local),
+             sum(p.length for p in local))
+    t0 = time.perf_counter()
+    world.scene()
+    timings["scene"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    returns = scan(world, local, config)
+    timings["scan"] = time.perf_counter() - t0
+    xyz_true = returns.xyz + origin
+    pivot = np.round(np.concatenate([p.xyz for p in local]).mean(axis=0) + origin, 2)
+    metres, degrees = config.misregistration
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, 0x6E0]))
+    if metres > 0 or degrees > 0:
+        info = georef.random_misregistration(metres, degrees, pivot, rng)
+    else:
+        info = georef.describe(np.eye(4), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), pivot)
+    info["seed"] = config.seed
+    info["misregistration"] = {"metres": metres, "degrees": degrees}
+    matrix = np.asarray(info["matrix"])
+    xyz = georef.apply(matrix, xyz_true) if metres > 0 or degrees > 0 else xyz_true
+    dims = {
+        "intensity": returns.intensity,
+        "return_number": returns.return_number,
+        "number_of_returns": returns.number_of_returns,
+        "classification": catalog.asprs(returns.class_id).astype(np.uint8),
+        "user_data": returns.beam,
+        "scan_angle": np.round(returns.scan_angle / 0.006).astype(np.int16),
+        "point_source_id": (returns.pass_id + 1).astype(np.uint16),
+        "gps_time": returns.gps_time,
+        "truth": returns.class_id.astype(np.int16),
+    }
+    cloud = PointCloud(xyz, dims, _crs(layers))
+    return Simulation(cloud, matrix, info, world, local, returns, timings)
+
+
+def simulate(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
+             config: SimulationConfig | None = None,
+             catalog: Catalog | None = None) -> tuple[PointCloud, np.ndarray]:
+    """Simulate a mobile-mapping LiDAR survey of a map.
+
+    Parameters
+    ----------
+    map_path_or_layers
+        An ``.xodr`` or GeoPackage path, or the layers as :func:`hdgis.layers.read_layers` returns them.
+    config
+        :class:`SimulationConfig` (defaults when omitted).
+    catalog
+        Class catalog for the true classes (the shipped one when omitted).
+
+    Returns
+    -------
+    cloud : PointCloud
+        The scan, in the map's CRS, displaced by the georeferencing error. Dims:
+        ``intensity``, ``return_number``, ``number_of_returns``, ``classification``
+        (ASPRS code of the true class), ``user_data`` (laser channel, 0 = lowest),
+        ``scan_angle`` (LAS units of 0.006 deg: beam azimuth relative to the
+        vehicle's heading), ``point_source_id`` (pass, from 1), ``gps_time``
+        (GPS week seconds) and ``truth`` (the true hdgis class id, -1 for clutter
+        and terrain).
+    transform : (4, 4) ndarray
+        ``points_scan = transform @ points_true``; identity without misregistration.
+    """
+    sim = run_simulation(map_path_or_layers, config, catalog)
+    return sim.cloud, sim.transform
+
+
+def write_scan(path: str | Path, sim: Simulation, catalog: Catalog | None = None,
+               overwrite: bool = False) -> tuple[Path, Path]:
+    """Write the scan (LAS/LAZ) and its ``.transform.json`` beside it, both atomically."""
+    from hdgis._atomic import check_output
+
+    catalog = catalog or load_catalog()
+    path = Path(path)
+    sidecar = georef.transform_path(path)
+    check_output(path, overwrite)
+    check_output(sidecar, overwrite)
+    write_cloud(path, sim.cloud, overwrite=overwrite, class_table=catalog.lookup_table())
+    georef.write_transform(sidecar, sim.transform_info, overwrite=True)
+    return path, sidecar
