@@ -8,6 +8,7 @@ header plus the classification dimension. The result is JSON-serialisable.
 from __future__ import annotations
 
 from collections import Counter
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -69,8 +70,11 @@ def _crs_summary(crs) -> dict[str, Any] | None:
 
     crs = pyproj.CRS.from_user_input(crs)
     epsg = crs.to_epsg(min_confidence=70)
+    with warnings.catch_warnings():  # to_proj4 warns that PROJ strings lose information
+        warnings.simplefilter("ignore", UserWarning)
+        proj = crs.to_proj4()
     return {"name": crs.name, "epsg": epsg, "authority": f"EPSG:{epsg}" if epsg else None,
-            "wkt": crs.to_wkt()}
+            "utm_zone": crs.utm_zone, "proj": proj, "wkt": crs.to_wkt()}
 
 
 def _bounds(values) -> list[float] | None:
@@ -88,8 +92,11 @@ def describe_gpkg(path: Path) -> dict[str, Any]:
         listed = pyogrio.list_layers(path)
     except Exception as error:  # pyogrio's DataSourceError family
         raise InputError(f"{path}: not a readable GeoPackage: {error}") from None
-    out_layers = []
+    out_layers, tables = [], []
     for name, geometry_type in listed:
+        if geometry_type is None:  # attribute tables such as QGIS' layer_styles
+            tables.append(str(name))
+            continue
         info = pyogrio.read_info(path, layer=name, force_total_bounds=True)
         out_layers.append({
             "name": str(name),
@@ -99,7 +106,7 @@ def describe_gpkg(path: Path) -> dict[str, Any]:
             "crs": _crs_summary(info["crs"]),
             "bounds": _bounds(info.get("total_bounds")),
         })
-    return {"path": str(path), "format": "GeoPackage", "layers": out_layers}
+    return {"path": str(path), "format": "GeoPackage", "layers": out_layers, "tables": tables}
 
 
 def describe_xodr(path: Path, *, layers: bool = False, **xodr_options) -> dict[str, Any]:

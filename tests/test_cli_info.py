@@ -175,3 +175,18 @@ def test_describe_public_xodr_with_layers() -> None:
     assert names == ["ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal"]
     counts = {layer["name"]: layer["features"] for layer in summary["layers"]}
     assert counts["ReferenceLine"] == 1 and counts["Lane"] == 4  # as GDAL's driver gives
+
+
+def test_geopackage_summary_names_the_crs_once_and_skips_style_tables(tmp_path):
+    from hdgis.cli.main import cli
+    from hdgis.xodr import convert
+
+    gpkg = convert(Path(__file__).resolve().parents[1] / "sample_data" / "town.xodr",
+                   tmp_path / "town.gpkg")
+    result = CliRunner().invoke(cli, ["info", str(gpkg)])
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert [line for line in lines if "CRS" in line] == [
+        "  CRS: UTM 32N: +proj=utm +zone=32 +ellps=GRS80 +towgs84=0,0,0,0,0,0,0 +units=m +no_defs"]
+    assert not any(line.lstrip().startswith("layer_styles") for line in lines)
+    assert lines[-1] == "  tables without geometry: layer_styles"

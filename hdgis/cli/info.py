@@ -45,7 +45,13 @@ def _crs_text(crs: dict[str, Any] | None) -> str:
         return "none"
     if "error" in crs:
         return crs["error"]
-    return f"{crs['authority']} ({crs['name']})" if crs.get("authority") else crs["name"]
+    if crs.get("authority"):
+        return f"{crs['authority']} ({crs['name']})"
+    if crs["name"] != "unknown":
+        return crs["name"]
+    # A CRS built from a PROJ string has no name: say what it is instead.
+    zone = f"UTM {crs['utm_zone']}: " if crs.get("utm_zone") else ""
+    return f"{zone}{crs['proj'].replace(' +type=crs', '')}"
 
 
 def _fmt_bounds(bounds) -> str:
@@ -60,10 +66,17 @@ def format_summary(summary: dict[str, Any]) -> list[str]:
         layers = summary["layers"]
         width = max((len(layer["name"]) for layer in layers), default=0)
         gwidth = max((len(layer["geometry_type"] or "-") for layer in layers), default=0)
+        crs_texts = {_crs_text(layer["crs"]) for layer in layers}
+        shared_crs = len(crs_texts) == 1
+        if shared_crs:  # the usual case: say it once, not per layer
+            lines.append(f"  CRS: {crs_texts.pop()}")
         for layer in layers:
+            crs = "" if shared_crs else f"  CRS {_crs_text(layer['crs'])}"
             lines.append(f"  {layer['name']:<{width}}  {layer['geometry_type'] or '-':<{gwidth}}  "
-                         f"{layer['features']:>8d} features  CRS {_crs_text(layer['crs'])}  "
+                         f"{layer['features']:>8d} features{crs}  "
                          f"bounds {_fmt_bounds(layer['bounds'])}")
+        if summary.get("tables"):
+            lines.append(f"  tables without geometry: {', '.join(summary['tables'])}")
     elif kind == "OpenDRIVE":
         header = summary["header"]
         lines.append(f"  revision {summary['revision']}"
