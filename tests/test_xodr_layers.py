@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import warnings
 
 import numpy as np
@@ -173,3 +174,14 @@ def test_signal_box_size(xodr):
     assert pts[:, 2].max() - pts[:, 2].min() == pytest.approx(0.8, rel=0.01)  # on a 1 % slope
     extent = np.ptp(pts[:, :2], axis=0)
     assert math.hypot(*extent) == pytest.approx(math.hypot(0.8, 0.2), rel=0.35)
+
+
+def test_default_mode_writes_no_zero_area_triangles():
+    from hdgis.layers import triangles
+
+    town = Path(__file__).resolve().parents[1] / "sample_data" / "town.xodr"
+    layers = read_xodr(town, layers=["Lane", "RoadMark"])
+    for name, frame in layers.items():
+        tri, _ = triangles(frame)
+        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+        assert area.min() > 1e-9, name

@@ -74,7 +74,12 @@ def map_crs(odr: OpenDriveMap, override=None) -> pyproj.CRS | None:
 class _MeshCollector:
     """Triangles of many features, turned into MultiPolygons in one vectorised pass."""
 
-    def __init__(self) -> None:
+    #: Triangles with less area than this (m²) carry no surface: strips where a lane
+    #: starts or ends at zero width, caps of collinear outline corners.
+    MIN_AREA = 1e-9
+
+    def __init__(self, keep_degenerate: bool = False) -> None:
+        self.keep_degenerate = keep_degenerate  # GDAL writes them; --compat gdal keeps them too
         self.tris: list[np.ndarray] = []
         self.owner: list[np.ndarray] = []
         self.n = 0
@@ -92,9 +97,12 @@ class _MeshCollector:
             return out
         tris = np.concatenate(self.tris)
         owner = np.concatenate(self.owner)
-        finite = np.isfinite(tris).all(axis=(1, 2))
-        if not finite.all():  # corrupt input values: such triangles cannot be written
-            tris, owner = tris[finite], owner[finite]
+        keep = np.isfinite(tris).all(axis=(1, 2))  # corrupt input values cannot be written
+        if not self.keep_degenerate:
+            area2 = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+            keep &= area2 >= 2 * self.MIN_AREA
+        if not keep.all():
+            tris, owner = tris[keep], owner[keep]
             if not len(tris):
                 out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
                 return out
@@ -140,7 +148,7 @@ def build_layers(odr: OpenDriveMap, *, eps: float, compat: bool, layers=None, di
 
     rows = {name: {f: [] for f in FIELDS[name]} for name in LAYER_ORDER}
     ref_lines, border_lines = [], []
-    marks, objects, lanes_mesh, signals = _MeshCollector(), _MeshCollector(), _MeshCollector(), _MeshCollector()
+    marks, objects, lanes_mesh, signals = (_MeshCollector(keep_degenerate=compat) for _ in range(4))
     signal_points = []
     for road in odr.roads:
         try:
