@@ -18,12 +18,18 @@ demo: env
 	mkdir -p $(DEMO)
 	$(BIN)/hdgis xodr2gpkg sample_data/town.xodr -o $(DEMO)/town.gpkg --overwrite
 	$(BIN)/hdgis info $(DEMO)/town.gpkg
+	$(BIN)/hdgis synth $(DEMO)/town.gpkg -o $(DEMO)/town_synth.laz --density 100 --overwrite
+	$(BIN)/hdgis render sample_data/town_scan.laz -o $(DEMO)/town_scan.png --by truth --overwrite
+	$(BIN)/hdgis render $(DEMO)/town_synth.laz -o $(DEMO)/town_synth.png --overwrite
+	@echo "demo outputs in $(DEMO)/"
 
 test: env
 	$(BIN)/python -m pytest -q
 
 bench: env
 	$(BIN)/python bench/xodr_bench.py
+	$(BIN)/python bench/synth_bench.py
+	$(BIN)/python bench/pdal_reference.py
 
 clean:
 	rm -rf build $(VENV) .pytest_cache
