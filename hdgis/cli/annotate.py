@@ -1,0 +1,82 @@
+"""``hdgis annotate``: map + scan -> labelled scan and a report, in one command."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from hdgis.register import METHODS
+
+
+@click.command()
+@click.argument("map_path", metavar="MAP", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="Labelled scan, .las or .laz.")
+@click.option("--report", "report_dir", type=click.Path(file_okay=False, path_type=Path),
+              help="Folder for the report (figures.json, PNGs, index.html).")
+@click.option("--transform", "transform_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Also write the registration as a transform JSON.")
+@click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
+              help="ICP variant.")
+@click.option("--max-distance", type=float, help="Final ICP correspondence distance (m).  [default: 0.1]")
+@click.option("--min-fitness", type=float, default=0.15, show_default=True,
+              help="Refuse a registration whose fitness is lower.")
+@click.option("--transfer", "transfer_method", type=click.Choice(["map", "knn"]), default="map",
+              show_default=True, help="Label transfer method.")
+@click.option("--density", type=float, default=100.0, show_default=True,
+              help="Synthetic cloud: surface points per m².")
+@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
+              help="Class catalog TOML (default: the shipped one).")
+@click.option("--epsilon", type=float, default=0.1, show_default=True,
+              help="OpenDRIVE input: linear-approximation tolerance (m).")
+@click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
+@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
+             transform_path: Path | None, method: str, max_distance: float | None,
+             min_fitness: float, transfer_method: str, density: float, classes: Path | None,
+             epsilon: float, no_progress: bool, overwrite: bool) -> None:
+    """Label SCAN from MAP (.xodr or .gpkg): layers -> synthetic cloud -> decimate ->
+    register -> transfer, with a progress bar per stage.
+
+    Nothing is written when the registration fails (exit status 3).
+
+    \b
+    Example:
+      hdgis annotate town.xodr scan.laz -o labelled.laz --report report/
+    """
+    from hdgis._atomic import check_output
+    from hdgis.annotate import AnnotateConfig, annotate as run, write_report
+    from hdgis.catalog import load_catalog
+    from hdgis.errors import OutputError
+    from hdgis.lasio import write_cloud
+    from hdgis.register import RegistrationConfig, write_transform
+    from hdgis.synth import SynthConfig
+    from hdgis.transfer import TransferConfig
+
+    check_output(output, overwrite)
+    if transform_path is not None:
+        check_output(transform_path, overwrite)
+    if report_dir is not None and report_dir.exists() and (
+            not report_dir.is_dir() or (any(report_dir.iterdir()) and not overwrite)):
+        raise OutputError(f"{report_dir}: exists and is not an empty folder; pass --overwrite")
+    catalog = load_catalog(classes)
+    config = AnnotateConfig(
+        synth=SynthConfig(density=density),
+        registration=RegistrationConfig(method=method, max_distance=max_distance, min_fitness=min_fitness),
+        transfer=TransferConfig(method=transfer_method),
+        epsilon=epsilon, catalog=None if classes is None else str(classes), progress=not no_progress)
+    result = run(map_path, scan, config)
+    click.echo(result.registration.summary())
+    write_cloud(output, result.labelled, overwrite=overwrite, class_table=catalog.lookup_table())
+    click.echo(f"wrote {len(result.labelled):,} labelled points to {output}")
+    if transform_path is not None:
+        write_transform(transform_path, result.registration, overwrite)
+        click.echo(f"wrote {transform_path}")
+    if result.evaluation is not None:
+        click.echo(f"against the scan's truth: overall accuracy {result.evaluation.accuracy:.4f}, "
+                   f"mIoU {result.evaluation.miou:.4f}")
+    if report_dir is not None:
+        index = write_report(result, report_dir, overwrite=True)
+        click.echo(f"wrote the report to {index}")

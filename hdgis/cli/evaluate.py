@@ -1,0 +1,83 @@
+"""``hdgis evaluate``: score labels against truth (one global confusion matrix)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+
+@click.command()
+@click.argument("labelled", metavar="LABELLED", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--truth", required=True, help="Truth: a dimension of LABELLED (e.g. truth) or a "
+              "LAS/LAZ file with the same points (its class_id, else truth, else Classification).")
+@click.option("--pred", default="class_id", show_default=True, help="Dimension with the predictions.")
+@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
+              help="Class catalog TOML (default: the shipped one).")
+@click.option("--remap", help="Score in a model's class set, e.g. thesis9 (its id 0 is ignored).")
+@click.option("--ignore", default="", help="Comma-separated truth ids left out (after --remap).")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write the report as JSON.")
+@click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write the per-class table as CSV.")
+@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap: str | None,
+             ignore: str, json_path: Path | None, csv_path: Path | None, overwrite: bool) -> None:
+    """Score the labels of LABELLED against a truth dimension or file.
+
+    Prints per-class precision, recall, F1, IoU and support, overall accuracy, macro
+    and weighted averages and mIoU over the mapped classes (unknown is not averaged),
+    as the thesis' Table 5.6.
+
+    \b
+    Examples:
+      hdgis evaluate labelled.laz --truth truth
+      hdgis evaluate labelled.laz --truth truth --remap thesis9 --json scores.json
+    """
+    from hdgis._atomic import check_output
+    from hdgis.catalog import UNKNOWN, load_catalog
+    from hdgis.errors import InputError
+    from hdgis.evaluate import evaluate as run
+    from hdgis.lasio import read_cloud
+
+    for path in (json_path, csv_path):
+        if path is not None:
+            check_output(path, overwrite)
+    catalog = load_catalog(classes)
+    cloud = read_cloud(labelled)
+    if pred not in cloud.dims:
+        raise InputError(f"{labelled}: has no dimension {pred!r} (has: {', '.join(sorted(cloud.dims))})")
+    if truth in cloud.dims:
+        truth_values = cloud.dims[truth]
+    elif Path(truth).suffix.lower() in (".las", ".laz"):
+        other = read_cloud(truth)
+        if len(other) != len(cloud):
+            raise InputError(f"{truth}: has {len(other):,} points, {labelled} has {len(cloud):,}; "
+                             "the truth file must hold the same points")
+        dim = next((d for d in ("class_id", "truth", "classification") if d in other.dims), None)
+        if dim is None:
+            raise InputError(f"{truth}: has no class_id, truth or classification dimension")
+        truth_values = other.dims[dim]
+    else:
+        raise InputError(f"--truth {truth!r}: neither a dimension of {labelled} "
+                         f"({', '.join(sorted(cloud.dims))}) nor a .las/.laz file")
+    predicted = cloud.dims[pred]
+    ignored = [int(v) for v in ignore.split(",") if v.strip()]
+    if remap:
+        mapping = catalog.remap(remap)
+        truth_values, predicted = mapping(truth_values), mapping(predicted)
+        ignored = ignored or [mapping.default]
+        inverse = {v: k for k, v in mapping.by_class.items()}
+        names = {v: inverse.get(v, "ignored") for v in range(0, max(mapping.by_class.values()) + 1)}
+        score = sorted(set(mapping.by_class.values()))
+    else:
+        names = {c.id: c.name for c in catalog.classes}
+        score = [c.id for c in catalog.classes if c.id != UNKNOWN]
+    report = run(truth_values, predicted, names, ignore=ignored, score_labels=score)
+    click.echo(report.table())
+    if json_path is not None:
+        report.write_json(json_path, overwrite)
+        click.echo(f"wrote {json_path}")
+    if csv_path is not None:
+        report.write_csv(csv_path, overwrite)
+        click.echo(f"wrote {csv_path}")

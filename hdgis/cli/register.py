@@ -1,0 +1,84 @@
+"""``hdgis register``: align the synthetic (map) cloud onto a scan with ICP."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from hdgis.register import METHODS
+
+
+@click.command()
+@click.argument("synthetic", metavar="SYNTH", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="Transform JSON (matrix, PDAL 'composed' string, figures).")
+@click.option("--apply-to", type=click.Path(dir_okay=False, path_type=Path),
+              help="Also write SYNTH moved onto SCAN to this .las/.laz.")
+@click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
+              help="ICP variant.")
+@click.option("--max-distance", type=float, help="Final maximum correspondence distance (m); "
+              "fitness and inlier RMSE are measured at it.  [default: 0.1]")
+@click.option("--max-iterations", type=int, help="Iteration cap of the final stage.  [default: 60]")
+@click.option("--min-fitness", type=float, default=0.15, show_default=True,
+              help="Refuse a registration whose fitness is lower.")
+@click.option("--init", "init_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Initial guess: a transform JSON (default identity).")
+@click.option("--assume-crs", help="CRS of a cloud that has none (EPSG code, WKT, PROJ).")
+@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
+              help="Class catalog TOML (class names in the per-class table).")
+@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, method: str,
+             max_distance: float | None, max_iterations: int | None, min_fitness: float,
+             init_path: Path | None, assume_crs: str | None, classes: Path | None,
+             overwrite: bool) -> None:
+    """Find the rigid transform that maps SYNTH (the map's cloud) onto SCAN.
+
+    Coarse-to-fine point-to-plane ICP (small_gicp), trees and vegetation left out.
+    Prints fitness and inlier RMSE as Open3D defines them (at the final maximum
+    distance), the point-to-plane RMSE, the transform and the per-class RMSE table.
+    A registration that does not converge or fits too little exits with status 3
+    and writes nothing.
+
+    \b
+    Example:
+      hdgis register town_synth.laz scan.laz -o T.json --apply-to synth_on_scan.laz
+    """
+    from hdgis._atomic import check_output
+    from hdgis.catalog import load_catalog
+    from hdgis.lasio import PointCloud, read_cloud, write_cloud
+    from hdgis.register import (RegistrationConfig, apply_transform, format_class_table,
+                                per_class_rmse, read_transform, register as run, write_transform)
+
+    check_output(output, overwrite)
+    if apply_to is not None:
+        check_output(apply_to, overwrite)
+    init = None if init_path is None else read_transform(init_path)
+    config = RegistrationConfig(method=method, max_distance=max_distance,
+                                max_iterations=max_iterations, min_fitness=min_fitness, init=init)
+    catalog = load_catalog(classes)
+    source = read_cloud(synthetic)
+    target = read_cloud(scan)
+    result = run(source, target, config, assume_crs=assume_crs,
+                 progress=lambda s: click.echo(
+                     f"stage {s['stage']}: voxel {s['voxel']:g} m, max distance {s['max_distance']:g} m, "
+                     f"{s['iterations']} iterations, {s['inlier_fraction']:.3f} inliers, "
+                     f"{s['seconds']:.1f} s", err=True))
+    click.echo(result.summary())
+    click.echo("transform (synthetic -> scan):")
+    for row in result.transform:
+        click.echo("  " + "  ".join(f"{v:16.6f}" for v in row))
+    click.echo(f"composed: {result.composed}")
+    rows = []
+    if "class_id" in source.dims:
+        rows = per_class_rmse(result, source.dims["class_id"], {c.id: c.name for c in catalog.classes})
+        click.echo(format_class_table(rows))
+    write_transform(output, result, overwrite, extra={"per_class": rows,
+                                                      "source": str(synthetic), "target": str(scan)})
+    click.echo(f"wrote {output}")
+    if apply_to is not None:
+        moved = PointCloud(apply_transform(source.xyz, result.transform), source.dims,
+                           target.crs or source.crs)
+        write_cloud(apply_to, moved, overwrite=overwrite, class_table=catalog.lookup_table())
+        click.echo(f"wrote {apply_to}")

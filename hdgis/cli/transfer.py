@@ -1,0 +1,70 @@
+"""``hdgis transfer``: label a scan from the map and its synthetic cloud."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+
+@click.command()
+@click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("synthetic", metavar="SYNTH", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--map", "map_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="The map (.xodr or .gpkg): enables the map-aware transfer; without it, k-NN.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="Labelled scan, .las or .laz.")
+@click.option("--transform", "transform_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Transform JSON from `hdgis register` (synthetic -> scan).")
+@click.option("--method", type=click.Choice(["map", "knn"]), help="Force a method "
+              "[default: map with --map, else knn].")
+@click.option("--max-distance", type=float, default=0.3, show_default=True,
+              help="k-NN: beyond this distance (m) a point stays unknown.")
+@click.option("--k", type=int, default=5, show_default=True, help="k-NN: neighbours that vote.")
+@click.option("--ground-tolerance", type=float, default=0.12, show_default=True,
+              help="Map: |height above mapped ground| (m) of ground-class points.")
+@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
+              help="Class catalog TOML (default: the shipped one).")
+@click.option("--epsilon", type=float, default=0.1, show_default=True,
+              help="OpenDRIVE input: linear-approximation tolerance (m).")
+@click.option("--overwrite", is_flag=True, help="Replace an existing output.")
+def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
+             transform_path: Path | None, method: str | None, max_distance: float, k: int,
+             ground_tolerance: float, classes: Path | None, epsilon: float, overwrite: bool) -> None:
+    """Label the points of SCAN from the map (and SYNTH, its synthetic cloud).
+
+    Adds class_id, confidence and distance, and sets Classification to the catalog's
+    ASPRS codes. Points no map element explains (cars, people, unmapped ground)
+    stay unknown (-1).
+
+    \b
+    Example:
+      hdgis transfer scan.laz town_synth.laz --map town.xodr --transform T.json -o labelled.laz
+    """
+    import numpy as np
+
+    from hdgis._atomic import check_output
+    from hdgis.catalog import load_catalog
+    from hdgis.lasio import read_cloud, write_cloud
+    from hdgis.layers import read_layers
+    from hdgis.register import read_transform
+    from hdgis.transfer import TransferConfig, transfer_labels
+
+    check_output(output, overwrite)
+    catalog = load_catalog(classes)
+    transform = None if transform_path is None else read_transform(transform_path)
+    method = method or ("map" if map_path is not None else "knn")
+    if method == "map" and map_path is None:
+        raise click.UsageError("--method map needs --map")
+    config = TransferConfig(method=method, transform=transform, k=k, max_distance=max_distance,
+                            ground_tolerance=ground_tolerance)
+    cloud = read_cloud(scan)
+    synth = read_cloud(synthetic)
+    layers = read_layers(map_path, epsilon=epsilon) if method == "map" else None
+    labelled = transfer_labels(cloud, synth, layers, config, catalog)
+    write_cloud(output, labelled, overwrite=overwrite, class_table=catalog.lookup_table())
+    ids, counts = np.unique(labelled.dims["class_id"], return_counts=True)
+    for cls, count in zip(ids, counts):
+        name = catalog.by_id[int(cls)].name if int(cls) in catalog.by_id else str(cls)
+        click.echo(f"{int(cls):>4}  {name:<14} {count:>10,}  {count / len(labelled):7.2%}")
+    click.echo(f"wrote {len(labelled):,} points to {output} ({method} transfer)")

@@ -1,0 +1,145 @@
+"""The annotate chain and the register / transfer / annotate CLIs, on a programmatic street."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+
+import numpy as np
+import pyogrio
+import pytest
+from click.testing import CliRunner
+
+from hdgis.annotate import AnnotateConfig, annotate, write_report
+from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
+from hdgis.cli.main import cli
+from hdgis.lasio import read_cloud, write_cloud
+from hdgis.register import RegistrationConfig, Stage, read_transform
+
+FAST = (Stage(1.0, 3.0, 30), Stage(0.5, 1.0, 30), Stage(0.25, 0.3, 30), Stage(0.15, 0.1, 60))
+
+
+@lru_cache(maxsize=1)
+def _data():
+    scene = street_scene(length=40.0, seed=7)
+    truth = rigid_transform(0.8, (1.2, -0.9, 0.2), centre=scene.origin + [20, 0, 0])
+    scan = simulate_scan(scene, density=100, noise=0.02, transform=truth, seed=2)
+    synthetic = sample_synthetic(scene, density=40, seed=1)
+    return scene, scan, synthetic, truth
+
+
+def _error(scene, estimate, truth) -> float:
+    """Largest displacement (m) the estimate's error causes over the scene."""
+    from hdgis.register import apply_transform
+
+    corners = scene.origin + np.array([[x, y, z] for x in (0, 40) for y in (-18, 20) for z in (0, 15)])
+    return float(np.abs(apply_transform(corners, np.linalg.inv(truth) @ estimate) - corners).max())
+
+
+@pytest.fixture()
+def files(tmp_path):
+    scene, scan, synthetic, truth = _data()
+    gpkg = tmp_path / "map.gpkg"
+    for name, layer in scene.layers.items():
+        pyogrio.write_dataframe(layer, gpkg, layer=name)
+    write_cloud(tmp_path / "scan.laz", scan)
+    write_cloud(tmp_path / "synth.laz", synthetic)
+    return tmp_path, truth
+
+
+def _config(**registration) -> AnnotateConfig:
+    from hdgis.synth import SynthConfig
+
+    return AnnotateConfig(synth=SynthConfig(density=40.0, volume_density=0.0),
+                          registration=RegistrationConfig(schedule=FAST, **registration),
+                          decimate_voxel=0.1, progress=False)
+
+
+def test_annotate_library_and_report(tmp_path):
+    scene, scan, _, truth = _data()
+    result = annotate(scene.layers, scan, _config())
+    assert _error(scene, result.registration.transform, truth) < 0.03
+    assert result.evaluation is not None and result.evaluation.accuracy > 0.95
+    assert set(result.timings) >= {"map", "synthesize", "decimate", "register", "transfer", "evaluate"}
+    index = write_report(result, tmp_path / "report")
+    assert index.name == "index.html"
+    for name in ("figures.json", "confusion.png", "rmse_heatmap.png", "before.png", "after.png", "labelled.png"):
+        assert (tmp_path / "report" / name).stat().st_size > 0, name
+    figures = json.loads((tmp_path / "report" / "figures.json").read_text())
+    assert figures["registration"]["fitness"] == pytest.approx(result.registration.fitness)
+    assert "after.png" in index.read_text()
+
+
+def test_annotate_refuses_a_scan_off_the_map_and_writes_nothing(files):
+    folder, _ = files
+    scan = read_cloud(folder / "scan.laz")
+    scan.xyz = scan.xyz + [5000.0, 0.0, 0.0]
+    write_cloud(folder / "far.laz", scan)
+    out = folder / "labelled.laz"
+    result = CliRunner().invoke(cli, ["annotate", str(folder / "map.gpkg"), str(folder / "far.laz"),
+                                      "-o", str(out), "--no-progress", "--report", str(folder / "report")])
+    assert result.exit_code == 3, result.output
+    assert "do not overlap" in result.output
+    assert not out.exists() and not (folder / "report").exists()
+
+
+def test_register_cli_writes_the_transform_and_refuses_clouds_that_do_not_overlap(files):
+    folder, truth = files
+    runner = CliRunner()
+    args = ["register", str(folder / "synth.laz"), str(folder / "scan.laz")]
+    result = runner.invoke(cli, args + ["-o", str(folder / "T.json"), "--apply-to", str(folder / "moved.laz")])
+    assert result.exit_code == 0, result.output
+    assert "fitness" in result.output and "composed:" in result.output and "building" in result.output
+    matrix = read_transform(folder / "T.json")
+    assert _error(_data()[0], matrix, truth) < 0.03
+    doc = json.loads((folder / "T.json").read_text())
+    assert doc["per_class"] and len(doc["composed"].split()) == 16
+    assert len(read_cloud(folder / "moved.laz")) > 0
+    scan = read_cloud(folder / "scan.laz")
+    scan.xyz = scan.xyz + [0.0, 3000.0, 0.0]
+    write_cloud(folder / "far.laz", scan)
+    bad = runner.invoke(cli, ["register", str(folder / "synth.laz"), str(folder / "far.laz"),
+                              "-o", str(folder / "T2.json")])
+    assert bad.exit_code == 3 and "do not overlap" in bad.output
+    assert not (folder / "T2.json").exists()
+
+
+def test_register_cli_refuses_a_cloud_without_crs_against_one_with(files):
+    folder, _ = files
+    scan = read_cloud(folder / "scan.laz")
+    scan.crs = None
+    write_cloud(folder / "nocrs.laz", scan)
+    result = CliRunner().invoke(cli, ["register", str(folder / "synth.laz"), str(folder / "nocrs.laz"),
+                                      "-o", str(folder / "T.json")])
+    assert result.exit_code == 2 and "--assume-crs" in result.output
+    assert not (folder / "T.json").exists()
+
+
+def test_transfer_cli_with_map_and_transform(files):
+    folder, truth = files
+    from hdgis.register import write_transform
+
+    write_transform(folder / "true.json", truth)
+    out = folder / "labelled.laz"
+    result = CliRunner().invoke(cli, ["transfer", str(folder / "scan.laz"), str(folder / "synth.laz"),
+                                      "--map", str(folder / "map.gpkg"), "--transform",
+                                      str(folder / "true.json"), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    labelled = read_cloud(out)
+    assert {"class_id", "confidence", "distance", "truth"} <= set(labelled.dims)
+    assert (labelled.dims["class_id"] == labelled.dims["truth"]).mean() > 0.95
+    evaluation = CliRunner().invoke(cli, ["evaluate", str(out), "--truth", "truth"])
+    assert evaluation.exit_code == 0 and "mIoU" in evaluation.output
+
+
+def test_annotate_cli_end_to_end(files):
+    folder, _ = files
+    out = folder / "labelled.laz"
+    result = CliRunner().invoke(cli, ["annotate", str(folder / "map.gpkg"), str(folder / "scan.laz"),
+                                      "-o", str(out), "--report", str(folder / "report"),
+                                      "--density", "40", "--transform", str(folder / "T.json"),
+                                      "--no-progress"])
+    assert result.exit_code == 0, result.output
+    assert "overall accuracy" in result.output
+    assert read_cloud(out).dims["class_id"].dtype == np.int16
+    assert (folder / "report" / "index.html").exists() and (folder / "T.json").exists()

@@ -1,0 +1,225 @@
+"""Registration: recovery of a known transform, Open3D's figures, refusals, CRS handling."""
+
+from __future__ import annotations
+
+import warnings
+from functools import lru_cache
+
+import numpy as np
+import pyproj
+import pytest
+
+from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
+from hdgis.errors import HdgisWarning, InputError, OutputError, RegistrationError
+from hdgis.lasio import PointCloud
+from hdgis.register import (RegistrationConfig, alignment_figures, Stage, apply_transform, composed, harmonise_crs,
+                            per_class_rmse, read_transform, register, rotation_angle_deg,
+                            voxel_decimate, write_transform)
+
+FAST = (Stage(1.0, 3.0, 30), Stage(0.5, 1.0, 30), Stage(0.25, 0.3, 30), Stage(0.15, 0.1, 60))
+
+
+@lru_cache(maxsize=1)
+def _scene():
+    scene = street_scene(length=50.0, seed=3)
+    synthetic = sample_synthetic(scene, density=40, seed=1)
+    truth = rigid_transform(1.0, (1.4, -1.1, 0.25), centre=scene.origin + [25, 0, 0])
+    scan = simulate_scan(scene, density=120, noise=0.02, transform=truth, seed=2)
+    return scene, synthetic, scan, truth
+
+
+@lru_cache(maxsize=1)
+def _registered():
+    scene, synthetic, scan, truth = _scene()
+    return register(synthetic, scan, RegistrationConfig(schedule=FAST))
+
+
+def _max_error(scene, estimate, truth) -> float:
+    """Largest displacement error (m) over the corners of the scene's volume."""
+    corners = scene.origin + np.array([[x, y, z] for x in (0, 50) for y in (-18, 20) for z in (0, 15)])
+    error = np.linalg.inv(truth) @ estimate
+    return float(np.abs(apply_transform(corners, error) - corners).max())
+
+
+def test_recovers_a_metre_and_degree_misregistration_with_noise_and_clutter():
+    scene, synthetic, scan, truth = _scene()
+    result = _registered()
+    assert result.converged
+    assert _max_error(scene, result.transform, truth) < 0.02  # 2 cm anywhere in the scene
+    assert rotation_angle_deg(np.linalg.inv(truth) @ result.transform) < 0.01
+    # the honest noise measure: point-to-plane residual of the scan on the map's planes
+    assert 0.015 < result.plane_rmse < 1.2 * 0.02
+    # Open3D's inlier RMSE mixes in the sampling spacing: larger, but below the gate
+    assert result.plane_rmse < result.inlier_rmse < 0.1
+    assert len(result.stages) == len(FAST) + 1  # the ICP stages, then the road-mark check
+    assert result.stages[-1]["kind"].startswith("road marks")
+    assert result.composed.split()[3] == f"{result.transform[0, 3]:.17g}"
+
+
+def test_per_class_rmse_table():
+    scene, synthetic, scan, truth = _scene()
+    result = _registered()
+    rows = per_class_rmse(result, synthetic.dims["class_id"], {8: "building", 11: "driving"})
+    by_class = {r["class"]: r for r in rows}
+    assert by_class[11]["name"] == "driving"
+    assert by_class[11]["fitness"] > 0.8 and by_class[11]["rmse"] < 0.08
+    assert by_class[8]["fitness"] < 0.6  # roofs and back faces are never scanned
+    assert sum(r["points"] for r in rows) == len(result.source_index)
+
+
+def test_fitness_and_rmse_follow_open3d_definitions():
+    # 4 source points; the nearest targets lie 0, 0.03, 0.04 m away; the 4th has none within 0.1 m
+    source = np.array([[0.0, 0, 0], [10, 0, 0], [0, 10, 0], [30, 30, 30]])
+    target = np.array([[0.0, 0, 0], [10, 0.03, 0], [0, 10, 0.04], [50, 50, 50]])
+    fitness, rmse, dist = alignment_figures(source, target, np.eye(4), 0.1)
+    assert fitness == pytest.approx(3 / 4)  # inliers / SOURCE points
+    assert rmse == pytest.approx(np.sqrt((0.0 + 0.03 ** 2 + 0.04 ** 2) / 3))
+    assert np.isinf(dist[3])
+    # the transform is applied to the source first
+    shift = np.eye(4)
+    shift[:3, 3] = [0, 0, 0.05]
+    fitness, rmse, _ = alignment_figures(source, target, shift, 0.1)
+    assert fitness == pytest.approx(3 / 4)
+    assert rmse == pytest.approx(np.sqrt((0.05 ** 2 + 0.03 ** 2 + 0.05 ** 2 + 0.01 ** 2) / 3))
+
+
+def test_register_reports_the_figures_of_its_final_stage():
+    scene, synthetic, scan, truth = _scene()
+    result = _registered()
+    final = FAST[-1]
+    keep = ~np.isin(synthetic.dims["class_id"], RegistrationConfig().exclude_classes)
+    src = synthetic.xyz[keep]
+    origin = np.round((scan.xyz.min(axis=0) + scan.xyz.max(axis=0)) / 2.0)
+    s = src[voxel_decimate(src - origin, final.voxel)]
+    t = scan.xyz[voxel_decimate(scan.xyz - origin, final.voxel)]
+    fitness, rmse, _ = alignment_figures(s, t, result.transform, final.max_distance)
+    assert result.fitness == pytest.approx(fitness, abs=1e-6)
+    assert result.inlier_rmse == pytest.approx(rmse, rel=1e-4)
+    assert result.max_distance == final.max_distance
+
+
+def test_no_overlap_is_refused_with_the_figures():
+    scene, synthetic, scan, _ = _scene()
+    far = PointCloud(scan.xyz + [5000.0, 0, 0], scan.dims, scan.crs)
+    with pytest.raises(RegistrationError, match="do not overlap"):
+        register(synthetic, far, RegistrationConfig(schedule=FAST))
+
+
+def test_low_fitness_and_non_convergence_are_refused():
+    scene, synthetic, scan, _ = _scene()
+    with pytest.raises(RegistrationError, match=r"fitness 0\.\d+ is below the minimum 0\.99"):
+        register(synthetic, scan, RegistrationConfig(schedule=FAST, min_fitness=0.99))
+    with pytest.raises(RegistrationError, match="did not converge"):
+        register(synthetic, scan, RegistrationConfig(schedule=(Stage(1.0, 3.0, 1),)))
+
+
+def test_config_validation():
+    with pytest.raises(InputError, match="method"):
+        RegistrationConfig(method="ndt")
+    with pytest.raises(InputError, match="4x4"):
+        RegistrationConfig(init=np.eye(3))
+    with pytest.raises(InputError, match="must be > 0"):
+        RegistrationConfig(max_distance=-1.0)
+    config = RegistrationConfig(max_distance=0.25, max_iterations=7)
+    assert config.stages[-1].max_distance == 0.25 and config.stages[-1].max_iterations == 7
+
+
+def test_crs_mismatch_is_reprojected_and_missing_crs_refused():
+    utm32 = pyproj.CRS.from_epsg(25832)
+    utm33 = pyproj.CRS.from_epsg(25833)
+    xyz = np.array([[500000.0, 5800000.0, 50.0], [500100.0, 5800100.0, 51.0]])
+    target = PointCloud(xyz, {}, utm32)
+    to33 = pyproj.Transformer.from_crs(utm32, utm33, always_xy=True)
+    x, y = to33.transform(xyz[:, 0], xyz[:, 1])
+    source = PointCloud(np.column_stack([x, y, xyz[:, 2]]), {}, utm33)
+    with pytest.warns(HdgisWarning, match="reprojecting"):
+        moved, _ = harmonise_crs(source, target)
+    np.testing.assert_allclose(moved.xyz, xyz, atol=1e-3)
+    with pytest.raises(InputError, match="no CRS"):
+        harmonise_crs(PointCloud(xyz), target)
+    same, _ = harmonise_crs(PointCloud(xyz), target, assume_crs="EPSG:25832")
+    assert same.crs.equals(utm32)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        harmonise_crs(PointCloud(xyz, {}, utm32), target)  # same CRS: silent
+
+
+def test_voxel_decimate_keeps_one_real_point_per_voxel():
+    xyz = np.array([[0.05, 0.05, 0.05], [0.06, 0.01, 0.02], [0.25, 0.0, 0.0], [500000.01, 0, 0]])
+    keep = voxel_decimate(xyz, 0.1, origin=np.zeros(3))
+    assert keep.tolist() == [0, 2, 3]
+
+
+def test_transform_files_round_trip(tmp_path):
+    matrix = rigid_transform(12.0, (1.0, 2.0, 3.0))
+    path = write_transform(tmp_path / "t.json", matrix)
+    np.testing.assert_allclose(read_transform(path), matrix)
+    assert composed(matrix).count(" ") == 15
+    (tmp_path / "pdal.json").write_text('{"composed": "%s"}' % composed(matrix))
+    np.testing.assert_allclose(read_transform(tmp_path / "pdal.json"), matrix)
+    (tmp_path / "bad.json").write_text('{"transform": [1, 2]}')
+    with pytest.raises(InputError, match="no 4x4 transform"):
+        read_transform(tmp_path / "bad.json")
+    with pytest.raises(OutputError, match="exists"):
+        write_transform(path, matrix)
+
+
+def test_figures_match_open3d_when_it_is_installed():
+    o3d = pytest.importorskip("open3d")
+    rng = np.random.default_rng(4)
+    target = rng.uniform(0, 5, (3000, 3))
+    source = target[:2000] + rng.normal(0, 0.03, (2000, 3))
+    source = np.vstack([source, rng.uniform(20, 25, (500, 3))])  # no partner within the gate
+    transform = rigid_transform(0.5, (0.01, -0.02, 0.0))
+    ours = alignment_figures(source, target, transform, 0.08)[:2]
+    theirs = o3d.pipelines.registration.evaluate_registration(
+        o3d.geometry.PointCloud(o3d.utility.Vector3dVector(source)),
+        o3d.geometry.PointCloud(o3d.utility.Vector3dVector(target)), 0.08, transform)
+    assert ours[0] == pytest.approx(theirs.fitness, abs=1e-12)
+    assert ours[1] == pytest.approx(theirs.inlier_rmse, rel=1e-9)
+
+
+def test_road_marks_fix_the_along_street_position():
+    from hdgis.register import _refine_on_marks
+
+    scene, synthetic, scan, truth = _scene()
+    origin = np.round((scan.xyz.min(axis=0) + scan.xyz.max(axis=0)) / 2.0)
+    shift = np.eye(4)
+    shift[:3, 3] = origin
+    truth_c = np.linalg.inv(shift) @ truth @ shift
+    slid = rigid_transform(0.05, (0.2, 0.05, 0.0)) @ truth_c  # 20 cm along the street: ICP's weak axis
+    refined, info = _refine_on_marks(synthetic.xyz - origin, synthetic.dims["class_id"],
+                                     scan.xyz - origin, scan.dims["intensity"].astype(float),
+                                     slid, RegistrationConfig())
+    assert info["applied"], info
+    assert info["overlap_after"] > info["overlap_before"] + 0.05
+    corners = np.array([[x, y, 0.0] for x in (-25, 25) for y in (-18, 20)])
+    error = np.linalg.inv(truth_c) @ refined
+    assert np.abs(apply_transform(corners, error) - corners)[:, :2].max() < 0.03
+    dark = scan.dims["intensity"].astype(float) * 0 + 500  # no bright paint: nothing to fit
+    assert _refine_on_marks(synthetic.xyz - origin, synthetic.dims["class_id"], scan.xyz - origin,
+                            dark, slid, RegistrationConfig())[0] is None
+
+
+SHARED = __import__("pathlib").Path(__file__).resolve().parents[1].parent / "shared"
+
+
+@pytest.mark.shared
+@pytest.mark.skipif(not (SHARED / "reference/pdal/scene_moving.las").exists(), reason="needs ../shared")
+def test_recovers_the_pdal_reference_transform():
+    """PDAL's filters.icp reached 5.7 mm / 0.0054 deg on these files in 34 s."""
+    import json
+
+    from hdgis.lasio import read_cloud
+
+    folder = SHARED / "reference/pdal"
+    moving = read_cloud(folder / "scene_moving.las")
+    fixed = read_cloud(folder / "scene_fixed.las")
+    truth = np.array(json.loads((folder / "truth_transform.json").read_text())["moving_from_candidates"])
+    with pytest.warns(HdgisWarning, match="neither"):  # the reference files carry no CRS
+        result = register(moving, fixed, RegistrationConfig())
+    error = result.transform @ truth  # the registration undoes the displacement
+    points = read_cloud(folder / "scene_candidates.las").xyz
+    assert np.abs(apply_transform(points, error) - points).max() < 0.002
+    assert rotation_angle_deg(error) < 0.001
+    assert 0.015 < result.plane_rmse < 0.024  # the scene's 2 cm noise
