@@ -30,14 +30,10 @@ POLY3_FILE = "commonroad-scenario-designer__poly3_and_border_record"
 SCENIC = "Scenic__Issue189"  # roads 16-19 use planView <poly3>, which GDAL does not evaluate
 
 #: Cases that do not reach parity, with the measured reason (strict: they must keep failing).
-KNOWN_GAPS = {
-    ("commonroad-scenario-designer__FourWaySignal", "RoadObject"):
-        "5 of 30 objects (89-corner cornerLocal outlines, self-overlapping): the earcut cap "
-        "differs from libOpenDRIVE's bundled earcut (63 vs 51 triangles), Hausdorff up to 30 m",
-    ("MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6", "RoadObject"):
-        "1 of 188 objects (gantry 4069152, a vertical cornerRoad outline with near-duplicate "
-        "corners): earcut picks the other diagonal, Hausdorff 6.2 m",
-}
+#: None left: the two RoadObject gaps (FourWaySignal's 89-corner "OilPath" outlines, Marcel's
+#: gantry 4069152) came from earcut versions; compat mode now caps outlines with the classic
+#: earcut that libOpenDRIVE 0.6 bundles (``earcut`` package) and matches GDAL to 1e-12 m.
+KNOWN_GAPS: dict[tuple[str, str], str] = {}
 
 pytestmark = pytest.mark.skipif(not FILES or not REFERENCE.is_dir(), reason=f"{SHARED} absent")
 

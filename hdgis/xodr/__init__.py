@@ -28,13 +28,17 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-
-import geopandas as gpd
-import pyproj
+from typing import TYPE_CHECKING
 
 from hdgis.errors import InputError
-from hdgis.xodr.build import FIELDS, LAYER_ORDER, build_layers
+from hdgis.xodr.build import FIELDS, LAYER_ORDER, LayerTable, build_tables, to_frame
 from hdgis.xodr.model import OpenDriveMap, parse_xodr
+
+if TYPE_CHECKING:
+    # geopandas/pandas/pyproj cost ~0.5 s to import: a conversion to GeoPackage needs
+    # neither (see _gpkg), so they are imported only where GeoDataFrames are made
+    import geopandas as gpd
+    import pyproj
 
 __all__ = ["read_xodr", "convert", "parse_xodr", "OpenDriveMap", "LAYER_ORDER", "FIELDS"]
 
@@ -64,8 +68,8 @@ def _check_options(epsilon, layers, compat, engine) -> list[str] | None:
 
 def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | None = None,
               dissolve_tin: bool = False, compat: str | None = None,
-              apply_offset: bool | None = None, crs: str | pyproj.CRS | None = None,
-              engine: str = "auto") -> dict[str, gpd.GeoDataFrame]:
+              apply_offset: bool | None = None, crs: "str | pyproj.CRS | None" = None,
+              engine: str = "auto") -> dict[str, "gpd.GeoDataFrame"]:
     """The map's layers as GeoDataFrames, in GDAL's layer order.
 
     Parameters
@@ -84,8 +88,25 @@ def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | Non
     -------
     dict of layer name -> GeoDataFrame (empty layers included).
     """
+    tables = _read_tables(path, epsilon=epsilon, layers=layers, dissolve_tin=dissolve_tin, compat=compat,
+                          apply_offset=apply_offset, crs=crs, engine=engine)
+    # GDAL's engine gives GeoDataFrames already
+    return {name: to_frame(t) if isinstance(t, LayerTable) else t for name, t in tables.items()}
+
+
+def _gdal_engine_present() -> bool:
+    """Whether GDAL's Python bindings are installed (checked without importing them)."""
+    import importlib.util
+
+    return importlib.util.find_spec("osgeo") is not None
+
+
+def _read_tables(path: str | Path, *, epsilon: float, layers: list[str] | None, dissolve_tin: bool,
+                 compat: str | None, apply_offset: bool | None, crs: "str | pyproj.CRS | None",
+                 engine: str) -> dict:
+    """Native :class:`LayerTable` per layer, or GeoDataFrames where GDAL's engine ran."""
     wanted = _check_options(epsilon, layers, compat, engine)
-    if engine in ("auto", "gdal"):
+    if engine == "gdal" or (engine == "auto" and _gdal_engine_present()):
         try:
             from hdgis.xodr import gdal_engine
         except ImportError:
@@ -101,7 +122,7 @@ def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | Non
     if apply_offset is None:
         apply_offset = not gdal_mode
     odr = parse_xodr(path, keep_duplicate_signals=not gdal_mode)
-    return build_layers(odr, eps=float(epsilon), compat=gdal_mode, layers=wanted,
+    return build_tables(odr, eps=float(epsilon), compat=gdal_mode, layers=wanted,
                         dissolve_tin=dissolve_tin, apply_offset=apply_offset, crs=crs)
 
 
@@ -112,25 +133,20 @@ def convert(path: str | Path, output: str | Path, *, overwrite: bool = False,
     ``options`` are those of :func:`read_xodr`. Empty layers are written too, each
     with its CRS, in GDAL's layer order. With ``styles``, QGIS styles are embedded
     when :mod:`hdgis.xodr.styles` is available.
-    """
-    import pyogrio
 
+    The native engine's layers are written by :mod:`hdgis.xodr._gpkg` (sqlite3 and
+    numpy) without ever becoming GeoDataFrames; GDAL's engine's with pyogrio.
+    """
     from hdgis._atomic import atomic_output, check_output
 
     output = check_output(output, overwrite)
-    layers = read_xodr(path, **options)
+    tables = _read_tables(path, **{**_READ_DEFAULTS, **options})
+    dissolve = options.get("dissolve_tin", False)
     with atomic_output(output, overwrite) as tmp:
-        # SQLite syncs to disk at every layer creation otherwise (~0.1 s each); the file is a
-        # temporary one, synced once below before it replaces the target
-        previous = pyogrio.get_gdal_config_option("OGR_SQLITE_SYNCHRONOUS")
-        pyogrio.set_gdal_config_options({"OGR_SQLITE_SYNCHRONOUS": "OFF"})
-        try:
-            for name, gdf in layers.items():
-                geometry_type = _geometry_type(name, options.get("dissolve_tin", False))
-                pyogrio.write_dataframe(gdf, tmp, layer=name, driver="GPKG",
-                                        geometry_type=geometry_type, promote_to_multi=False)
-        finally:
-            pyogrio.set_gdal_config_options({"OGR_SQLITE_SYNCHRONOUS": previous})
+        if all(isinstance(t, LayerTable) for t in tables.values()):
+            _write_tables(tmp, tables, dissolve)
+        else:
+            _write_frames(tmp, tables, dissolve)
         _fsync(tmp)
         if styles:
             try:
@@ -140,6 +156,60 @@ def convert(path: str | Path, output: str | Path, *, overwrite: bool = False,
             if embed_styles is not None:
                 embed_styles(tmp)
     return Path(output)
+
+
+_READ_DEFAULTS = {"epsilon": 0.1, "layers": None, "dissolve_tin": False, "compat": None,
+                  "apply_offset": None, "crs": None, "engine": "auto"}
+
+
+def _write_tables(tmp: Path, tables: dict[str, LayerTable], dissolve: bool) -> None:
+    """Native layers straight into a GeoPackage: WKB built with numpy, one sqlite3 transaction."""
+    from hdgis.xodr import _gpkg
+
+    crs = next((t.crs for t in tables.values()), None)
+    srs = _gpkg_srs(crs)
+    out = []
+    for name, table in tables.items():
+        geometry_type = _geometry_type(name, dissolve).split()[0].upper()
+        if table.lines is not None:
+            blobs, bounds = _gpkg.line_blobs(table.lines, srs.srs_id)
+        elif table.mesh is not None:
+            blobs, bounds = _gpkg.mesh_blobs(*table.mesh, srs.srs_id)
+        else:
+            blobs, bounds = _gpkg.shapely_blobs(table.geoms, srs.srs_id, geometry_type)
+        out.append(_gpkg.GpkgLayer(name, geometry_type, FIELDS[name], table.rows, blobs, bounds))
+    _gpkg.write_gpkg(tmp, out, srs)
+
+
+def _gpkg_srs(crs: "pyproj.CRS | None"):
+    """The ``gpkg_spatial_ref_sys`` row GDAL wrote for ``crs`` (EPSG when it has a code)."""
+    from hdgis.xodr import _gpkg
+
+    if crs is None:
+        return _gpkg.UNDEFINED_SRS
+    code = crs.to_epsg()
+    if code is not None:
+        import pyproj
+
+        epsg = pyproj.CRS.from_epsg(code)
+        return _gpkg.GpkgSrs(code, epsg.name, "EPSG", code, epsg.to_wkt("WKT1_GDAL"))
+    return _gpkg.GpkgSrs(100000, crs.name, "NONE", 100000, crs.to_wkt("WKT1_GDAL"))
+
+
+def _write_frames(tmp: Path, layers: dict, dissolve: bool) -> None:
+    """GeoDataFrames (GDAL's engine) through pyogrio."""
+    import pyogrio
+
+    # SQLite syncs to disk at every layer creation otherwise (~0.1 s each); the file is a
+    # temporary one, synced once before it replaces the target
+    previous = pyogrio.get_gdal_config_option("OGR_SQLITE_SYNCHRONOUS")
+    pyogrio.set_gdal_config_options({"OGR_SQLITE_SYNCHRONOUS": "OFF"})
+    try:
+        for name, gdf in layers.items():
+            pyogrio.write_dataframe(gdf, tmp, layer=name, driver="GPKG",
+                                    geometry_type=_geometry_type(name, dissolve), promote_to_multi=False)
+    finally:
+        pyogrio.set_gdal_config_options({"OGR_SQLITE_SYNCHRONOUS": previous})
 
 
 def _fsync(path: Path) -> None:

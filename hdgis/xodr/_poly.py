@@ -82,6 +82,15 @@ def _quad_params(q0: np.ndarray, q1: np.ndarray, q2: np.ndarray, eps: float) -> 
 
 def _flatten_1d(c0: float, c1: float, c2: float, c3: float, eps: float) -> np.ndarray:
     """Scalar fast path of :func:`flatten_cubic_bezier` for 1-D profiles (the common case)."""
+    return np.array(_flatten_1d_list(c0, c1, c2, c3, eps))
+
+
+def _flatten_1d_list(c0: float, c1: float, c2: float, c3: float, eps: float) -> list[float]:
+    """:func:`_flatten_1d` as a sorted list of unique floats.
+
+    Profiles have a handful of samples: plain Python floats avoid numpy's per-call
+    overhead (np.unique on 5 values costs more than computing them).
+    """
     cubic = abs(c3 - 3 * c2 + 3 * c1 - c0)
     seg = (0.5 * eps / (cubic / 54.0)) ** (1.0 / 3.0) if cubic > 0 else math.inf
     if seg > 0:
@@ -98,16 +107,19 @@ def _flatten_1d(c0: float, c1: float, c2: float, c3: float, eps: float) -> np.nd
     half_eps = 0.5 * eps
     out = [0.0]
 
-    def blossom(u1, u2, u3):
-        l01 = (1 - u1) * c0 + u1 * c1
-        l12 = (1 - u1) * c1 + u1 * c2
-        l23 = (1 - u1) * c2 + u1 * c3
-        m0 = (1 - u2) * l01 + u2 * l12
-        m1 = (1 - u2) * l12 + u2 * l23
-        return (1 - u3) * m0 + u3 * m1
-
     for t0, t1 in bounds:
-        s0, s1, s2, s3 = blossom(t0, t0, t0), blossom(t0, t0, t1), blossom(t0, t1, t1), blossom(t1, t1, t1)
+        # the blossoms (t0,t0,t0), (t0,t0,t1), (t0,t1,t1), (t1,t1,t1) of the cubic: the
+        # control points of its piece [t0, t1]; inlined, sharing the de Casteljau levels they
+        # have in common (the same operations, in the same order, as one blossom per point)
+        a0, a1 = 1 - t0, 1 - t1
+        l01, l12, l23 = a0 * c0 + t0 * c1, a0 * c1 + t0 * c2, a0 * c2 + t0 * c3
+        m0, m1 = a0 * l01 + t0 * l12, a0 * l12 + t0 * l23
+        s0 = a0 * m0 + t0 * m1
+        s1 = a1 * m0 + t1 * m1
+        n0, n1 = a1 * l01 + t1 * l12, a1 * l12 + t1 * l23
+        s2 = a1 * n0 + t1 * n1
+        k01, k12, k23 = a1 * c0 + t1 * c1, a1 * c1 + t1 * c2, a1 * c2 + t1 * c3
+        s3 = a1 * (a1 * k01 + t1 * k12) + t1 * (a1 * k12 + t1 * k23)
         qb0 = 0.25 * s0 + 0.75 * s1
         qb1 = 0.25 * s3 + 0.75 * s2
         qm = 0.5 * qb0 + 0.5 * qb1
@@ -122,7 +134,12 @@ def _flatten_1d(c0: float, c1: float, c2: float, c3: float, eps: float) -> np.nd
                 out.append(base + p * half)
                 p += step
     out.append(1.0)
-    return np.unique(np.array(out))
+    # sorted unique, NaNs collapsed into one at the end: exactly what np.unique returned
+    unique = set(out)
+    values = sorted(v for v in unique if v == v)
+    if len(values) != len(unique):
+        values.append(math.nan)
+    return values
 
 
 def flatten_cubic_bezier(ctrl: np.ndarray, eps: float) -> np.ndarray:
@@ -167,15 +184,21 @@ def flatten_cubic_bezier(ctrl: np.ndarray, eps: float) -> np.ndarray:
 def poly_sample_s(a: float, b: float, c: float, d: float, s_start: float, s_end: float,
                   eps: float) -> np.ndarray:
     """libOpenDRIVE's linearisation of one absolute-form cubic on [s_start, s_end]."""
+    return np.array(_poly_sample_list(a, b, c, d, s_start, s_end, eps), dtype=float)
+
+
+def _poly_sample_list(a: float, b: float, c: float, d: float, s_start: float, s_end: float,
+                      eps: float) -> list[float]:
+    """:func:`poly_sample_s` as a sorted list of unique floats (no per-call numpy overhead)."""
     if s_start == s_end:
-        return np.empty(0)
+        return []
     if d == 0 and c == 0:
-        return np.array([s_start, s_end])
+        return [s_start, s_end]
     if d == 0:
         step = math.sqrt(abs(eps / c)) if not math.isnan(eps) else math.nan
         if step > 0 and math.isfinite(step):
             _check_count((s_end - s_start) / step, "a cubic profile")
-        vals = list(np.arange(s_start, s_end, step)) if step > 0 and math.isfinite(step) else [s_start]
+        vals = np.arange(s_start, s_end, step).tolist() if step > 0 and math.isfinite(step) else [s_start]
         if not vals:
             vals = [s_start]
     else:
@@ -189,14 +212,14 @@ def poly_sample_s(a: float, b: float, c: float, d: float, s_start: float, s_end:
         p1 = b_p / 3.0 + a_p
         p2 = c_p / 3.0 + 2.0 * p1 - p0
         p3 = d_p + 3.0 * p2 - 3.0 * p1 + p0
-        p = _flatten_1d(p0, p1, p2, p3, eps)
-        vals = [s_start] + list(p * (s_end - s_start) + s_start)
+        span = s_end - s_start
+        vals = [s_start] + [p * span + s_start for p in _flatten_1d_list(p0, p1, p2, p3, eps)]
     if (s_end - vals[-1]) < 1e-9 and len(vals) != 1:
         vals[-1] = s_end
     else:
         vals.append(s_end)
     # a NaN never enters libOpenDRIVE's std::set<double> once it holds a value (v == v: not NaN)
-    return np.array(sorted({float(v) for v in vals if v == v}))
+    return sorted({float(v) for v in vals if v == v})
 
 
 @dataclass
@@ -230,7 +253,9 @@ class CubicSpline:
         return len(self.knots)
 
     def _index(self, s: np.ndarray) -> np.ndarray:
-        return np.clip(np.searchsorted(self.knots, s, side="right") - 1, 0, len(self.knots) - 1)
+        # searchsorted(right) - 1 is at most len - 1: only the lower bound needs clipping
+        # (np.maximum: np.clip's per-call overhead is several times larger)
+        return np.maximum(np.searchsorted(self.knots, s, side="right") - 1, 0)
 
     def __call__(self, s, default: float = 0.0) -> np.ndarray:
         s = np.asarray(s, dtype=float)
@@ -279,8 +304,8 @@ class CubicSpline:
             a, b, c, d = self.coef[i]
             f = lambda x: a + b * x + c * x * x + d * x ** 3  # noqa: E731
             if d != 0:
-                with np.errstate(invalid="ignore"):
-                    ext = (np.sqrt(c * c - 3 * b * d) - c) / (3 * d)
+                disc = c * c - 3 * b * d  # NaN when negative, as np.sqrt gave (max/min keep it)
+                ext = ((math.sqrt(disc) if disc >= 0 else math.nan) - c) / (3 * d)
                 vals.append(max(f(min(max(ext, lo), hi)), f(min(max(-ext, lo), hi))))
             elif c != 0:
                 vals.append(f(min(max(-b / (2 * c), lo), hi)))
@@ -294,11 +319,17 @@ class CubicSpline:
             return np.empty(0)
         i0 = max(int(np.searchsorted(self.knots, s_start, side="right")) - 1, 0)
         i1 = int(np.searchsorted(self.knots, s_end, side="left"))
-        parts = []
+        # pieces as Python lists, one array at the end: a profile piece has a handful of
+        # samples, and per-piece numpy calls cost more than computing them
+        knots = self.knots  # numpy scalars, as before: they overflow to inf, Python floats raise
+        coef = self.coef.tolist()
+        values: list[float] = []
+        pieces = 0
         for i in range(i0, i1):
-            lo = max(self.knots[i], s_start)
-            hi = s_end if i + 1 == i1 else min(self.knots[i + 1], s_end)
-            parts.append(poly_sample_s(*self.coef[i].tolist(), lo, hi, eps))
-        if len(parts) == 1:
-            return parts[0]
-        return np.unique(np.concatenate(parts)) if parts else np.empty(0)
+            lo = max(knots[i], s_start)
+            hi = s_end if i + 1 == i1 else min(knots[i + 1], s_end)
+            values.extend(_poly_sample_list(*coef[i], lo, hi, eps))
+            pieces += 1
+        if pieces > 1:  # sorted unique, as np.unique gave (no NaN: each piece drops them)
+            values = sorted(set(values))
+        return np.array(values, dtype=float)

@@ -9,18 +9,20 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Callable
 
-import geopandas as gpd
 import numpy as np
-import pandas as pd
-import pyproj
-import shapely
 
 from hdgis.errors import XodrError, XodrWarning
 from hdgis.xodr.model import OpenDriveMap
 from hdgis.xodr.road import RoadGeometry
 
-__all__ = ["LAYER_ORDER", "FIELDS", "build_layers", "map_crs"]
+if TYPE_CHECKING:  # heavy imports only where frames or shapely geometries are made
+    import geopandas as gpd
+    import pyproj
+
+__all__ = ["LAYER_ORDER", "FIELDS", "LayerTable", "build_tables", "build_layers", "map_crs", "to_frame"]
 
 LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
 
@@ -41,6 +43,12 @@ FIELDS: dict[str, dict[str, str]] = {
 
 def map_crs(odr: OpenDriveMap, override=None) -> pyproj.CRS | None:
     """The map's CRS from ``<geoReference>`` (PROJ string or EPSG code), or ``override``."""
+    if override is None and not (odr.proj or "").strip():
+        warnings.warn(f"{odr.path}: no <geoReference>: layers have no CRS (set one with crs=/--crs)",
+                      XodrWarning, stacklevel=3)
+        return None  # without pyproj: its import alone costs ~0.1 s
+    import pyproj
+
     if override is not None:
         try:
             return pyproj.CRS.from_user_input(override)
@@ -90,11 +98,10 @@ class _MeshCollector:
             self.owner.append(np.full(len(tris), self.n))
         self.n += 1
 
-    def geometries(self, transform) -> np.ndarray:
-        out = np.full(self.n, None, dtype=object)
+    def triangles(self, transform: Callable[[np.ndarray], np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """All kept triangles (M, 3, 3), transformed, and their feature index (M,), non-decreasing."""
         if not self.tris:
-            out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
-            return out
+            return np.empty((0, 3, 3)), np.empty(0, dtype=np.int64)
         tris = np.concatenate(self.tris)
         owner = np.concatenate(self.owner)
         keep = np.isfinite(tris).all(axis=(1, 2))  # corrupt input values cannot be written
@@ -103,44 +110,100 @@ class _MeshCollector:
             keep &= area2 >= 2 * self.MIN_AREA
         if not keep.all():
             tris, owner = tris[keep], owner[keep]
-            if not len(tris):
-                out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
-                return out
+        return transform(tris.reshape(-1, 3)).reshape(-1, 3, 3), owner
+
+    def geometries(self, transform: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+        """One shapely MultiPolygon Z per feature (empty where it has no triangle)."""
+        import shapely
+
+        tris, owner = self.triangles(transform)
+        out = np.full(self.n, None, dtype=object)
+        out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
+        if not len(tris):
+            return out
         rings = np.concatenate([tris, tris[:, :1]], axis=1)
-        rings = transform(rings.reshape(-1, 3)).reshape(-1, 4, 3)
         polys = shapely.polygons(rings)
         present, compact = np.unique(owner, return_inverse=True)
-        multi = shapely.multipolygons(polys, indices=compact)
-        out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
-        out[present] = multi
+        out[present] = shapely.multipolygons(polys, indices=compact)
         return out
 
 
-def _lines(lines: list[np.ndarray], transform) -> np.ndarray:
-    lines = [ln[np.isfinite(ln).all(axis=1)] if len(ln) else ln for ln in lines]
+def _clean_lines(lines: list[np.ndarray], transform: Callable[[np.ndarray], np.ndarray]) -> list[np.ndarray]:
+    """Finite vertices only, transformed; a line left with fewer than 2 vertices becomes empty."""
+    out = []
+    for ln in lines:
+        ln = ln[np.isfinite(ln).all(axis=1)] if len(ln) else ln
+        out.append(transform(ln) if len(ln) >= 2 else np.empty((0, 3)))
+    return out
+
+
+def _line_geometries(lines: list[np.ndarray]) -> np.ndarray:
+    import shapely
+
     out = np.empty(len(lines), dtype=object)
     ok = [i for i, ln in enumerate(lines) if len(ln) >= 2]
     if ok:
         coords = np.concatenate([lines[i] for i in ok])
         idx = np.repeat(np.arange(len(ok)), [len(lines[i]) for i in ok])
-        out[ok] = shapely.linestrings(transform(coords), indices=idx)
+        out[ok] = shapely.linestrings(coords, indices=idx)
     for i, ln in enumerate(lines):
         if len(ln) < 2:
             out[i] = shapely.from_wkt("LINESTRING Z EMPTY")
     return out
 
 
-def _frame(layer: str, rows: dict[str, list], geoms: np.ndarray, crs) -> gpd.GeoDataFrame:
-    data = {}
-    for name, dtype in FIELDS[layer].items():
-        data[name] = pd.Series(rows.get(name, []), dtype=dtype)
-    df = pd.DataFrame(data)
-    return gpd.GeoDataFrame(df, geometry=gpd.GeoSeries(geoms if len(geoms) else [], crs=crs), crs=crs)
+@dataclass
+class LayerTable:
+    """One layer before it becomes a GeoDataFrame or a GeoPackage table.
+
+    Exactly one geometry source is set: ``lines`` (LineString layers), ``mesh``
+    (MultiPolygon-of-triangles layers) or ``geoms`` (shapely: dissolved layers, points).
+    Coordinates are final (header offset applied).
+    """
+
+    name: str
+    rows: dict[str, list]
+    lines: list[np.ndarray] | None = None
+    mesh: tuple[np.ndarray, np.ndarray, int] | None = None  # triangles, owner, feature count
+    geoms: np.ndarray | None = None
+    crs: "pyproj.CRS | None" = field(default=None, repr=False)
+
+    def geometries(self) -> np.ndarray:
+        """Shapely geometries, one per feature."""
+        if self.geoms is not None:
+            return self.geoms
+        if self.lines is not None:
+            return _line_geometries(self.lines)
+        collector = _MeshCollector(keep_degenerate=True)  # already filtered
+        tris, owner, n = self.mesh
+        collector.tris, collector.owner, collector.n = ([tris], [owner], n) if len(tris) else ([], [], n)
+        return collector.geometries(lambda c: c)
+
+
+def to_frame(table: LayerTable) -> "gpd.GeoDataFrame":
+    """The layer as a GeoDataFrame with GDAL's field names and dtypes."""
+    import geopandas as gpd
+    import pandas as pd
+
+    data = {name: pd.Series(table.rows.get(name, []), dtype=dtype)
+            for name, dtype in FIELDS[table.name].items()}
+    geoms = table.geometries()
+    crs = table.crs
+    return gpd.GeoDataFrame(pd.DataFrame(data), geometry=gpd.GeoSeries(geoms if len(geoms) else [], crs=crs),
+                            crs=crs)
 
 
 def build_layers(odr: OpenDriveMap, *, eps: float, compat: bool, layers=None, dissolve_tin: bool = False,
-                 apply_offset: bool = False, crs=None) -> dict[str, gpd.GeoDataFrame]:
+                 apply_offset: bool = False, crs=None) -> dict[str, "gpd.GeoDataFrame"]:
     """The requested layers (default: all six) as GeoDataFrames, in GDAL's layer order."""
+    tables = build_tables(odr, eps=eps, compat=compat, layers=layers, dissolve_tin=dissolve_tin,
+                          apply_offset=apply_offset, crs=crs)
+    return {name: to_frame(table) for name, table in tables.items()}
+
+
+def build_tables(odr: OpenDriveMap, *, eps: float, compat: bool, layers=None, dissolve_tin: bool = False,
+                 apply_offset: bool = False, crs=None) -> dict[str, LayerTable]:
+    """The requested layers (default: all six) as :class:`LayerTable`, in GDAL's layer order."""
     wanted = [name for name in LAYER_ORDER if layers is None or name in layers]
     need = set(wanted)
     crs_obj = map_crs(odr, crs)
@@ -241,35 +304,34 @@ def _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, borde
 
 
 def _assemble(wanted, rows, ref_lines, border_lines, marks, objects, lanes_mesh, signals, signal_points,
-              dissolve_tin, transform, crs_obj) -> dict[str, gpd.GeoDataFrame]:
-    out: dict[str, gpd.GeoDataFrame] = {}
+              dissolve_tin, transform, crs_obj) -> dict[str, LayerTable]:
+    out: dict[str, LayerTable] = {}
+    meshes = {"RoadMark": marks, "RoadObject": objects, "Lane": lanes_mesh, "RoadSignal": signals}
     for name in wanted:
+        table = LayerTable(name, rows[name], crs=crs_obj)
         if name == "ReferenceLine":
-            geoms = _lines(ref_lines, transform)
+            table.lines = _clean_lines(ref_lines, transform)
         elif name == "LaneBorder":
-            geoms = _lines(border_lines, transform)
-        elif name == "RoadMark":
-            geoms = marks.geometries(transform)
-            if dissolve_tin:
-                geoms = _dissolve(geoms)
-        elif name == "RoadObject":
-            geoms = objects.geometries(transform)
-        elif name == "Lane":
-            geoms = lanes_mesh.geometries(transform)
-            if dissolve_tin:
-                geoms = _dissolve(geoms)
+            table.lines = _clean_lines(border_lines, transform)
+        elif name == "RoadSignal" and dissolve_tin:
+            import shapely
+
+            pts = np.array(signal_points).reshape(-1, 3)
+            table.geoms = shapely.points(transform(pts)) if len(pts) else np.empty(0, dtype=object)
+        elif dissolve_tin and name in ("RoadMark", "Lane"):
+            table.geoms = _dissolve(meshes[name].geometries(transform))
         else:
-            if dissolve_tin:
-                pts = np.array(signal_points).reshape(-1, 3)
-                geoms = shapely.points(transform(pts)) if len(pts) else np.empty(0, dtype=object)
-            else:
-                geoms = signals.geometries(transform)
-        out[name] = _frame(name, rows[name], geoms, crs_obj)
+            collector = meshes[name]
+            tris, owner = collector.triangles(transform)
+            table.mesh = (tris, owner, collector.n)
+        out[name] = table
     return out
 
 
 def _dissolve(geoms: np.ndarray) -> np.ndarray:
     """One Polygon Z per feature: the union of its triangles (largest part if it falls apart)."""
+    import shapely
+
     out = np.empty(len(geoms), dtype=object)
     for i, g in enumerate(geoms):
         if g is None or g.is_empty:

@@ -17,7 +17,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import fresnel
 
 from hdgis.xodr._poly import MAX_SAMPLES, TooManySamples, bezier_control_points, flatten_cubic_bezier
 
@@ -122,6 +121,53 @@ class Arc(Geometry):
         else:
             step = _chord_step(self.curvature, _offset_eps(eps, self.curvature, t_max), self.length)
         return _steps(self.s, self.length, step)
+
+
+#: |x| up to which :func:`fresnel` sums its power series (absolute error below 1e-13 there);
+#: road spirals stay far below it (x² = 2·heading change / π: |x| = 2 is a full turn).
+_SERIES_LIMIT = 2.0
+_SERIES_TERMS = 48  # z^k / k! < 1e-19 for z = π/2 · 2² and k = 48
+
+
+def fresnel(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fresnel integrals S(x), C(x) (normalised: ∫ sin/cos(π t²/2) dt from 0 to x).
+
+    The Maclaurin series in z = π x²/2 for |x| <= 2, where its cancellation costs at
+    most e^z ≈ 535 ulp; scipy.special.fresnel beyond (imported only then: scipy.special
+    takes ~0.3 s to import, more than converting most maps).
+
+    >>> s, c = fresnel(np.array([0.0, 1.0]))
+    >>> bool(abs(c[1] - 0.7798934003768228) < 1e-14 and abs(s[1] - 0.4382591473903548) < 1e-14)
+    True
+    """
+    x = np.asarray(x, dtype=float)
+    shape = x.shape
+    x = x.reshape(-1)
+    small = np.abs(x) <= _SERIES_LIMIT
+    xs = np.where(small, x, 0.0)
+    z = 0.5 * math.pi * xs * xs
+    term = np.ones_like(xs)  # z^k / k!
+    c_sum = np.zeros_like(xs)
+    s_sum = np.zeros_like(xs)
+    z_max = float(z.max()) if z.size else 0.0
+    for k in range(_SERIES_TERMS):
+        sign = 1.0 if k % 4 < 2 else -1.0
+        if k % 2 == 0:
+            c_sum += sign * term / (2 * k + 1)
+        else:
+            s_sum += sign * term / (2 * k + 1)
+        term = term * z / (k + 1)
+        # past k > z the terms shrink monotonically: stop once the largest is negligible
+        # (road spirals have z < 0.2: 8 terms instead of 48)
+        if k > z_max and k % 4 == 3 and float(term.max(initial=0.0)) < 1e-18:
+            break
+    s_val, c_val = xs * s_sum, xs * c_sum
+    if not small.all():
+        from scipy.special import fresnel as scipy_fresnel
+
+        big_s, big_c = scipy_fresnel(x[~small])
+        s_val[~small], c_val[~small] = big_s, big_c
+    return s_val.reshape(shape), c_val.reshape(shape)
 
 
 def _odr_spiral(s: np.ndarray, c_dot: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -184,10 +184,7 @@ class RoadGeometry:
 
     def xyz(self, s, t, h) -> np.ndarray:
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        p0, _, e_t, e_h = self.frame(s)
-        t = np.broadcast_to(np.asarray(t, dtype=float), s.shape)[:, None]
-        h = np.broadcast_to(np.asarray(h, dtype=float), s.shape)[:, None]
-        return p0 + t * e_t + h * e_h
+        return offset_in_frame(self.frame(s), t, h)
 
     def reference_line(self) -> np.ndarray:
         s = self.ref_samples(0.0, self.road.length)
@@ -510,20 +507,55 @@ class RoadGeometry:
         self._place_req.append((local @ rot.T, tris, s, t, z))
         return len(self._place_req) - 1
 
-    def resolve_placements(self) -> list[np.ndarray]:
-        """Triangles (M, 3, 3) of every queued placement, one frame evaluation for all."""
+    def place_many_later(self, local: np.ndarray, tris: np.ndarray, rot: np.ndarray, s: np.ndarray,
+                         t: np.ndarray, z: np.ndarray) -> int:
+        """Queue k placements of one topology at once: ``local`` (k, V, 3), ``s``/``t``/``z`` (k,).
+
+        :meth:`resolve_placements` gives their triangles concatenated in instance order
+        (what k calls of :meth:`place_later` would give, with one request instead of k).
+        """
+        self._place_req.append((local @ rot.T, tris, np.asarray(s, dtype=float),
+                                np.asarray(t, dtype=float), np.asarray(z, dtype=float)))
+        return len(self._place_req) - 1
+
+    def frame_later(self, s: np.ndarray) -> int:
+        """Queue a frame evaluation at ``s``; :meth:`resolve_placements` gives (p0, e_s, e_t, e_h)."""
+        self._place_req.append(("frame", np.asarray(s, dtype=float)))
+        return len(self._place_req) - 1
+
+    def resolve_placements(self) -> list:
+        """Every queued request, one frame evaluation for all (the frame is elementwise in s).
+
+        Placements give triangles (M, 3, 3); :meth:`frame_later` requests a tuple
+        (p0, e_s, e_t, e_h) of (n, 3) arrays.
+        """
         reqs, self._place_req = self._place_req, []
         if not reqs:
             return []
-        s = np.array([r[2] for r in reqs])
-        t = np.array([r[3] for r in reqs])[:, None]
-        z = np.array([r[4] for r in reqs])[:, None]
+        is_frame = [r[0] == "frame" if isinstance(r[0], str) else False for r in reqs]
+        s_parts = [r[1] if f else np.atleast_1d(r[2]) for r, f in zip(reqs, is_frame)]
+        counts = np.array([len(x) for x in s_parts])
+        s = np.concatenate(s_parts).astype(float)
+        zeros = [np.zeros(len(x)) for x in s_parts]
+        t = np.concatenate([z if f else np.atleast_1d(r[3]) for r, f, z in zip(reqs, is_frame, zeros)])
+        z = np.concatenate([zz if f else np.atleast_1d(r[4]) for r, f, zz in zip(reqs, is_frame, zeros)])
         p0, e_s, e_t, e_h = self.frame(s)
-        origin = p0 + t * e_t + z * e_h
-        out = []
-        for k, (local, tris, *_rest) in enumerate(reqs):
-            base = np.column_stack([e_s[k], e_t[k], e_h[k]])
-            out.append((local @ base.T + origin[k])[tris])
+        origin = p0 + t.astype(float)[:, None] * e_t + z.astype(float)[:, None] * e_h
+        # basis per instance: rows e_s, e_t, e_h (base.T of column_stack([e_s, e_t, e_h]))
+        basis_t = np.stack([e_s, e_t, e_h], axis=1)
+        starts = np.cumsum(counts) - counts
+        out: list = []
+        for req, frame_only, k0, n in zip(reqs, is_frame, starts.tolist(), counts.tolist()):
+            if frame_only:
+                part = slice(k0, k0 + n)
+                out.append((p0[part], e_s[part], e_t[part], e_h[part]))
+                continue
+            local, tris = req[0], req[1]
+            if local.ndim == 2:  # one instance
+                out.append((local @ basis_t[k0] + origin[k0])[tris])
+            else:  # k instances of one topology: batched matmul, then gather per instance
+                verts = np.matmul(local, basis_t[k0:k0 + n]) + origin[k0:k0 + n, None, :]
+                out.append(verts[:, tris].reshape(-1, 3, 3))
         return out
 
     def signal_mesh(self, sig: RoadSignal):
@@ -540,6 +572,14 @@ class RoadGeometry:
         from hdgis.xodr.objects import object_mesh
 
         return object_mesh(self, obj)
+
+
+def offset_in_frame(frame: tuple, t, h) -> np.ndarray:
+    """Points ``p0 + t·e_t + h·e_h`` (n, 3) of a frame (p0, e_s, e_t, e_h) at n values of s."""
+    p0, _, e_t, e_h = frame
+    t = np.broadcast_to(np.asarray(t, dtype=float), p0.shape[:1])[:, None]
+    h = np.broadcast_to(np.asarray(h, dtype=float), p0.shape[:1])[:, None]
+    return p0 + t * e_t + h * e_h
 
 
 def now(geo: "RoadGeometry", finisher):
