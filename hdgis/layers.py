@@ -11,12 +11,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import geopandas as gpd
 import numpy as np
-import shapely
 
 from hdgis.errors import InputError
+
+if TYPE_CHECKING:  # geopandas costs ~0.5 s to import: only where frames are made
+    import geopandas as gpd
 
 #: Dataset layer order of GDAL's XODR driver.
 LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
@@ -60,6 +62,8 @@ def triangles(layer: gpd.GeoDataFrame | gpd.GeoSeries) -> tuple[np.ndarray, np.n
     Polygons that are not triangles (4 ring vertices, closed) are dropped; a
     dissolved layer must be converted with ``dissolve_tin=False`` first.
     """
+    import shapely
+
     geoms = np.asarray(layer.geometry.values if hasattr(layer, "geometry") else layer.values)
     parts, feature = shapely.get_parts(geoms, return_index=True)
     rings = shapely.get_exterior_ring(parts)

@@ -129,16 +129,12 @@ def xodr2gpkg(map_path: Path, output_arg: Path | None, output: Path | None, epsi
 def summary_lines(gpkg: str | Path) -> list[str]:
     """``LAYER  GEOMETRY  N features`` per map layer of a written GeoPackage.
 
-    The QGIS style table (``layer_styles``) is not a map layer and is not listed.
+    Read with sqlite3 alone (pyogrio's import would cost more than most conversions);
+    the QGIS style table (``layer_styles``) has no geometry and is not listed.
     """
-    import pyogrio
+    from hdgis.xodr._gpkg import feature_tables
 
-    rows = []
-    for name, geometry_type in pyogrio.list_layers(gpkg):
-        if name == "layer_styles":
-            continue
-        count = pyogrio.read_info(gpkg, layer=name)["features"]
-        rows.append((str(name), str(geometry_type), int(count)))
+    rows = feature_tables(gpkg)
     width = max((len(r[0]) for r in rows), default=0)
     gwidth = max((len(r[1]) for r in rows), default=0)
     return [f"{name:<{width}}  {geometry:<{gwidth}}  {count:>7d} features"

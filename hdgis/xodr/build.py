@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from hdgis.errors import XodrError, XodrWarning
+from hdgis.layers import LAYER_ORDER
 from hdgis.xodr.model import OpenDriveMap
 from hdgis.xodr.road import RoadGeometry
 
@@ -24,7 +25,6 @@ if TYPE_CHECKING:  # heavy imports only where frames or shapely geometries are m
 
 __all__ = ["LAYER_ORDER", "FIELDS", "LayerTable", "build_tables", "build_layers", "map_crs", "to_frame"]
 
-LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
 
 #: Field name -> numpy/pandas dtype, per layer, in GDAL's order.
 FIELDS: dict[str, dict[str, str]] = {

@@ -32,7 +32,7 @@ from hdgis.errors import InputError, XodrError, XodrWarning
 
 __all__ = ["gdal_available", "read_with_gdal", "tin_wkb_to_multipolygon"]
 
-_LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
+from hdgis.layers import LAYER_ORDER as _LAYER_ORDER  # noqa: E402 - one definition of the order
 
 # ISO WKB geometry type codes (+1000 for Z, +2000 M, +3000 ZM).
 _POLYGON, _MULTIPOLYGON, _POLYHEDRAL, _TIN, _TRIANGLE = 3, 6, 15, 16, 17
