@@ -1,20 +1,31 @@
-"""Benchmarks of the synthetic-cloud stage; each part is a function, main runs them.
+"""Benchmarks of the synthetic-cloud and scan-simulator stages, against the goals of issue 3.
 
-    .venv/bin/python bench/synth_bench.py                 # synth points/s
+    .venv/bin/python bench/synth_bench.py                 # synth points/s + simulate rays/s
     .venv/bin/python bench/synth_bench.py --c2c MAP.gpkg  # + thesis Table 5.1 on MAP
 
-``bench_synth`` times :func:`hdgis.synth.sample` (sampling, overlay removal and
-labelling; the map already read) for each sampling method, after one warm-up
-run: the first run of a process pays for page-faulting its output buffers,
-which on the small shared VMs this project runs on costs as much as the work.
+Goals (issue 3): synth >= 10 M points/s on 2 cores, simulate >= 2 M rays/s.
+
+``bench_synth`` times :func:`hdgis.synth.sample` (sampling, overlay removal,
+volume filling and labelling; the map already read) for each sampling method,
+best of ``repeat`` runs after one warm-up run: the first run of a process pays
+for page-faulting its output buffers, which on the small shared VMs this
+project runs on costs as much as the work. ``bench_simulate`` times the scan
+stage and the whole simulation the same way.
+
+Every figure is printed with the load average of the moment: the machines are
+shared, and only figures measured back to back under similar load compare.
+"Per CPU second" figures (single-threaded work divided by the process' CPU
+time) depend far less on the load than wall-clock ones.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import sys
 import time
+import tracemalloc
 import warnings
 from pathlib import Path
 
@@ -32,6 +43,9 @@ SHARED = REPO.parent / "shared"
 CANDIDATE_MAPS = (REPO / "sample_data" / "town.xodr",
                   SHARED / "reference" / "xodr" / "opendrive-test-files__Town03.gpkg",
                   SHARED / "reference" / "xodr" / "esmini__parking_demo.gpkg")
+#: Goals of issue 3.
+SYNTH_GOAL = 10e6   # points/s on 2 cores
+RAYS_GOAL = 2e6     # rays/s
 
 
 def default_map() -> Path:
@@ -41,9 +55,73 @@ def default_map() -> Path:
     raise SystemExit("no map to benchmark: pass one with --map")
 
 
+def _load() -> str:
+    return "load {:.1f}/{:.1f}/{:.1f}".format(*os.getloadavg())
+
+
+def _goal(value: float, goal: float, unit: str) -> str:
+    mark = "MET" if value >= goal else "short"
+    return f"{value / 1e6:6.2f} M {unit}/s  (goal >= {goal / 1e6:g} M: {mark})"
+
+
+def _parallel_speedup(threads: int = 2) -> float:
+    """Speed-up of ``threads`` threads over one on a trivially parallel numpy loop, now.
+
+    On a shared machine this says how many of its cores this process gets at
+    the moment: a thread figure means little when it is near 1.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    data = np.random.default_rng(0).random(1 << 20)
+
+    def work(_):
+        x = data.copy()
+        for _ in range(10):
+            np.sqrt(x, out=x)
+            x *= 1.0001
+
+    def run(n):
+        t0 = time.perf_counter()
+        with ThreadPoolExecutor(n) as pool:
+            list(pool.map(work, range(4 * threads)))
+        return time.perf_counter() - t0
+
+    run(threads)
+    return min(run(1) for _ in range(2)) / min(run(threads) for _ in range(2))
+
+
+def _max_rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _timed(run, repeat: int) -> tuple[float, float, float, object]:
+    """(best wall s, its CPU s, cold wall s, last result) of ``run()`` after a warm-up."""
+    t0 = time.perf_counter()
+    result = run()
+    cold = time.perf_counter() - t0
+    best, best_cpu = np.inf, np.inf
+    for _ in range(max(repeat, 1)):
+        c0, t0 = time.process_time(), time.perf_counter()
+        result = run()
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if wall < best:
+            best, best_cpu = wall, cpu
+    return best, best_cpu, cold, result
+
+
+def _traced_peak_mib(run) -> float:
+    """Peak of numpy + Python allocations during ``run()`` (Embree's own memory not included)."""
+    tracemalloc.start()
+    try:
+        run()
+        return tracemalloc.get_traced_memory()[1] / 2**20
+    finally:
+        tracemalloc.stop()
+
+
 def bench_synth(map_path: Path, density: float = 100.0, repeat: int = 3,
-                methods: tuple[str, ...] = SAMPLING_METHODS) -> dict[str, float]:
-    """Points per second of the whole sampler, and of the bare triangle kernel, per method."""
+                methods: tuple[str, ...] = SAMPLING_METHODS, workers: int | None = None) -> dict[str, float]:
+    """Points per second of the whole sampler (threads and one thread) and of the bare lane kernel."""
     t0 = time.perf_counter()
     layers = read_layers(map_path, layers=SynthConfig().layers)
     print(f"map {map_path.name}: read in {time.perf_counter() - t0:.2f} s")
@@ -53,24 +131,35 @@ def bench_synth(map_path: Path, density: float = 100.0, repeat: int = 3,
     figures = {}
     for method in methods:
         config = SynthConfig(sampling=method, density=density)
-        times, n = [], 0
-        for i in range(repeat + 1):
-            t0 = time.perf_counter()
-            n = len(sample(layers, config).cloud)
-            times.append(time.perf_counter() - t0)
-        best, cold = min(times[1:]), times[0]
-        k_times, k_n = [], 0
-        for i in range(repeat + 1):
-            t0 = time.perf_counter()
-            for points, _ in surface.iter_samples(*lanes, method, density, np.random.default_rng(i)):
-                k_n += len(points) if i else 0
-            k_times.append(time.perf_counter() - t0)
-        kernel = k_n / repeat / (sum(k_times[1:]) / repeat) if repeat else 0.0
+        best, _, cold, result = _timed(lambda: sample(layers, config, workers=workers), repeat)
+        n = len(result.cloud)
+        one, one_cpu, _, _ = _timed(lambda: sample(layers, config, workers=1), repeat)
+
+        def kernel():
+            count = 0
+            for points, _ in surface.iter_samples(*lanes, method, density, np.random.default_rng(0)):
+                count += len(points)
+            return count
+
+        k_best, _, _, k_n = _timed(kernel, repeat)
+        peak = _traced_peak_mib(lambda: sample(layers, config, workers=workers))
         figures[method] = n / best
-        print(f"synth {method:<8} density {density:g}/m2: {n:,} points, best {best:.2f} s "
-              f"(cold {cold:.2f} s) -> {n / best / 1e6:.1f} M points/s whole sampler; "
-              f"lane-triangle kernel alone {kernel / 1e6:.1f} M points/s")
+        print(f"synth {method:<8} {n:,} points at {density:g}/m2 [{_load()}, 2-thread speed-up now "
+              f"{_parallel_speedup():.2f}x]")
+        print(f"  whole sampler, {surface_threads(workers)} threads: best {best:.3f} s (cold {cold:.2f} s) "
+              f"-> {_goal(n / best, SYNTH_GOAL, 'points')}")
+        print(f"  whole sampler, 1 thread:  best {one:.3f} s -> {n / one / 1e6:6.2f} M points/s wall, "
+              f"{n / one_cpu / 1e6:6.2f} M points per CPU second")
+        print(f"  lane-triangle kernel alone (1 thread): {k_n / k_best / 1e6:6.2f} M points/s; "
+              f"peak traced memory of one run {peak:.0f} MiB")
+    print(f"synth peak memory so far: {_max_rss_mib():.0f} MiB (process max RSS)")
     return figures
+
+
+def surface_threads(workers: int | None) -> int:
+    from hdgis.synth.sampler import _workers
+
+    return _workers(workers)
 
 
 def bench_c2c(map_path: Path, density: float = 100.0, seed: int = 0) -> None:
@@ -83,40 +172,33 @@ def bench_c2c(map_path: Path, density: float = 100.0, seed: int = 0) -> None:
     print(format_c2c_table(table))
 
 
-def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repeat: int = 2) -> dict[str, float]:
+def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repeat: int = 2,
+                   threads: int | None = None) -> dict[str, float]:
     """Rays per second of the LiDAR simulator (``hdgis simulate``) and its peak memory.
 
-    Times the world building, the Embree scene build and the scan (ray casting
-    and everything per return) separately, best of ``repeat`` runs after a
-    warm-up, driving at most ``max_length`` metres of the map; also times bare
-    Embree on the same rays' worth of random beams, for reference.
+    Times the whole simulation and, separately, the world building, the Embree
+    scene build and the scan (ray casting and everything per return), best of
+    ``repeat`` runs after a warm-up, driving at most ``max_length`` metres of
+    the map; then the scan stage alone with ``threads`` threads (default: the
+    CPUs available) and with one thread, and bare Embree on as many random
+    beams, for reference.
     """
-    import resource
-
     from hdgis.simulate import SimulationConfig, run_simulation
-    from hdgis.simulate.scanner import scan
+    from hdgis.simulate.scanner import _threads, scan
 
     map_path = map_path or default_map()
     layers = read_layers(map_path)
     config = SimulationConfig(max_length=max_length)
-    t0 = time.perf_counter()
-    sim = run_simulation(layers, config)
-    cold = time.perf_counter() - t0
-    best = {"world": np.inf, "scene": np.inf, "scan": np.inf, "total": np.inf}
+    best_total, _, cold, sim = _timed(lambda: run_simulation(layers, config), repeat)
+    stages = {key: sim.timings[key] for key in ("world", "scene", "scan")}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        sim = run_simulation(layers, config)
-        best["total"] = min(best["total"], time.perf_counter() - t0)
-        for key in ("world", "scene", "scan"):
-            best[key] = min(best[key], sim.timings[key])
+        timings = run_simulation(layers, config).timings
+        stages = {key: min(value, timings[key]) for key, value in stages.items()}
     rays, points = sim.rays, len(sim.cloud)
-    cpu0 = time.process_time()
-    t0 = time.perf_counter()
-    scan(sim.world, sim.passes, config)
-    scan_wall, scan_cpu = time.perf_counter() - t0, time.process_time() - cpu0
-    t0 = time.perf_counter()
-    scan(sim.world, sim.passes, config, workers=2)
-    scan_2 = time.perf_counter() - t0
+    n_threads = _threads(threads)
+    load_scan = _load()
+    scan_best, _, _, _ = _timed(lambda: scan(sim.world, sim.passes, config, threads=n_threads), repeat)
+    scan_one, scan_one_cpu, _, _ = _timed(lambda: scan(sim.world, sim.passes, config, threads=1), repeat)
     # Bare Embree: the same number of beams from the trajectory, in batches like the scanner's.
     rng = np.random.default_rng(0)
     scene = sim.world.scene()
@@ -126,24 +208,32 @@ def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repe
     az, el = rng.uniform(0, 2 * np.pi, n), np.radians(rng.uniform(*config.fov, n))
     direction = np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]).astype(np.float32)
     dist = np.full(n, config.max_range, np.float32)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     for i in range(0, n, 400_000):
         scene.run(origin[i:i + 400_000], direction[i:i + 400_000], dists=dist[i:i + 400_000], output=1)
-    embree = n / (time.perf_counter() - t0)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    embree, embree_cpu = n / (time.perf_counter() - t0), n / (time.process_time() - c0)
+    peak_traced = _traced_peak_mib(lambda: run_simulation(layers, config))
+    peak = _max_rss_mib()
     driven = sum(p.length for p in sim.passes)
     print(f"simulate {map_path.name}: {driven:.0f} m driven in {len(sim.passes)} pass(es), "
-          f"{len(sim.world):,} triangles, {rays:,} beams -> {points:,} points")
-    print(f"simulate best of {repeat}: total {best['total']:.2f} s (cold {cold:.2f} s); world {best['world']:.2f} s, "
-          f"Embree scene {best['scene']:.2f} s, scan {best['scan']:.2f} s -> "
-          f"{rays / best['scan'] / 1e6:.2f} M rays/s scan, {rays / best['total'] / 1e6:.2f} M rays/s end to end")
-    print(f"simulate scan alone: {rays / scan_wall / 1e6:.2f} M rays/s wall, {rays / scan_cpu / 1e6:.2f} M rays/s "
-          f"per CPU second (single-threaded), {rays / scan_2 / 1e6:.2f} M rays/s wall with 2 worker processes; "
-          f"bare Embree {embree / 1e6:.2f} M rays/s; "
-          f"peak memory {peak:.0f} MiB (process max RSS)")
-    return {"rays_per_s_scan": rays / best["scan"], "rays_per_s_total": rays / best["total"],
-            "rays_per_s_scan_2_workers": rays / scan_2,
-            "embree_rays_per_s": embree, "peak_mib": peak}
+          f"{len(sim.world):,} triangles, {rays:,} beams -> {points:,} points [{_load()}, 2-thread speed-up now "
+          f"{_parallel_speedup():.2f}x]")
+    print(f"  scan stage, {n_threads} threads: best {scan_best:.3f} s -> {_goal(rays / scan_best, RAYS_GOAL, 'rays')} "
+          f"[{load_scan}]")
+    print(f"  scan stage, 1 thread:  best {scan_one:.3f} s -> {rays / scan_one / 1e6:6.2f} M rays/s wall, "
+          f"{rays / scan_one_cpu / 1e6:6.2f} M rays per CPU second")
+    print(f"  end to end (world + scene + scan + georef): best {best_total:.3f} s (cold {cold:.2f} s) "
+          f"-> {_goal(rays / best_total, RAYS_GOAL, 'rays')}")
+    print(f"  stages (best of {repeat}): world {stages['world']:.3f} s, Embree scene {stages['scene']:.3f} s, "
+          f"scan {stages['scan']:.3f} s")
+    print(f"  bare Embree, 1 thread, random beams: {embree / 1e6:.2f} M rays/s wall, "
+          f"{embree_cpu / 1e6:.2f} M rays per CPU second")
+    print(f"  peak memory: {peak:.0f} MiB process max RSS (synth included if it ran first); "
+          f"{peak_traced:.0f} MiB traced numpy/Python peak of one simulation (Embree's BVH not included); "
+          f"no goal set")
+    return {"rays_per_s_scan": rays / scan_best, "rays_per_s_scan_1_thread": rays / scan_one,
+            "rays_per_cpu_s_scan": rays / scan_one_cpu, "rays_per_s_total": rays / best_total,
+            "embree_rays_per_s": embree, "peak_mib": peak, "peak_traced_mib": peak_traced}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -151,19 +241,27 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--map", type=Path, default=None, help="map for the synth timing")
     parser.add_argument("--density", type=float, default=100.0)
     parser.add_argument("--repeat", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=None,
+                        help="threads of the sampler and the scan (default: the CPUs available, at most 4)")
+    parser.add_argument("--methods", default=",".join(SAMPLING_METHODS),
+                        help="sampling methods to time, comma-separated")
     parser.add_argument("--c2c", type=Path, default=None, metavar="MAP",
                         help="also print the C2C table (thesis Table 5.1) for MAP")
     parser.add_argument("--no-synth", action="store_true", help="skip the synth timing")
     parser.add_argument("--no-simulate", action="store_true", help="skip the LiDAR simulator timing")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore", HdgisWarning)
-    print(f"cpus available: {len(os.sched_getaffinity(0))}, load average {os.getloadavg()[0]:.1f}")
+    cpus = len(os.sched_getaffinity(0))
+    print(f"cpus available: {cpus}, {_load()} (1/5/15 min), {min(cpus, 2)}-thread speed-up of a trivially "
+          f"parallel numpy loop right now: {_parallel_speedup(min(cpus, 2)):.2f}x")
+    print(f"goals: synth >= {SYNTH_GOAL / 1e6:g} M points/s on 2 cores, simulate >= {RAYS_GOAL / 1e6:g} M rays/s")
     if not args.no_synth:
-        bench_synth(args.map or default_map(), args.density, args.repeat)
+        methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+        bench_synth(args.map or default_map(), args.density, args.repeat, methods, args.threads)
     if args.c2c:
         bench_c2c(args.c2c, args.density)
     if not args.no_simulate:
-        bench_simulate(args.map)
+        bench_simulate(args.map, repeat=args.repeat, threads=args.threads)
 
 
 if __name__ == "__main__":

@@ -6,22 +6,26 @@ beam, encoder jitter, detection that fails for dark surfaces at long range and
 grazing incidence, intensity from reflectivity, incidence and range, beams that
 pass through glass, second returns behind foliage, mixed pixels floating off
 silhouettes, and a slowly varying trajectory error per pass. Rays are cast in
-batches of a few hundred thousand.
+batches of a few hundred thousand; batches run side by side in threads (Embree
+and numpy's array loops release the GIL), and each batch seeds its own noise,
+so the scan does not depend on how many threads or processes cast it.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
-from hdgis.simulate import shapes
 from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.trajectory import Pass
 from hdgis.simulate.world import MATERIAL_ID, POROUS, REFLECTIVITY, World
 
 _BATCH_RAYS = 400_000
+_MIN_CAST_PIECE = 50_000  # rays: smaller casts are not worth splitting over threads
 _GPS_START = 302_400.0  # s of GPS week: Monday noon, where the survey begins
 _PASS_GAP = 30.0  # s between two passes
 _GLASS_TRANSMISSION = 0.7  # share of beams that pass through a window pane
@@ -89,17 +93,25 @@ class _Setup:
     t_start: list[float]
     heading: list[np.ndarray]
     pitch: list[np.ndarray]
+    casting: tuple[ThreadPoolExecutor, int] | None = None  # (pool, threads) splitting large casts
+
+    def __post_init__(self) -> None:
+        self.normal_rows = np.ascontiguousarray(self.tri_normal.T)
 
 
 _SETUP: _Setup | None = None  # set while a pool of forked workers scans
 
 
-def scan(world: World, passes: list[Pass], config: SimulationConfig, workers: int | None = None) -> Returns:
+def scan(world: World, passes: list[Pass], config: SimulationConfig, workers: int | None = None, *,
+         threads: int | None = None) -> Returns:
     """Drive every pass and record the echoes of every firing.
 
     Firings are cast in batches; each batch draws its noise from its own seed
     (seed, pass, first column), so the scan is the same whatever ``workers`` is
-    (forked processes sharing the Embree scene; default ``config.workers``).
+    (forked processes sharing the Embree scene; default ``config.workers``)
+    and whatever ``threads`` is: in this process, ``threads`` threads (default:
+    the CPUs available, at most 4) scan batches side by side and split each
+    large cast, since Embree and numpy's array loops release the GIL.
     """
     seed = config.seed
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5CA2]))
@@ -124,7 +136,7 @@ def scan(world: World, passes: list[Pass], config: SimulationConfig, workers: in
         tasks += [(pass_index, c0, min(c0 + chunk_columns, total_columns))
                   for c0 in range(0, total_columns, chunk_columns)]
         t_start += duration + _PASS_GAP
-    setup = _Setup(world, passes, config, shapes.normals(world.triangles).astype(np.float32),
+    setup = _Setup(world, passes, config, world.normals(),
                    REFLECTIVITY[world.material], POROUS[world.material], world.material == MATERIAL_ID["glass"],
                    np.cos(elevation).astype(np.float32), np.sin(elevation).astype(np.float32), azimuth_offset,
                    columns, column_rate, drifts, starts, t_starts, headings, pitches)
@@ -140,7 +152,13 @@ def scan(world: World, passes: list[Pass], config: SimulationConfig, workers: in
         finally:
             _SETUP = None
     else:
-        parts = [_scan_batch(setup, *task) for task in tasks]
+        threads = _threads(threads)
+        if threads > 1 and len(tasks) > 0:
+            with ThreadPoolExecutor(threads) as pool, ThreadPoolExecutor(threads) as casting:
+                setup.casting = (casting, threads)
+                parts = list(pool.map(lambda task: _scan_batch(setup, *task), tasks))
+        else:
+            parts = [_scan_batch(setup, *task) for task in tasks]
     keys = ("xyz", "class_id", "intensity", "gps_time", "scan_angle", "beam", "rn", "nr", "pass", "range", "triangle")
     dtypes = (float, np.int16, np.uint16, float, np.float32, np.uint8, np.uint8, np.uint8, np.uint16, np.float32,
               np.int64)
@@ -159,7 +177,13 @@ def _task(task: tuple[int, int, int]):
 
 
 def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[str, list[np.ndarray]], int]:
-    """Echoes of the firings of columns c0..c1 of one pass."""
+    """Echoes of the firings of columns c0..c1 of one pass.
+
+    Only the casts and what decides a hit run over every beam; everything
+    about an echo (its optics, detection, mixed pixel, position and
+    attributes) is computed on the echoes alone, and written straight into
+    the batch's arrays in time order.
+    """
     config, world = setup.config, setup.world
     trajectory = setup.passes[pass_index]
     heading, pitch = setup.heading[pass_index], setup.pitch[pass_index]
@@ -168,11 +192,10 @@ def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[
     columns, column_rate = setup.columns, setup.column_rate
     cos_el, sin_el = setup.cos_el, setup.sin_el
     tri_normal, reflect, porous, glass = setup.tri_normal, setup.reflect, setup.porous, setup.glass
+    normal_rows = setup.normal_rows
+    beams = config.beams
     scene = world.scene()
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, 0x5CA2, pass_index, c0]))
-    out: dict[str, list[np.ndarray]] = {k: [] for k in (
-        "xyz", "class_id", "intensity", "gps_time", "scan_angle", "beam", "rn", "nr", "pass", "range",
-        "triangle")}
     rays = 0
     col = np.arange(c0, c1)
     t = col / column_rate
@@ -189,152 +212,236 @@ def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[
     jitter = np.float32(np.radians(config.angular_noise))
     normal = rng.standard_normal((3, n_rays), dtype=np.float32)
     draws = rng.random((7, n_rays), dtype=np.float32)
-    detect_draw, split_draw, glass_draw, second_detect_draw, mixed_draw, mixed_at = draws[[0, 1, 2, 3, 5, 6]]
-    speckle = np.exp(0.15 * (draws[4] - 0.5) * 3.464)  # unit-variance uniform, cheap speckle
-    range_error = normal[2] * config.range_noise
-    ca, sa = np.cos(az).astype(np.float32).ravel(), np.sin(az).astype(np.float32).ravel()
-    ce = np.tile(cos_el, len(col))
-    se = np.tile(sin_el, len(col))
-    # Nominal beam in the vehicle frame, and its derivatives for the encoder jitter
-    # (first order: the jitter is a few hundredths of a degree).
-    dn = np.stack([ce * ca, ce * sa, se], axis=1)
+    detect_draw, split_draw, glass_draw, second_detect_draw, speckle_draw, mixed_draw, mixed_at = draws
+    trig = np.cos(az)
+    ca = trig.astype(np.float32).reshape(-1)
+    sa = np.sin(az, out=trig).astype(np.float32).reshape(-1)
+    del trig
+    ce, se = np.tile(cos_el, len(col)), np.tile(sin_el, len(col))
+    # The nominal beam in the vehicle frame: (ce ca, ce sa, se).
+    nominal_x, nominal_y = ce * ca, ce * sa
     frame = np.stack([forward, left, up], axis=1).astype(np.float32)  # (C, 3 axes, 3)
-    shape = (len(col), config.beams, 3)
-
-    def to_world(d: np.ndarray) -> np.ndarray:
-        # Per column: d_x forward + d_y left + d_z up (explicit products beat a batched einsum).
-        d = d.reshape(shape)
-        return (d[:, :, 0:1] * frame[:, None, 0, :] + d[:, :, 1:2] * frame[:, None, 1, :]
-                + d[:, :, 2:3] * frame[:, None, 2, :]).reshape(-1, 3)
-
-    d_nominal = to_world(dn)
     if jitter > 0:
+        # Encoder jitter, to first order (a few hundredths of a degree).
         e_az, e_el = jitter * normal[0], jitter * normal[1]
-        dt = np.stack([ce * ca - e_az * ce * sa - e_el * se * ca, ce * sa + e_az * ce * ca - e_el * se * sa,
-                       se + e_el * ce], axis=1)
-        d_true = to_world(dt)
+        ja, je = e_az * ce, e_el * se
+        true_x = nominal_x - ja * sa
+        true_x -= je * ca
+        true_y = nominal_y + ja * ca
+        true_y -= je * sa
+        true_z = se + e_el * ce
+        del e_az, e_el, ja, je
+        d_true = _to_world(true_x, true_y, true_z, frame)
+        del true_x, true_y, true_z
     else:
-        d_true = d_nominal
-    o = np.repeat(origin.astype(np.float32), config.beams, axis=0)
-    prim, dist = _cast(scene, o, d_true, np.full(n_rays, config.max_range))
+        d_true = _to_world(nominal_x, nominal_y, se, frame)
+    del ce, ca, sa
+    o = np.repeat(origin.astype(np.float32), beams, axis=0)
+    prim, dist = _cast(scene, o, d_true, np.full(n_rays, config.max_range), setup.casting)
     rays += n_rays
     # Window panes: most beams go through and echo from what lies behind.
-    through = (prim >= 0) & (glass_draw < _GLASS_TRANSMISSION)
+    idx = np.flatnonzero((prim >= 0) & (glass_draw < _GLASS_TRANSMISSION))
     if len(world):
-        through &= glass[np.maximum(prim, 0)]
-    if through.any():
-        idx = np.flatnonzero(through)
+        idx = idx[glass[prim[idx]]]
+    if len(idx):
         offset = dist[idx] + 0.02
         p2, d2 = _cast(scene, o[idx] + d_true[idx] * offset[:, None], d_true[idx],
-                       config.max_range - offset)
+                       config.max_range - offset, setup.casting)
         rays += len(idx)
         prim[idx] = p2
         dist[idx] = np.where(p2 >= 0, d2 + offset, np.inf)
-    hit = (prim >= 0) & (dist >= config.min_range) & (dist <= config.max_range)
-    cos_inc, rho = _optics(prim, d_true, tri_normal, reflect)
-    power = rho * cos_inc * (20.0 / np.maximum(dist, 1.0)) ** 2
-    hit &= detect_draw < _detection(power, config.detection_falloff)
+    # Echoes in range, then detection: from here on, arrays run over echoes only.
+    first = np.flatnonzero((prim >= 0) & (dist >= config.min_range) & (dist <= config.max_range))
+    prim_f, dist_f = prim[first], dist[first]
+    cos_f, rho_f = _optics(prim_f, d_true[first], normal_rows, reflect)
+    power = rho_f * cos_f * (20.0 / np.maximum(dist_f, 1.0)) ** 2
+    detected = detect_draw[first] < _detection(power, config.detection_falloff)
+    first, prim_f, dist_f, cos_f, rho_f = (a[detected] for a in (first, prim_f, dist_f, cos_f, rho_f))
+    hit = np.zeros(n_rays, bool)
+    hit[first] = True
     # Mixed pixels: where the footprint straddles an edge (the channel's next firing
     # sees a surface much nearer or farther), the sensor may report a range in between,
     # a point on no surface at all (truth unknown, triangle -1).
-    mixed = np.zeros(n_rays, bool)
+    mixed_f = np.zeros(len(first), bool)
     if config.mixed_pixels > 0 and len(col) > 1:
-        grid = np.where(hit, dist, np.nan).reshape(len(col), config.beams)
-        following = np.vstack([grid[1:], grid[-1:]]).reshape(-1)
-        gap = following - dist
-        mixed = hit & np.isfinite(following) & (np.abs(gap) > _MIXED_MIN_GAP) & (mixed_draw < config.mixed_pixels)
-        if mixed.any():
+        # The last column has no next firing in this batch: it is never mixed.
+        cand = np.flatnonzero((mixed_draw[first] < config.mixed_pixels) & (first < n_rays - beams))
+        nb = first[cand] + beams
+        seen = hit[nb]
+        cand, nb = cand[seen], nb[seen]
+        gap = dist[nb] - dist_f[cand]
+        edge = np.abs(gap) > _MIXED_MIN_GAP
+        cand, nb, gap = cand[edge], nb[edge], gap[edge]
+        if len(cand):
             # An edge, not an oblique wall: the neighbour's echo lies off this echo's surface.
-            cand = np.flatnonzero(mixed)
-            nb = np.minimum(cand + config.beams, n_rays - 1)
-            here = o[cand] + d_true[cand] * dist[cand, None].astype(np.float32)
+            rays_c = first[cand]
+            here = o[rays_c] + d_true[rays_c] * dist_f[cand, None].astype(np.float32)
             there = o[nb] + d_true[nb] * dist[nb, None].astype(np.float32)
-            off_plane = np.abs(((there - here) * tri_normal[prim[cand]]).sum(axis=1))
-            mixed[cand[off_plane < _MIXED_MIN_GAP]] = False
-        if mixed.any():
-            dist = dist.copy()
-            dist[mixed] += gap[mixed] * (0.15 + 0.7 * mixed_at[mixed])
+            off_plane = np.abs(((there - here) * tri_normal[prim_f[cand]]).sum(axis=1))
+            keep = ~(off_plane < _MIXED_MIN_GAP)
+            cand, gap = cand[keep], gap[keep]
+            mixed_f[cand] = True
+            dist_f[cand] += gap * (0.15 + 0.7 * mixed_at[first[cand]])
     # Foliage: part of the footprint goes on and may echo a second time.
-    second = hit & ~mixed & (split_draw < config.second_return_probability)
+    from_first = np.flatnonzero(~mixed_f & (split_draw[first] < config.second_return_probability))
     if len(world):
-        second &= porous[np.maximum(prim, 0)]
-    idx = np.flatnonzero(second)
-    sec_prim = np.full(len(idx), -1)
-    sec_dist = np.zeros(len(idx))
+        from_first = from_first[porous[prim_f[from_first]]]
+    idx = first[from_first]
+    n_second = 0
     if len(idx):
-        offset = dist[idx] + _MIN_ECHO_SEPARATION
-        p2, d2 = _cast(scene, o[idx] + d_true[idx] * offset[:, None], d_true[idx],
-                       np.maximum(config.max_range - offset, 1e-3))
+        offset = dist_f[from_first] + _MIN_ECHO_SEPARATION
+        direction = d_true[idx]
+        p2, d2 = _cast(scene, o[idx] + direction * offset[:, None], direction,
+                       np.maximum(config.max_range - offset, 1e-3), setup.casting)
         rays += len(idx)
         sec_dist = d2 + offset
         ok = p2 >= 0
-        c2, r2 = _optics(p2, d_true[idx], tri_normal, reflect)
+        c2, r2 = _optics(p2, direction, normal_rows, reflect)
         pw2 = 0.5 * r2 * c2 * (20.0 / np.maximum(sec_dist, 1.0)) ** 2
         ok &= second_detect_draw[idx] < _detection(pw2, config.detection_falloff)
-        sec_prim = np.where(ok, p2, -1)
-    has_second = np.zeros(n_rays, bool)
-    has_second[idx[sec_prim >= 0]] = True
-    az = az.reshape(-1)
-    ground_drift = drift(t)
-
+        keep2 = np.flatnonzero(ok)
+        sel2, prim2, dist2, from_first = idx[keep2], p2[keep2], sec_dist[keep2], from_first[keep2]
+        cos2, rho2 = _optics(prim2, direction[keep2], normal_rows, reflect)
+        n_second = len(sel2)
+    # In time order within the batch: where each echo goes in the stable sort by
+    # firing time of the first echoes followed by the second ones. Batches follow
+    # each other in time, so the whole scan is ordered without a global sort.
+    n_out = len(first) + n_second
+    pos_f = np.arange(len(first))
+    if n_second:
+        times = t_start + t[np.concatenate([first, sel2]) // beams]
+        where = np.empty(n_out, np.intp)
+        where[np.argsort(times, kind="stable")] = np.arange(n_out)
+        pos_f, pos_2 = where[:len(first)], where[len(first):]
+    out = {"xyz": np.empty((n_out, 3)), "class_id": np.empty(n_out, np.int16),
+           "intensity": np.empty(n_out, np.uint16), "gps_time": np.empty(n_out),
+           "scan_angle": np.empty(n_out, np.float32), "beam": np.empty(n_out, np.uint8),
+           "rn": np.empty(n_out, np.uint8), "nr": np.empty(n_out, np.uint8),
+           "pass": np.full(n_out, pass_index, np.uint16), "range": np.empty(n_out, np.float32),
+           "triangle": np.empty(n_out, np.int64)}
+    # Per-column values as contiguous rows, gathered per echo by column.
+    frame_rows = np.ascontiguousarray(frame.transpose(1, 2, 0))  # (3 axes, 3 world axes, C)
+    drift_rows = np.ascontiguousarray(drift(t).astype(np.float32).T)
+    origin_rows = np.ascontiguousarray(origin.T)
+    flat_az = az.reshape(-1)
     class_of = world.class_id
-    drift32 = ground_drift.astype(np.float32)
-    scan_angle_deg = np.degrees((az + np.pi) % (2 * np.pi) - np.pi).astype(np.float32)
 
-    def record(sel, prim_sel, dist_sel, cos_sel, rho_sel, rn, nr, gain):
-        measured = (dist_sel + range_error[sel]).astype(np.float32)
-        column = sel // config.beams
-        # Offsets from the sensor in float32 (tens of metres: micrometres), positions in float64.
-        xyz = origin[column] + (d_nominal[sel] * measured[:, None] + drift32[column])
-        inten = rho_sel * (0.25 + 0.75 * cos_sel) * np.exp(dist_sel * (-1 / 250.0)) * speckle[sel] * (40000 * gain)
-        out["xyz"].append(xyz)
-        out["class_id"].append(np.where(prim_sel >= 0, class_of[np.maximum(prim_sel, 0)], -1).astype(np.int16))
-        out["intensity"].append(np.minimum(inten, 65535).astype(np.uint16))
-        out["gps_time"].append(t_start + t[column])
-        out["scan_angle"].append(scan_angle_deg[sel])
-        out["beam"].append((sel % config.beams).astype(np.uint8))
-        out["rn"].append(np.full(len(prim_sel), rn, np.uint8))
-        out["nr"].append(nr)
-        out["pass"].append(np.full(len(prim_sel), pass_index, np.uint16))
-        out["range"].append(measured)
-        out["triangle"].append(prim_sel.astype(np.int64))
+    def record(pos, sel, prim_sel, dist_sel, cos_sel, rho_sel, rn, nr, gain):
+        measured = (dist_sel + normal[2][sel] * config.range_noise).astype(np.float32)
+        column = sel // beams
+        beam = sel - column * beams
+        # The nominal beam of these echoes, in the world frame, one world axis at a time;
+        # offsets from the sensor in float32 (tens of metres: micrometres), positions in float64.
+        x, y, z = nominal_x[sel], nominal_y[sel], sin_el[beam]
+        for j in range(3):
+            offset = x * frame_rows[0, j][column]
+            offset += y * frame_rows[1, j][column]
+            offset += z * frame_rows[2, j][column]
+            offset *= measured
+            offset += drift_rows[j][column]
+            out["xyz"][pos, j] = origin_rows[j][column] + offset
+        speckle = np.exp(0.15 * (speckle_draw[sel] - 0.5) * 3.464)  # unit-variance uniform, cheap speckle
+        inten = rho_sel * (0.25 + 0.75 * cos_sel) * np.exp(dist_sel * (-1 / 250.0)) * speckle * (40000 * gain)
+        out["class_id"][pos] = np.where(prim_sel >= 0, class_of[np.maximum(prim_sel, 0)], -1)
+        out["intensity"][pos] = np.minimum(inten, 65535).astype(np.uint16)
+        out["gps_time"][pos] = t_start + t[column]
+        out["scan_angle"][pos] = np.degrees((flat_az[sel] + np.pi) % (2 * np.pi) - np.pi)
+        out["beam"][pos] = beam
+        out["rn"][pos] = rn
+        out["nr"][pos] = nr
+        out["range"][pos] = measured
+        out["triangle"][pos] = prim_sel
 
-    first = np.flatnonzero(hit)
-    record(first, np.where(mixed[first], -1, prim[first]), dist[first], cos_inc[first],
-           np.where(mixed[first], 0.5, 1.0) * rho[first], 1, np.where(has_second[first], 2, 1).astype(np.uint8), 1.0)
-    keep2 = sec_prim >= 0
-    if keep2.any():
-        sel = idx[keep2]
-        c2, r2 = _optics(sec_prim[keep2], d_true[sel], tri_normal, reflect)
-        record(sel, sec_prim[keep2], sec_dist[keep2], c2, r2, 2, np.full(len(sel), 2, np.uint8), 0.6)
-    # In time order within the batch (second returns were appended after the first ones);
-    # batches follow each other in time, so the whole scan is ordered without a global sort.
-    merged = {k: np.concatenate(v) if len(v) > 1 else v[0] for k, v in out.items() if v}
-    if merged:
-        order = np.argsort(merged["gps_time"], kind="stable")
-        out = {k: [v[order]] for k, v in merged.items()}
-    return out, rays
+    has_second = np.zeros(len(first), bool)
+    if n_second:
+        has_second[from_first] = True
+    record(pos_f, first, np.where(mixed_f, -1, prim_f), dist_f, cos_f, np.where(mixed_f, 0.5, 1.0) * rho_f,
+           1, np.where(has_second, 2, 1), 1.0)
+    if n_second:
+        record(pos_2, sel2, prim2, dist2, cos2, rho2, 2, 2, 0.6)
+    return {k: [v] for k, v in out.items()}, rays
 
 
-def _cast(scene, origins: np.ndarray, directions: np.ndarray, max_dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """First hit (triangle index or -1) and distance of each ray."""
+def _to_world(x: np.ndarray, y: np.ndarray, z: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """``x forward + y left + z up`` per beam, (n, 3) float32.
+
+    ``frame`` is (F, 3 axes, 3) float32, one frame per ``n // F`` consecutive
+    beams (a column of firings), or one per beam. Computed one world axis at
+    a time over whole columns: no broadcast over a length-3 inner axis.
+    """
+    per = len(x) // len(frame)
+    out = np.empty((len(x), 3), np.float32)
+    x, y, z = (a.reshape(len(frame), per) for a in (x, y, z))
+    for j in range(3):
+        axis = frame[:, :, j, None]  # (F, 3 axes, 1)
+        value = x * axis[:, 0]
+        value += y * axis[:, 1]
+        value += z * axis[:, 2]
+        out[:, j] = value.reshape(-1)
+    return out
+
+
+def _cast(scene, origins: np.ndarray, directions: np.ndarray, max_dist: np.ndarray,
+          casting: tuple[ThreadPoolExecutor, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """First hit (triangle index or -1) and distance of each ray.
+
+    With ``casting`` (a pool and its thread count), a large cast is split into
+    one piece per thread (rays are independent: the result is the same).
+    """
     if not len(origins):
         return np.zeros(0, np.int64), np.zeros(0)
-    result = scene.run(np.ascontiguousarray(origins, np.float32), np.ascontiguousarray(directions, np.float32),
-                       dists=np.ascontiguousarray(max_dist, np.float32), output=1)
-    return result["primID"].astype(np.int64), result["tfar"].astype(np.float64)
+    origins = np.ascontiguousarray(origins, np.float32)
+    directions = np.ascontiguousarray(directions, np.float32)
+    max_dist = np.ascontiguousarray(max_dist, np.float32)
+    n = len(origins)
+    pool, threads = casting if casting is not None else (None, 1)
+    pieces = min(threads, n // _MIN_CAST_PIECE)
+    if pieces <= 1:
+        result = scene.run(origins, directions, dists=max_dist, output=1)
+        return result["primID"].astype(np.int64), result["tfar"].astype(np.float64)
+    prim, dist = np.empty(n, np.int64), np.empty(n)
+    bounds = np.linspace(0, n, pieces + 1).astype(int)
+
+    def piece(k: int) -> None:
+        lo, hi = bounds[k], bounds[k + 1]
+        result = scene.run(origins[lo:hi], directions[lo:hi], dists=max_dist[lo:hi], output=1)
+        prim[lo:hi] = result["primID"]
+        dist[lo:hi] = result["tfar"]
+
+    for future in [pool.submit(piece, k) for k in range(pieces)]:
+        future.result()
+    return prim, dist
 
 
-def _optics(prim: np.ndarray, direction: np.ndarray, normal: np.ndarray,
+def _threads(threads: int | None) -> int:
+    if threads is not None:
+        return max(1, int(threads))
+    available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(4, available))
+
+
+def _optics(prim: np.ndarray, direction: np.ndarray, normal_rows: np.ndarray,
             reflect: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """|cos incidence| and reflectivity of each hit (zeros for misses)."""
-    ok = prim >= 0
-    safe = np.where(ok, prim, 0)
-    if not len(normal):
+    """|cos incidence| and reflectivity of each hit (zeros for misses).
+
+    ``normal_rows`` is (3, triangles): one contiguous row per axis, so each
+    gather reads a single float.
+    """
+    if not normal_rows.shape[1]:
         return np.zeros(len(prim)), np.zeros(len(prim))
-    n = normal[safe]
-    cos_inc = np.abs(n[:, 0] * direction[:, 0] + n[:, 1] * direction[:, 1] + n[:, 2] * direction[:, 2])
-    return np.where(ok, cos_inc, 0.0), np.where(ok, reflect[safe], 0.0)
+    ok = prim >= 0
+    all_hit = bool(ok.all())
+    safe = prim if all_hit else np.where(ok, prim, 0)
+    cos_inc = normal_rows[0][safe] * direction[:, 0]
+    cos_inc += normal_rows[1][safe] * direction[:, 1]
+    cos_inc += normal_rows[2][safe] * direction[:, 2]
+    np.abs(cos_inc, out=cos_inc)
+    rho = reflect[safe]
+    if not all_hit:
+        miss = ~ok
+        cos_inc[miss] = 0.0
+        rho[miss] = 0.0
+    return cos_inc, rho
 
 
 def _detection(power: np.ndarray, falloff: float) -> np.ndarray:

@@ -75,6 +75,7 @@ class World:
     part: np.ndarray
     origin: np.ndarray
     _scene: object = field(default=None, repr=False)
+    _normals: np.ndarray | None = field(default=None, repr=False)
 
     def __len__(self) -> int:
         return len(self.triangles)
@@ -84,6 +85,12 @@ class World:
         if self._scene is None:
             self._scene = embree_scene(self.triangles)
         return self._scene
+
+    def normals(self) -> np.ndarray:
+        """Unit normals of the triangles, float32 (computed once)."""
+        if self._normals is None:
+            self._normals = shapes.normals(self.triangles).astype(np.float32)
+        return self._normals
 
     def select(self, mask: np.ndarray) -> World:
         return World(self.triangles[mask], self.class_id[mask], self.material[mask], self.part[mask],

@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import os
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import geopandas as gpd
@@ -144,7 +146,7 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
     overlay_tris: list[np.ndarray] = []
     class_area: dict[int, float] = {}
     class_volume: dict[int, float] = {}
-    volume_parts: list[dict[str, np.ndarray]] = []
+    fills: list[tuple] = []  # volumetric bodies to fill, per layer
     for name in config.layers:
         if name not in layers:
             continue
@@ -185,38 +187,59 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
         if name != "Lane":
             overlay_tris.append(tris[usable & np.isin(tri_class, overlay_ids)])
         if config.volume_density > 0 and is_volumetric.any():
-            vrng = np.random.default_rng([config.seed, 100 + LAYER_CODES[name]])
-            filled, st.volume, st.open_volumes = _fill(tris, row, tri_class, is_volumetric,
-                                                       config, vrng, name, class_volume)
-            volume_parts.extend(filled)
+            fills.append((name, tris, row, tri_class, is_volumetric))
 
-    # Pass 2: stream the points chunk by chunk into preallocated arrays.
-    capacity = sum(p.total for p in plans) + sum(len(p["xyz"]) for p in volume_parts)
-    out = _Output(capacity, catalog)
-    index = None
-    if overlay_tris:
-        flat = np.concatenate(overlay_tris)
-        index = overlay.TriangleIndex(flat) if len(flat) else None
+    # Pass 2: stream the points chunk by chunk into preallocated arrays. The
+    # volumes (trimesh welding, ray parity) are filled meanwhile in a thread of
+    # their own: their points come last, and their draws from their own generators.
     workers = _workers(workers)
-    for plan in plans:
-        rng = np.random.default_rng([config.seed, LAYER_CODES[plan.layer]])
-        removed = []
 
-        def label(points, which, plan=plan, removed=removed):
-            class_id, feature = plan.tri_class[which], plan.row[which]
-            if plan.layer == "Lane" and index is not None:
-                keep = ~index.covers(points, config.overlay_tolerance)
-                removed.append(int(len(keep) - keep.sum()))
-                points, class_id, feature = points[keep], class_id[keep], feature[keep]
-            return points, (class_id, feature)
+    def fill_volumes() -> list[tuple[list[dict[str, np.ndarray]], float, int]]:
+        return [_fill(tris, row, tri_class, is_volumetric, config,
+                      np.random.default_rng([config.seed, 100 + LAYER_CODES[name]]), name, class_volume)
+                for name, tris, row, tri_class, is_volumetric in fills]
 
-        for points, (class_id, feature) in surface.iter_samples(
-                plan.tris, plan.area, config.sampling, config.density, rng, config.gaussian_sigma,
-                workers=workers, post=label):
-            out.append(points, class_id, feature, LAYER_CODES[plan.layer])
-        stats[plan.layer].overlay_removed = sum(removed)
-    for part in volume_parts:
-        out.append(part["xyz"], part["class_id"], part["feature_id"], part["layer_id"])
+    background = ThreadPoolExecutor(1) if fills and workers > 1 else None
+    try:
+        filling = background.submit(fill_volumes) if background else None
+        capacity = sum(p.total for p in plans) + sum(_volume_bound(job, config.volume_density) for job in fills)
+        out = _Output(capacity)
+        index = None
+        if overlay_tris:
+            flat = np.concatenate(overlay_tris)
+            index = overlay.TriangleIndex(flat) if len(flat) else None
+        # Every layer's chunks go through one pool, in order: no pipeline bubble
+        # between layers. The labels (and the overlay test) are computed in the
+        # sampling threads; this thread only copies the chunks into place.
+        jobs, job_layer = [], []
+        for plan in plans:
+            rng = np.random.default_rng([config.seed, LAYER_CODES[plan.layer]])
+            label = partial(_label, tri_class=plan.tri_class.astype(np.int16),
+                            tri_asprs=catalog.asprs(plan.tri_class).astype(np.uint8),
+                            tri_row=plan.row.astype(np.int32),
+                            index=index if plan.layer == "Lane" else None,
+                            tolerance=config.overlay_tolerance)
+            for job in surface.chunk_jobs(plan.tris, plan.area, config.sampling, config.density, rng,
+                                          config.gaussian_sigma):
+                jobs.append(partial(_then_label, job, label))
+                job_layer.append(plan.layer)
+        for layer, (points, class_id, classification, feature, removed) in zip(
+                job_layer, surface.run_in_order(jobs, workers)):
+            out.append(points, class_id, classification, feature, LAYER_CODES[layer])
+            stats[layer].overlay_removed += removed
+        filled = filling.result() if filling else fill_volumes()
+    finally:
+        if background:
+            background.shutdown(cancel_futures=True)
+    for (name, *_), (parts, volume_total, open_count) in zip(fills, filled):
+        st = stats[name]
+        st.volume, st.open_volumes = volume_total, open_count
+        if open_count:
+            warnings.warn(f"layer {name}: {open_count} bodies of volumetric objects are not closed "
+                          f"meshes; only their surfaces are sampled", HdgisWarning, stacklevel=2)
+        for part in parts:
+            out.append(part["xyz"], part["class_id"], catalog.asprs(part["class_id"]),
+                       part["feature_id"], part["layer_id"])
     cloud = out.cloud(crs)
     layer_codes = cloud.dims["layer_id"]
     for name, st in stats.items():
@@ -237,8 +260,7 @@ class _LayerPlan:
 class _Output:
     """Preallocated point arrays filled chunk by chunk (one copy of each point, ever)."""
 
-    def __init__(self, capacity: int, catalog: Catalog) -> None:
-        self.catalog = catalog
+    def __init__(self, capacity: int) -> None:
         self.xyz = np.empty((capacity, 3))
         self.class_id = np.empty(capacity, np.int16)
         self.classification = np.empty(capacity, np.uint8)
@@ -246,20 +268,31 @@ class _Output:
         self.layer_id = np.empty(capacity, np.uint8)
         self.size = 0
 
-    def append(self, points: np.ndarray, class_id: np.ndarray, feature: np.ndarray,
-               code: int | np.ndarray) -> None:
+    def append(self, points: np.ndarray, class_id: np.ndarray, classification: np.ndarray,
+               feature: np.ndarray, code: int | np.ndarray) -> None:
         lo, hi = self.size, self.size + len(points)
+        if hi > len(self.class_id):
+            self._grow(hi)
         self.xyz[lo:hi] = points
         self.class_id[lo:hi] = class_id
-        self.classification[lo:hi] = self.catalog.asprs(class_id)
+        self.classification[lo:hi] = classification
         self.feature_id[lo:hi] = feature
         self.layer_id[lo:hi] = code
         self.size = hi
 
+    def _grow(self, needed: int) -> None:
+        # Only when the volumes hold more points than their bound (overlapping bodies).
+        capacity = max(needed, 2 * len(self.class_id))
+        for name in ("xyz", "class_id", "classification", "feature_id", "layer_id"):
+            old = getattr(self, name)
+            new = np.empty((capacity,) + old.shape[1:], old.dtype)
+            new[:self.size] = old[:self.size]
+            setattr(self, name, new)
+
     def cloud(self, crs) -> PointCloud:
         n = self.size
-        class_id = self.class_id[:n]
-        dims = {"classification": self.classification[:n], "class_id": class_id, "feature_id": self.feature_id[:n], "layer_id": self.layer_id[:n]}
+        dims = {"classification": self.classification[:n], "class_id": self.class_id[:n],
+                "feature_id": self.feature_id[:n], "layer_id": self.layer_id[:n]}
         return PointCloud(self.xyz[:n], dims, crs)
 
 
@@ -329,8 +362,46 @@ def _add(table: dict[int, float], keys: np.ndarray, values: np.ndarray) -> None:
         table[key] = table.get(key, 0.0) + total
 
 
+def _label(points: np.ndarray, which: np.ndarray, tri_class: np.ndarray, tri_asprs: np.ndarray,
+           tri_row: np.ndarray, index: overlay.TriangleIndex | None, tolerance: float):
+    """(points, class_id, classification, feature_id, removed) of a chunk.
+
+    With an ``index`` of overlays, the points lying on them are removed first.
+    """
+    removed = 0
+    if index is not None:
+        covered = index.covers(points, tolerance)
+        removed = int(np.count_nonzero(covered))
+        if removed:
+            keep = np.logical_not(covered, out=covered)
+            points, which = points[keep], which[keep]
+    return points, tri_class[which], tri_asprs[which], tri_row[which], removed
+
+
+def _then_label(job, label):
+    return label(*job())
+
+
+def _volume_bound(job: tuple, density: float) -> int:
+    """At least the points :func:`_fill` makes of ``job``, unless its bodies overlap.
+
+    Each feature's bounding box at ``density``, plus one per triangle for the
+    rounding of each body's count (a body has four triangles at least).
+    """
+    _, tris, row, _, is_volumetric = job
+    chosen = np.flatnonzero(is_volumetric)
+    order = chosen[np.argsort(row[chosen], kind="stable")]
+    features, starts = np.unique(row[order], return_index=True)
+    low = np.minimum.reduceat(tris[order].min(axis=1), starts, axis=0)
+    high = np.maximum.reduceat(tris[order].max(axis=1), starts, axis=0)
+    return int(np.ceil(density * np.prod(high - low, axis=1)).sum()) + len(chosen)
+
+
 def _fill(tris, row, tri_class, is_volumetric, config, rng, layer, class_volume):
-    """Fill each closed volumetric feature; returns (parts, volume, open count)."""
+    """Fill each closed volumetric feature; returns (parts, volume, open count).
+
+    Emits no warning: it may run in a thread of its own; the caller warns.
+    """
     chosen = np.flatnonzero(is_volumetric)
     order = chosen[np.argsort(row[chosen], kind="stable")]
     features, starts = np.unique(row[order], return_index=True)
@@ -346,9 +417,6 @@ def _fill(tris, row, tri_class, is_volumetric, config, rng, layer, class_volume)
             parts.append(_dims(points, np.full(len(points), cls), np.full(len(points), feature), layer))
             class_volume[cls] = class_volume.get(cls, 0.0) + vol
             total += vol
-    if open_count:
-        warnings.warn(f"layer {layer}: {open_count} bodies of volumetric objects are not closed "
-                      f"meshes; only their surfaces are sampled", HdgisWarning, stacklevel=3)
     return parts, total, open_count
 
 

@@ -41,6 +41,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 
 import numpy as np
 
@@ -50,6 +51,8 @@ MIN_AREA = 1e-9
 SAMPLING = ("uniform", "random", "gaussian")
 #: Points generated per chunk.
 CHUNK = 1 << 19
+#: Points computed at once inside a chunk (temporaries that fit the CPU cache).
+_BLOCK = 1 << 15
 
 
 def areas(tris: np.ndarray) -> np.ndarray:
@@ -84,10 +87,24 @@ def iter_samples(tris: np.ndarray, area: np.ndarray, method: str, density: float
     GIL in its array loops). ``post(points, index)`` runs in the worker too
     and may filter the chunk; chunks are yielded in order.
     """
+    jobs = chunk_jobs(tris, area, method, density, rng, sigma, chunk)
+    if post is not None:
+        jobs = [partial(_then, job, post) for job in jobs]
+    yield from run_in_order(jobs, workers)
+
+
+def chunk_jobs(tris: np.ndarray, area: np.ndarray, method: str, density: float,
+               rng: np.random.Generator, sigma: float = 0.5,
+               chunk: int | None = None) -> list[Callable[[], tuple[np.ndarray, np.ndarray]]]:
+    """The chunks of :func:`iter_samples` as independent jobs, each returning ``(points, index)``.
+
+    All draws from ``rng`` happen here, so the jobs may run in any thread and
+    order: jobs of several layers can share one pool (:func:`run_in_order`).
+    """
     chunk = chunk or CHUNK
     total = int(round(density * float(area.sum())))
     if len(tris) == 0 or total == 0:
-        return
+        return []
     if method not in SAMPLING:
         raise ValueError(f"unknown sampling method {method!r}")
     if method == "uniform":
@@ -99,32 +116,45 @@ def iter_samples(tris: np.ndarray, area: np.ndarray, method: str, density: float
         bounds = list(_chunks(counts, chunk))
     seeds = rng.integers(0, 2**63, len(bounds))
 
-    def run(job: int):
+    def run(job: int) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = bounds[job]
         local = np.random.default_rng(int(seeds[job]))
         if method == "uniform":
             target = int(round(density * cumulative[hi])) - int(round(density * cumulative[lo]))
-            points, index = _uniform(tris[lo:hi], area[lo:hi], density, target, local)
-            index = index + lo
-        elif method == "random":
-            points, index = _random_chunk(tris, counts, lo, hi, local)
-        else:
-            points, index = _gaussian_chunk(tris, counts, lo, hi, local, sigma)
-        return post(points, index) if post is not None else (points, index)
+            return _uniform(tris[lo:hi], area[lo:hi], density, target, local, lo)
+        if method == "random":
+            return _random_chunk(tris, counts, lo, hi, local)
+        return _gaussian_chunk(tris, counts, lo, hi, local, sigma)
 
-    if workers <= 1 or len(bounds) == 1:
-        for job in range(len(bounds)):
-            yield run(job)
+    return [partial(run, job) for job in range(len(bounds))]
+
+
+def run_in_order(jobs: list[Callable[[], object]], workers: int = 1) -> Iterator:
+    """The results of ``jobs``, in order, computed by ``workers`` threads.
+
+    At most two jobs per worker are in flight (or done and waiting to be
+    consumed), so memory stays bounded whatever the number of jobs.
+    """
+    if workers <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            yield job()
         return
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        # Keep at most 2 chunks per worker in flight: memory stays bounded.
         pending = deque()
-        for job in range(len(bounds)):
-            pending.append(pool.submit(run, job))
-            if len(pending) >= 2 * workers:
+        try:
+            for job in jobs:
+                pending.append(pool.submit(job))
+                if len(pending) >= 2 * workers:
+                    yield pending.popleft().result()
+            while pending:
                 yield pending.popleft().result()
-        while pending:
-            yield pending.popleft().result()
+        finally:
+            for future in pending:
+                future.cancel()
+
+
+def _then(job: Callable, post: Callable):
+    return post(*job())
 
 
 # ---- random -------------------------------------------------------------------
@@ -141,9 +171,17 @@ def _random_chunk(tris, counts, lo, hi, rng, sigma=None):
     n = int(c.sum())
     s = np.sqrt(rng.random(n, dtype=np.float32))
     r2 = rng.random(n, dtype=np.float32) * s
-    points = np.repeat(t[:, 0], c, axis=0)
-    points += s[:, None] * np.repeat(t[:, 1] - t[:, 0], c, axis=0)
-    points += r2[:, None] * np.repeat(t[:, 2] - t[:, 1], c, axis=0)
+    # P = A + s (B - A) + r2 (C - B), one coordinate at a time: 1-D repeats
+    # and in-place products keep the temporaries to two columns.
+    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 1]
+    points = np.empty((n, 3))
+    for j in range(3):
+        column = np.repeat(t[:, 0, j], c)
+        term = np.repeat(e1[:, j], c)
+        column += np.multiply(s, term, out=term)
+        term = np.repeat(e2[:, j], c)
+        column += np.multiply(r2, term, out=term)
+        points[:, j] = column
     return points, np.repeat(np.arange(lo, hi), c)
 
 
@@ -164,22 +202,46 @@ def _gaussian_chunk(tris, counts, lo, hi, rng, sigma):
     height = np.linalg.norm(vvec, axis=2)
     ev = vvec / height[:, :, None]
     cumulative = np.cumsum(length, axis=1)
-    local = np.repeat(np.arange(hi - lo), c)
-    pick = rng.random(n) * cumulative[local, 2]
-    k = (pick > cumulative[local, 0]).astype(np.int64) + (pick > cumulative[local, 1])
-    flat = local * 3 + k
-    base_len, cu, height = length.ravel()[flat], cu.ravel()[flat], height.ravel()[flat]
-    u = rng.random(n) * base_len
-    depth = _inward_depth(u, base_len, cu, height)
-    delta = np.abs(rng.standard_normal(n)) * sigma
+    # Per-edge tables (3 per triangle), gathered per point with np.take.
+    tables = [np.ascontiguousarray(a) for a in (
+        cumulative[:, 0], cumulative[:, 1], cumulative[:, 2], length.ravel(), cu.ravel(), height.ravel(),
+        *t.reshape(-1, 3).T, *eu.reshape(-1, 3).T, *ev.reshape(-1, 3).T)]
+    pick, u, delta = rng.random(n), rng.random(n), rng.standard_normal(n)
+    triangle = np.repeat(np.arange(hi - lo), c)
+    points = np.empty((n, 3))
+    # Block by block: the dozen temporaries of a block stay in the CPU cache.
+    for b0 in range(0, n, _BLOCK):
+        b1 = min(b0 + _BLOCK, n)
+        _gaussian_block(tables, triangle[b0:b1], pick[b0:b1], u[b0:b1], delta[b0:b1], sigma, points[b0:b1])
+    return points, triangle + lo
+
+
+def _gaussian_block(tables, triangle, pick, u, delta, sigma, out):
+    """Points of one block of :func:`_gaussian_chunk` into ``out`` (``pick``, ``u``, ``delta`` consumed)."""
+    first, second, perimeter, length, cu, height = tables[:6]
+    corner, base, normal = tables[6:9], tables[9:12], tables[12:15]
+    pick *= np.take(perimeter, triangle)
+    flat = triangle * 3
+    flat += pick > np.take(first, triangle)
+    flat += pick > np.take(second, triangle)
+    base_len, cu_k, height_k = (np.take(a, flat) for a in (length, cu, height))
+    u *= base_len
+    depth = _inward_depth(u, base_len, cu_k, height_k)
+    np.abs(delta, out=delta)
+    delta *= sigma
     # Fold the distance into [0, depth]: a triangle wave of period 2 * depth.
-    period = 2.0 * depth
-    r = np.fmod(delta, np.where(period > 0, period, 1.0)) * (period > 0)
-    v = np.where(r > depth, period - r, r)
-    points = t.reshape(-1, 3)[flat]
-    points += u[:, None] * eu.reshape(-1, 3)[flat]
-    points += v[:, None] * ev.reshape(-1, 3)[flat]
-    return points, local + lo
+    period = np.multiply(depth, 2.0)
+    no_room = ~(period > 0)
+    r = np.fmod(delta, np.where(no_room, 1.0, period), out=delta)
+    r[no_room] = 0.0
+    np.copyto(r, period - r, where=r > depth)
+    v = r
+    term = np.empty(len(flat))
+    for j in range(3):
+        column = np.take(corner[j], flat)
+        column += np.multiply(u, np.take(base[j], flat, out=term), out=term)
+        column += np.multiply(v, np.take(normal[j], flat, out=term), out=term)
+        out[:, j] = column
 
 
 def _inward_depth(u, base_len, cu, height):
@@ -189,16 +251,23 @@ def _inward_depth(u, base_len, cu, height):
     through (u, 0) leaves the triangle through side A-apex (if cu > 0) or
     side B-apex (if cu < L), whichever comes first.
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        left = np.where(cu > 0, height * u / cu, np.inf)
-        right = np.where(cu < base_len, height * (base_len - u) / (base_len - cu), np.inf)
-    return np.clip(np.minimum(left, right), 0.0, height)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        left = np.multiply(height, u)
+        left /= cu
+        right = np.subtract(base_len, u)
+        right *= height
+        span = np.subtract(base_len, cu)
+        right /= span
+    left = np.where(cu > 0, left, np.inf)
+    right = np.where(span > 0, right, np.inf)
+    np.minimum(left, right, out=left)
+    return np.clip(left, 0.0, height, out=left)
 
 
 # ---- uniform ------------------------------------------------------------------
 
-def _uniform(tris, area, density, total, rng):
-    """Lattice points of ``tris``, corrected to exactly ``total``."""
+def _uniform(tris, area, density, total, rng, offset=0):
+    """Lattice points of ``tris``, corrected to exactly ``total`` (indices from ``offset``)."""
     h = 1.0 / np.sqrt(density)
     p0, eu, ev, base_len, cu, height = _longest_edge_frames(tris)
     phase = rng.random((len(tris), 2))
@@ -215,26 +284,25 @@ def _uniform(tris, area, density, total, rng):
     per_row = np.maximum(i_hi - i_lo + 1, 0).astype(np.int64)
     origin = p0[row_tri] + ((i_lo + pu) * h)[:, None] * eu[row_tri] + v[:, None] * ev[row_tri]
     step = h * eu[row_tri]
-    # Fill one preallocated output chunk by chunk (temporaries stay bounded).
+    # Node k of a row is origin + k step, one coordinate at a time (1-D
+    # repeats and in-place products: two temporary columns, no (n, 3) ones).
     n = int(per_row.sum())
     points = np.empty((n, 3))
-    index = np.repeat(row_tri, per_row)
-    at = 0
-    for lo, hi in _chunks(per_row):
-        counts = per_row[lo:hi]
-        m = int(counts.sum())
-        k = np.arange(m, dtype=np.float64) - np.repeat(np.cumsum(counts) - counts, counts)
-        out = points[at:at + m]
-        out[:] = np.repeat(origin[lo:hi], counts, axis=0)
-        out += k[:, None] * np.repeat(step[lo:hi], counts, axis=0)
-        at += m
+    index = np.repeat(row_tri + offset, per_row)
+    k = np.arange(n, dtype=np.float64)
+    k -= np.repeat((np.cumsum(per_row) - per_row).astype(np.float64), per_row)
+    for j in range(3):
+        column = np.repeat(step[:, j], per_row)
+        column *= k
+        column += np.repeat(origin[:, j], per_row)
+        points[:, j] = column
     surplus = len(index) - total
     if surplus > 0:  # the lattice's count is exact in expectation only
         points, index = _drop(points, index, rng.choice(len(index), surplus, replace=False))
     elif surplus < 0 and area.sum() > 0:
         extra = rng.multinomial(-surplus, area / area.sum())
         more, more_index = random_points(tris, extra, rng)
-        points, index = np.concatenate([points, more]), np.concatenate([index, more_index])
+        points, index = np.concatenate([points, more]), np.concatenate([index, more_index + offset])
     return points, index
 
 

@@ -13,7 +13,9 @@ object with repeats). A closed (watertight) body is filled with ``round(volume_d
 
 The inside test is a vectorised ray-parity count: a vertical ray up from the
 point crosses the closed surface an odd number of times when the point is
-inside (:meth:`hdgis.synth.overlay.TriangleIndex.crossings_above`); trimesh
+inside (:meth:`hdgis.synth.overlay.TriangleIndex.crossings_above`; for the
+``uniform`` lattice one ray per (x, y) column serves all the nodes above each
+other, :meth:`~hdgis.synth.overlay.TriangleIndex.crossings_above_levels`); trimesh
 only welds the triangles, splits the bodies and checks that they are closed.
 A body that is not closed has no inside: it keeps its surface points only and
 is counted (see :class:`hdgis.synth.SynthSummary`).
@@ -44,6 +46,16 @@ class Body:
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         return self.index.crossings_above(points) % 2 == 1
+
+    def contains_lattice(self, axes: list[np.ndarray]) -> np.ndarray:
+        """:meth:`contains` of the lattice ``meshgrid(*axes, indexing="ij")``, flattened.
+
+        One vertical ray per (x, y) column serves all its nodes (``axes[2]`` ascending).
+        """
+        xs, ys, zs = axes
+        cx, cy = np.meshgrid(xs, ys, indexing="ij")
+        columns = np.column_stack([cx.ravel(), cy.ravel()])
+        return (self.index.crossings_above_levels(columns, zs) % 2 == 1).reshape(-1)
 
 
 def closed_bodies(tris: np.ndarray) -> tuple[list[Body], int]:
@@ -94,8 +106,7 @@ def fill(mesh: Body, volume: float, density: float, method: str,
         start = low + rng.random(3) * h
         axes = [np.arange(s, e, h) for s, e in zip(start, high)]
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        inside = np.concatenate([grid[i:i + _BATCH][mesh.contains(grid[i:i + _BATCH])]
-                                 for i in range(0, len(grid), _BATCH)] or [np.zeros((0, 3))])
+        inside = grid[mesh.contains_lattice(axes)]
         if len(inside) > total:
             return np.delete(inside, rng.choice(len(inside), len(inside) - total, replace=False), axis=0)
         if len(inside) < total:
