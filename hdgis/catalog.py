@@ -24,13 +24,15 @@ from pathlib import Path
 import numpy as np
 
 from hdgis.errors import InputError
+from hdgis.layers import MESH_LAYERS
 
 #: Class id returned for features that no rule of the catalog matches.
 UNMAPPED = -999
 #: The class id of points that no map element explains.
 UNKNOWN = -1
 
-_LAYERS = ("Lane", "RoadMark", "RoadObject", "RoadSignal")
+#: The layers a [[rule]] can name: the triangulated ones, whose features become points.
+_LAYERS = MESH_LAYERS
 
 
 @dataclass(frozen=True)
@@ -103,6 +105,10 @@ class Catalog:
         for c in self.classes:
             self._asprs[c.id - self._min_id] = c.asprs
             self._rgb[c.id - self._min_id] = c.rgb
+        # ASPRS code -> class id, the first class with that code winning (as in lookup_table)
+        self._class_of_asprs = np.full(256, UNKNOWN, np.int64)
+        for c in reversed(self.classes):
+            self._class_of_asprs[c.asprs] = c.id
 
     def classify(self, layer: str, types: Sequence[str] | np.ndarray,
                  names: Sequence[str] | np.ndarray | None = None,
@@ -130,6 +136,14 @@ class Catalog:
     def asprs(self, class_ids: np.ndarray) -> np.ndarray:
         """ASPRS LAS classification code per class id (1, unassigned, for unknown ids)."""
         return self._lookup(self._asprs, class_ids, 1)
+
+    def class_of_asprs(self, codes: np.ndarray) -> np.ndarray:
+        """Class id per ASPRS code (the first class with that code; ``UNKNOWN`` for none).
+
+        Reads class ids back from a file's Classification alone (one written
+        without ``class_id``); the inverse of :meth:`asprs` where codes are unique.
+        """
+        return self._class_of_asprs[np.clip(np.asarray(codes, dtype=np.int64), 0, 255)]
 
     def rgb(self, class_ids: np.ndarray) -> np.ndarray:
         """(N, 3) uint8 colour per class id."""

@@ -177,27 +177,21 @@ def describe_las(path: Path) -> dict[str, Any]:
     """Point count, dimensions, CRS, bounds and the classification histogram with class names."""
     import laspy
 
-    try:
-        with laspy.open(path) as reader:
-            header = reader.header
-            try:
-                crs = header.parse_crs()
-            except Exception:  # a malformed CRS VLR must not hide the rest
-                crs = None
-            names = _lookup_names(header)
-            classification: Counter = Counter()
-            class_ids: Counter = Counter()
-            extra = set(header.point_format.extra_dimension_names)
-            for chunk in reader.chunk_iterator(2_000_000):
-                values, counts = np.unique(np.asarray(chunk.classification), return_counts=True)
-                classification.update(dict(zip(values.tolist(), counts.tolist())))
-                if "class_id" in extra:
-                    values, counts = np.unique(np.asarray(chunk["class_id"]), return_counts=True)
-                    class_ids.update(dict(zip(values.tolist(), counts.tolist())))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (laspy.errors.LaspyException, ValueError, OSError) as error:
-        raise InputError(f"{path}: not a readable LAS/LAZ file: {error}") from None
+    from hdgis.lasio import header_crs, las_errors
+
+    with las_errors(path), laspy.open(path) as reader:
+        header = reader.header
+        crs = header_crs(header)
+        names = _lookup_names(header)
+        classification: Counter = Counter()
+        class_ids: Counter = Counter()
+        extra = set(header.point_format.extra_dimension_names)
+        for chunk in reader.chunk_iterator(2_000_000):
+            values, counts = np.unique(np.asarray(chunk.classification), return_counts=True)
+            classification.update(dict(zip(values.tolist(), counts.tolist())))
+            if "class_id" in extra:
+                values, counts = np.unique(np.asarray(chunk["class_id"]), return_counts=True)
+                class_ids.update(dict(zip(values.tolist(), counts.tolist())))
     from hdgis.catalog import load_catalog
 
     catalog = load_catalog()

@@ -8,6 +8,8 @@ per-point arrays named as laspy names them (``intensity``, ``classification``,
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -59,15 +61,37 @@ class PointCloud:
         return PointCloud(self.xyz[index], {k: v[index] for k, v in self.dims.items()}, self.crs)
 
 
-def read_cloud(path: str | Path) -> PointCloud:
-    """Read a LAS/LAZ file: coordinates, every dimension, and the CRS."""
-    path = Path(path)
+@contextmanager
+def las_errors(path: str | Path) -> Iterator[None]:
+    """Turn laspy's failures on ``path`` into an :class:`InputError` naming the file.
+
+    Shared by every LAS reader (:func:`read_cloud`, ``readers.las``, ``hdgis
+    info``) so that a missing or corrupt file reads the same everywhere.
+    """
     try:
-        las = laspy.read(path)
+        yield
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
     except (laspy.errors.LaspyException, ValueError, OSError) as error:
         raise InputError(f"{path}: not a readable LAS/LAZ file: {error}") from None
+
+
+def header_crs(header: laspy.LasHeader) -> pyproj.CRS | None:
+    """The CRS of a LAS header, or None when it has none or it cannot be parsed.
+
+    A malformed CRS VLR must not make the points unreadable, hence the broad catch.
+    """
+    try:
+        return header.parse_crs()
+    except Exception:
+        return None
+
+
+def read_cloud(path: str | Path) -> PointCloud:
+    """Read a LAS/LAZ file: coordinates, every dimension, and the CRS."""
+    path = Path(path)
+    with las_errors(path):
+        las = laspy.read(path)
     xyz = np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)])
     dims: dict[str, np.ndarray] = {}
     for name in las.point_format.dimension_names:
@@ -75,11 +99,7 @@ def read_cloud(path: str | Path) -> PointCloud:
             continue
         if name in STANDARD_DIMS or name in las.point_format.extra_dimension_names:
             dims[name] = np.asarray(las[name]).copy()
-    try:
-        crs = las.header.parse_crs()
-    except Exception:  # a malformed CRS VLR must not make the points unreadable
-        crs = None
-    return PointCloud(xyz, dims, crs)
+    return PointCloud(xyz, dims, header_crs(las.header))
 
 
 def write_cloud(path: str | Path, cloud: PointCloud, overwrite: bool = False,

@@ -26,6 +26,25 @@ LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", 
 MESH_LAYERS = ("RoadMark", "RoadObject", "Lane", "RoadSignal")
 
 
+def check_layer_names(layers: Iterable[str] | None) -> list[str]:
+    """``layers`` as a list (all of :data:`LAYER_ORDER` for None), every name a known layer.
+
+    The one check behind every ``layers=`` argument (:func:`read_layers`, both
+    OpenDRIVE engines), so an unknown name is refused with the same message.
+
+    >>> check_layer_names(["Lane", "RoadMark"])
+    ['Lane', 'RoadMark']
+    >>> check_layer_names(["Lanes"])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    hdgis.errors.InputError: unknown layer(s) Lanes; layers are ReferenceLine, LaneBorder, ...
+    """
+    wanted = list(LAYER_ORDER if layers is None else layers)
+    unknown = sorted(set(wanted) - set(LAYER_ORDER))
+    if unknown:
+        raise InputError(f"unknown layer(s) {', '.join(unknown)}; layers are {', '.join(LAYER_ORDER)}")
+    return wanted
+
+
 def read_layers(path: str | Path, layers: Iterable[str] | None = None,
                 **xodr_options) -> dict[str, gpd.GeoDataFrame]:
     """The map's layers, from an ``.xodr`` (converted on the fly) or a GeoPackage.
@@ -33,10 +52,7 @@ def read_layers(path: str | Path, layers: Iterable[str] | None = None,
     ``xodr_options`` (``epsilon``, ``compat``, ...) apply to OpenDRIVE input only.
     """
     path = Path(path)
-    wanted = list(LAYER_ORDER if layers is None else layers)
-    unknown = sorted(set(wanted) - set(LAYER_ORDER))
-    if unknown:
-        raise InputError(f"unknown layer(s) {', '.join(unknown)}; layers are {', '.join(LAYER_ORDER)}")
+    wanted = check_layer_names(layers)
     if not path.exists():
         raise InputError(f"{path}: no such file")
     if path.suffix.lower() == ".xodr":

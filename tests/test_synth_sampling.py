@@ -224,7 +224,9 @@ def test_no_python_warnings_on_a_clean_map():
     layers = small_map()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        sample(layers, SynthConfig(density=10.0))
+        result = sample(layers, SynthConfig(density=10.0))
+    # a clean map is sampled, not silently skipped: no warning AND points on it
+    assert len(result.cloud) > 0
 
 
 @pytest.mark.parametrize("method", SAMPLING_METHODS)

@@ -39,12 +39,11 @@ def run(pipeline_file: Path, engine: str, metadata_path: Path | None, overwrite:
       hdgis pipeline run pipelines/decimate.json \\
           --readers.las.filename=scan.las --writers.las.filename=scan_0.2m.las
     """
-    from hdgis._atomic import atomic_output
+    from hdgis._atomic import atomic_output, check_output
     from hdgis.pdal import parse_override_args, run_pipeline
 
     parsed = parse_override_args(overrides)
     if metadata_path is not None:  # refuse before the (possibly long) run, not after
-        from hdgis._atomic import check_output
         check_output(metadata_path, overwrite)
     result = run_pipeline(pipeline_file, parsed, engine, overwrite=overwrite)
     points = sum(len(v) for v in result.views)

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import classes_option
+
 
 @click.command()
 @click.argument("cloud_path", metavar="CLOUD", type=click.Path(dir_okay=False, path_type=Path))
@@ -19,8 +21,7 @@ import click
               help="Width of each view in pixels.")
 @click.option("--point-size", type=click.IntRange(1, 8), default=None,
               help="Splat size in pixels (default: from the point density).")
-@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
-              help="Class catalog TOML for the colours (default: the shipped one).")
+@classes_option(help="Class catalog TOML for the colours (default: the shipped one).")
 @click.option("--title", default=None, help="Figure title (default: point count and colouring).")
 @click.option("--overwrite", is_flag=True, help="Replace an existing output.")
 def render(cloud_path: Path, output: Path, color_by: str, views: str, width: int,

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import classes_option
 from hdgis.errors import InputError
 
 log = logging.getLogger("hdgis.simulate")
@@ -52,8 +53,7 @@ def _pair(text: str, what: str) -> tuple[float, float]:
 @click.option("--seed", type=int, default=None, help="Random seed (default 0); same seed, same scan.")
 @click.option("--workers", type=int, default=None,
               help="Processes casting rays (default 1); the scan does not depend on it.")
-@click.option("--classes", "classes_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Class catalog TOML (default: the shipped one).")
+@classes_option("classes_path")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def simulate(map_path: Path, output: Path, fov: str | None, misregistration: str | None,
              no_second_returns: bool, classes_path: Path | None, overwrite: bool, **options) -> None:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import classes_option, epsilon_option
 from hdgis.synth.config import SAMPLING_METHODS
 
 
@@ -23,10 +24,8 @@ from hdgis.synth.config import SAMPLING_METHODS
 @click.option("--seed", type=int, default=0, show_default=True, help="Random seed (same seed, same cloud).")
 @click.option("--layers", default="Lane,RoadMark,RoadObject,RoadSignal", show_default=True,
               help="Comma-separated mesh layers to sample.")
-@click.option("--classes", "classes", type=click.Path(dir_okay=False, path_type=Path),
-              help="Class catalog TOML (default: the shipped one).")
-@click.option("--epsilon", type=float, default=0.1, show_default=True,
-              help="OpenDRIVE input: linear-approximation tolerance (m).")
+@classes_option()
+@epsilon_option()
 @click.option("--overwrite", is_flag=True, help="Replace an existing output.")
 def synth(map_path: Path, output: Path, sampling: str, density: float, volume_density: float,
           gaussian_sigma: float, seed: int, layers: str, classes: Path | None, epsilon: float,

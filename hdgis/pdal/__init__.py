@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 ENGINES = ("auto", "pdal", "native")
 
 
-def resolve_pipeline(spec_or_path: str | Path | list | dict, overrides=None) -> list[dict]:
+def resolve_pipeline(spec_or_path: str | Path | list | dict, overrides: Any = None) -> list[dict]:
     """The pipeline as PDAL will run it: explicit types, tags, inputs, overrides applied."""
     raw, name = load_spec(spec_or_path)
     return apply_overrides(normalise(raw, name), overrides)

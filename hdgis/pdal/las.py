@@ -21,8 +21,8 @@ import pyproj
 
 from hdgis import __version__
 from hdgis._atomic import atomic_output
-from hdgis.errors import InputError, PipelineError
-from hdgis.lasio import PointCloud
+from hdgis.errors import PipelineError
+from hdgis.lasio import PointCloud, header_crs, las_errors
 from hdgis.pdal.dims import PDAL_TYPES, pdal_name, resolve
 
 #: Header fields ``forward`` can name, and its group names.
@@ -53,12 +53,8 @@ def read_las(path: str | Path, *, start: int = 0, count: int | None = None,
              nosrs: bool = False) -> tuple[View, dict]:
     """Read a LAS/LAZ file as a :class:`View` and PDAL's ``readers.las`` metadata."""
     path = Path(path)
-    try:
+    with las_errors(path):
         las = laspy.read(path)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (laspy.errors.LaspyException, ValueError, OSError) as error:
-        raise InputError(f"{path}: not a readable LAS/LAZ file: {error}") from None
     header = las.header
     stop = len(las.points) if count is None else min(len(las.points), start + count)
     window = slice(start, stop)
@@ -66,12 +62,7 @@ def read_las(path: str | Path, *, start: int = 0, count: int | None = None,
                            np.asarray(las.z)[window]])
     dims = {name: np.array(las[name])[window] for name in las.point_format.dimension_names
             if name not in ("X", "Y", "Z")}
-    file_crs = None
-    if not nosrs:
-        try:
-            file_crs = header.parse_crs()
-        except Exception:  # a malformed CRS VLR must not make the points unreadable
-            file_crs = None
+    file_crs = None if nosrs else header_crs(header)
     crs = srs if srs is not None else (file_crs if file_crs is not None else default_srs)
     info = _header_info(header)
     wkt = crs.to_wkt() if crs is not None else ""
@@ -102,11 +93,8 @@ def _proj4(crs: pyproj.CRS | None) -> str:
 
 def header_info(path: str | Path) -> dict:
     """The forwardable header fields of a LAS file, reading only its header."""
-    try:
-        with laspy.open(path) as reader:
-            return _header_info(reader.header)
-    except (laspy.errors.LaspyException, ValueError, OSError) as error:
-        raise InputError(f"{path}: not a readable LAS/LAZ file: {error}") from None
+    with las_errors(path), laspy.open(path) as reader:
+        return _header_info(reader.header)
 
 
 def _header_info(header) -> dict:
@@ -136,7 +124,7 @@ def _forwardable(vlr) -> bool:
     return True
 
 
-def parse_extra_dims(value) -> str | dict[str, np.dtype]:
+def parse_extra_dims(value: str | list | tuple) -> str | dict[str, np.dtype]:
     """``"all"`` or ``{name: dtype}`` from PDAL's ``"Name=type, ..."`` (or a list)."""
     items = value if isinstance(value, (list, tuple)) else str(value).split(",")
     items = [str(item).strip() for item in items if str(item).strip()]
@@ -152,7 +140,7 @@ def parse_extra_dims(value) -> str | dict[str, np.dtype]:
     return result
 
 
-def parse_forward(value) -> set[str]:
+def parse_forward(value: str | list | tuple) -> set[str]:
     """The header fields ``forward`` names, groups expanded."""
     items = value if isinstance(value, (list, tuple)) else str(value).split(",")
     fields: set[str] = set()
@@ -262,7 +250,7 @@ def write_las(path: str | Path, views: list[View], options: dict, overwrite: boo
     for name, values in cloud.dims.items():
         if name in standard:
             try:
-                las[name] = _fit(values, las[name].dtype)
+                las[name] = pdal_cast(values, las[name].dtype)
             except OverflowError as error:
                 raise PipelineError(f"writers.las {path}: {pdal_name(name)} does not fit point format "
                                     f"{fmt} ({error}); write LAS 1.4 with dataformat_id 6-8") from None
@@ -274,8 +262,15 @@ def write_las(path: str | Path, views: list[View], options: dict, overwrite: boo
     return {"filename": [str(path)]}
 
 
-def _fit(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
-    """Cast to a LAS field's type, rounding and clamping like PDAL's numeric cast."""
+def pdal_cast(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """Cast to a LAS field's type, rounding and clamping like PDAL's numeric cast.
+
+    Shared by ``writers.las`` and the filters that assign dimensions, so that a
+    value too large for its field is clamped the same way wherever it is written.
+
+    >>> pdal_cast(np.array([-3.0, 2.5, 300.0]), np.uint8).tolist()
+    [0, 2, 255]
+    """
     dtype = np.dtype(dtype)
     if dtype.kind in "iu" and values.dtype.kind == "f":
         info = np.iinfo(dtype)

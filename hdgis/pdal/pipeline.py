@@ -273,7 +273,8 @@ def build_stages(stages: list[dict], name: str = "pipeline") -> list[Stage]:
     return built
 
 
-def validate(spec_or_path: str | Path | list | dict, overrides=None, *, overwrite: bool = False) -> list[Stage]:
+def validate(spec_or_path: str | Path | list | dict, overrides: Any = None, *,
+             overwrite: bool = False) -> list[Stage]:
     """Check a whole pipeline for the native executor, touching no output.
 
     Refuses (with :class:`~hdgis.errors.PipelineError` naming the stage) an

@@ -41,7 +41,7 @@ from hdgis.errors import PipelineError, RegistrationError
 from hdgis.lasio import PointCloud
 from hdgis.pdal import expr
 from hdgis.pdal.dims import pdal_name, resolve
-from hdgis.pdal.las import View, merge_clouds, parse_extra_dims, parse_forward, read_las, write_las
+from hdgis.pdal.las import View, merge_clouds, parse_extra_dims, parse_forward, pdal_cast, read_las, write_las
 from hdgis.pdal.options import (
     Opt, OptionValueError, as_bool, as_count, as_float, as_float_or_auto, as_int, as_matrix,
     as_point, as_positive_float, as_positive_int, as_srs, as_str, as_str_list, choice, only,
@@ -136,12 +136,10 @@ def _set_dim(cloud: PointCloud, name: str, values: np.ndarray, mask: np.ndarray 
             cloud.dims[key] = np.zeros(len(cloud), np.float64)
         target = cloud.dims[key]
     mask = np.ones(len(cloud), bool) if mask is None else np.asarray(mask, bool)
-    if target.dtype.kind in "iub":
-        cast = np.round(values[mask])
-        if target.dtype.kind != "b":
-            info = np.iinfo(target.dtype)
-            cast = np.clip(cast, info.min, info.max)
-        target[mask] = cast.astype(target.dtype)
+    if target.dtype.kind in "iu":
+        target[mask] = pdal_cast(values[mask], target.dtype)
+    elif target.dtype.kind == "b":
+        target[mask] = np.round(values[mask]).astype(bool)
     else:
         target[mask] = values[mask]
 

@@ -49,7 +49,7 @@ def colour_points(cloud: PointCloud, color_by: str = "class",
                              f"(has: {', '.join(sorted(cloud.dims)) or 'none'})")
         ids = np.asarray(cloud.dims[name]).astype(np.int64)
         if name == "classification":
-            ids = _asprs_to_class(catalog, ids)
+            ids = catalog.class_of_asprs(ids)
         present = np.unique(ids).tolist()
         legend = [(catalog.by_id[i].name if i in catalog.by_id else str(i),
                    tuple(int(v) for v in catalog.rgb(np.array([i]))[0])) for i in present]
@@ -201,13 +201,5 @@ def _eye_dome(image: np.ndarray, depth: np.ndarray, scale: float, strength: floa
     out = image.astype(np.float32)
     out[filled] *= np.clip(0.35 + 0.65 * shade[filled], 0, 1)[:, None]
     return out.astype(np.uint8)
-
-
-def _asprs_to_class(catalog: Catalog, codes: np.ndarray) -> np.ndarray:
-    """Class ids for ASPRS codes (the first class of the catalog with that code)."""
-    table = np.full(256, -1, np.int64)
-    for cls in reversed(catalog.classes):
-        table[cls.asprs] = cls.id
-    return table[np.clip(codes, 0, 255)]
 
 

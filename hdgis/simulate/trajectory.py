@@ -113,6 +113,18 @@ def _angle(a: float, b: float) -> float:
     return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
 
 
+def _best_link(tree: cKDTree, at: np.ndarray, heading: float, headings: np.ndarray,
+               used: np.ndarray) -> int | None:
+    """The unused piece within the join distance of ``at`` whose heading (``headings``,
+    indexed like the tree) turns least from ``heading``, if under the join angle;
+    ties go to the lower index so that the chains are deterministic."""
+    options = [j for j in tree.query_ball_point(at, _JOIN_DISTANCE)
+               if not used[j] and _angle(headings[j], heading) < _JOIN_ANGLE]
+    if not options:
+        return None
+    return min(options, key=lambda j: (_angle(headings[j], heading), j))
+
+
 def chain(lines: list[np.ndarray]) -> list[np.ndarray]:
     """Join lane pieces end to start into continuous drives, longest first."""
     if not lines:
@@ -130,22 +142,12 @@ def chain(lines: list[np.ndarray]) -> list[np.ndarray]:
             continue
         used[seed] = True
         order = [seed]
-        while True:  # forwards
-            last = order[-1]
-            options = [j for j in start_tree.query_ball_point(ends[last], _JOIN_DISTANCE)
-                       if not used[j] and _angle(h_start[j], h_end[last]) < _JOIN_ANGLE]
-            if not options:
-                break
-            nxt = min(options, key=lambda j: (_angle(h_start[j], h_end[last]), j))
+        # forwards: a piece whose start meets the last piece's end ...
+        while (nxt := _best_link(start_tree, ends[order[-1]], h_end[order[-1]], h_start, used)) is not None:
             used[nxt] = True
             order.append(nxt)
-        while True:  # backwards
-            first = order[0]
-            options = [j for j in end_tree.query_ball_point(starts[first], _JOIN_DISTANCE)
-                       if not used[j] and _angle(h_end[j], h_start[first]) < _JOIN_ANGLE]
-            if not options:
-                break
-            prv = min(options, key=lambda j: (_angle(h_end[j], h_start[first]), j))
+        # ... then backwards: a piece whose end meets the first piece's start
+        while (prv := _best_link(end_tree, starts[order[0]], h_start[order[0]], h_end, used)) is not None:
             used[prv] = True
             order.insert(0, prv)
         pts = np.concatenate([lines[j] for j in order])

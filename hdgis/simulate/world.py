@@ -584,7 +584,6 @@ class WorldBuilder:
         shift, yaw = self._offset(1.0)
         footprint = shapely.affinity.rotate(footprint, np.degrees(yaw), origin="centroid")
         footprint = shapely.affinity.translate(footprint, *shift)
-        height = zmax - zmin
         floor_h = rng.uniform(2.8, 3.4)
         spacing = rng.uniform(2.2, 3.2)
         win_w, win_h = rng.uniform(1.0, 1.5), rng.uniform(1.2, 1.6)
@@ -939,14 +938,3 @@ class WorldBuilder:
                 q = np.array([x, y]) + k * 1.5 * np.array([np.cos(yaw), np.sin(yaw)])
                 self.out.add(shapes.cylinder([q[0], q[1], z - 0.1], [q[0], q[1], z + 0.9], 0.08, 8), UNKNOWN,
                              "metal", "furniture")
-
-
-def build_world(layers: dict[str, gpd.GeoDataFrame], passes: list[Pass], config: SimulationConfig,
-                catalog: Catalog) -> World:
-    """The real-world counterpart of the map around ``passes`` (local coordinates, see ``origin``)."""
-    builder = WorldBuilder(layers, passes, config, catalog, config.seed)
-    builder.build_ground()
-    builder.build_objects()
-    builder.build_signals()
-    builder.build_clutter(passes)
-    return builder.out.world(builder.origin)

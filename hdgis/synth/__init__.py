@@ -1,6 +1,7 @@
 """Labelled synthetic point clouds sampled from the map's triangles (thesis 4.2).
 
 >>> import geopandas as gpd, shapely
+>>> from hdgis.synth import SynthConfig, sample_layers
 >>> square = shapely.MultiPolygon([shapely.Polygon([(0, 0, 0), (2, 0, 0), (2, 2, 0)]),
 ...                                shapely.Polygon([(0, 0, 0), (2, 2, 0), (0, 2, 0)])])
 >>> lanes = gpd.GeoDataFrame({"Type": ["driving"]}, geometry=[square])
@@ -11,18 +12,47 @@
 
 from __future__ import annotations
 
-from hdgis.synth.c2c import C2CStats, c2c_distances, c2c_table, format_c2c_table, symmetric
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from hdgis.synth.config import SAMPLING_METHODS, SynthConfig
-from hdgis.synth.sampler import (
-    LAYER_CODES,
-    ClassStats,
-    LayerStats,
-    SynthResult,
-    SynthSummary,
-    sample,
-    sample_layers,
-    synthesize,
-)
+
+if TYPE_CHECKING:
+    from hdgis.synth.c2c import C2CStats, c2c_distances, c2c_table, format_c2c_table, symmetric
+    from hdgis.synth.sampler import (
+        LAYER_CODES,
+        ClassStats,
+        LayerStats,
+        SynthResult,
+        SynthSummary,
+        sample,
+        sample_layers,
+        synthesize,
+    )
+
+# The sampler and c2c pull in geopandas, trimesh and scipy (~0.8 s); the
+# ``hdgis synth`` CLI only needs the config at import time (for --help), so
+# those names are resolved on first use (PEP 562) instead of here.
+_LAZY = {
+    **dict.fromkeys(("C2CStats", "c2c_distances", "c2c_table", "format_c2c_table", "symmetric"),
+                    "hdgis.synth.c2c"),
+    **dict.fromkeys(("LAYER_CODES", "ClassStats", "LayerStats", "SynthResult", "SynthSummary",
+                     "sample", "sample_layers", "synthesize"), "hdgis.synth.sampler"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "LAYER_CODES", "SAMPLING_METHODS", "C2CStats", "ClassStats", "LayerStats", "SynthConfig",

@@ -10,6 +10,8 @@ the mean and standard deviation over the union of the two distance sets.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import geopandas as gpd
 import numpy as np
@@ -17,6 +19,9 @@ from scipy.spatial import cKDTree
 
 from hdgis.synth.config import SAMPLING_METHODS, SynthConfig
 from hdgis.synth.sampler import sample
+
+if TYPE_CHECKING:
+    from hdgis.catalog import Catalog
 
 
 @dataclass(frozen=True)
@@ -37,7 +42,7 @@ def c2c_distances(source: np.ndarray, target: np.ndarray, workers: int = -1) -> 
 
 
 def c2c_table(layers: dict[str, gpd.GeoDataFrame], density: float = 100.0, seed: int = 0,
-              methods: tuple[str, ...] = SAMPLING_METHODS, catalog=None,
+              methods: tuple[str, ...] = SAMPLING_METHODS, catalog: Catalog | str | Path | None = None,
               **config) -> dict[tuple[str, str], C2CStats]:
     """Table 5.1: C2C statistics between the clouds of every pair of ``methods``.
 

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hdgis.errors import InputError
+from hdgis.layers import check_layer_names
 from hdgis.xodr.build import FIELDS, LAYER_ORDER, LayerTable, build_tables, to_frame
 from hdgis.xodr.model import OpenDriveMap, parse_xodr
 
@@ -60,10 +61,7 @@ def _check_options(epsilon, layers, compat, engine) -> list[str] | None:
         return None
     if isinstance(layers, str):
         layers = [layers]
-    unknown = sorted(set(layers) - set(LAYER_ORDER))
-    if unknown:
-        raise InputError(f"unknown layer(s) {', '.join(unknown)}; layers are {', '.join(LAYER_ORDER)}")
-    return list(layers)
+    return check_layer_names(layers)
 
 
 def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | None = None,

@@ -288,9 +288,6 @@ class CubicSpline:
             coef[valid] += spline.coef[idx[valid]]
         return CubicSpline(knots, coef)
 
-    def is_zero(self) -> bool:
-        return not np.any(self.coef)
-
     def get_max(self, s_start: float, s_end: float) -> float:
         """libOpenDRIVE's (approximate) maximum on [s_start, s_end]."""
         if s_start == s_end or not len(self.knots):

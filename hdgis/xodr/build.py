@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
@@ -41,9 +42,10 @@ FIELDS: dict[str, dict[str, str]] = {
 }
 
 
-def map_crs(odr: OpenDriveMap, override=None) -> pyproj.CRS | None:
+def map_crs(odr: OpenDriveMap, override: pyproj.CRS | str | None = None) -> pyproj.CRS | None:
     """The map's CRS from ``<geoReference>`` (PROJ string or EPSG code), or ``override``."""
-    if override is None and not (odr.proj or "").strip():
+    text = (odr.proj or "").strip()
+    if override is None and not text:
         warnings.warn(f"{odr.path}: no <geoReference>: layers have no CRS (set one with crs=/--crs)",
                       XodrWarning, stacklevel=3)
         return None  # without pyproj: its import alone costs ~0.1 s
@@ -56,11 +58,6 @@ def map_crs(odr: OpenDriveMap, override=None) -> pyproj.CRS | None:
             from hdgis.errors import InputError
 
             raise InputError(f"invalid CRS {override!r}: {error}") from None
-    text = (odr.proj or "").strip()
-    if not text:
-        warnings.warn(f"{odr.path}: no <geoReference>: layers have no CRS (set one with crs=/--crs)",
-                      XodrWarning, stacklevel=3)
-        return None
     try:
         if text.lower().startswith("epsg:"):
             return pyproj.CRS.from_user_input(text.upper())
@@ -193,16 +190,18 @@ def to_frame(table: LayerTable) -> "gpd.GeoDataFrame":
                             crs=crs)
 
 
-def build_layers(odr: OpenDriveMap, *, eps: float, compat: bool, layers=None, dissolve_tin: bool = False,
-                 apply_offset: bool = False, crs=None) -> dict[str, "gpd.GeoDataFrame"]:
+def build_layers(odr: OpenDriveMap, *, eps: float, compat: bool, layers: Iterable[str] | None = None,
+                 dissolve_tin: bool = False, apply_offset: bool = False,
+                 crs: pyproj.CRS | str | None = None) -> dict[str, gpd.GeoDataFrame]:
     """The requested layers (default: all six) as GeoDataFrames, in GDAL's layer order."""
     tables = build_tables(odr, eps=eps, compat=compat, layers=layers, dissolve_tin=dissolve_tin,
                           apply_offset=apply_offset, crs=crs)
     return {name: to_frame(table) for name, table in tables.items()}
 
 
-def build_tables(odr: OpenDriveMap, *, eps: float, compat: bool, layers=None, dissolve_tin: bool = False,
-                 apply_offset: bool = False, crs=None) -> dict[str, LayerTable]:
+def build_tables(odr: OpenDriveMap, *, eps: float, compat: bool, layers: Iterable[str] | None = None,
+                 dissolve_tin: bool = False, apply_offset: bool = False,
+                 crs: pyproj.CRS | str | None = None) -> dict[str, LayerTable]:
     """The requested layers (default: all six) as :class:`LayerTable`, in GDAL's layer order."""
     wanted = [name for name in LAYER_ORDER if layers is None or name in layers]
     need = set(wanted)

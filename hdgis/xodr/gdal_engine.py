@@ -33,6 +33,7 @@ from hdgis.errors import InputError, XodrError, XodrWarning
 __all__ = ["gdal_available", "read_with_gdal", "tin_wkb_to_multipolygon"]
 
 from hdgis.layers import LAYER_ORDER as _LAYER_ORDER  # noqa: E402 - one definition of the order
+from hdgis.layers import check_layer_names  # noqa: E402
 
 # ISO WKB geometry type codes (+1000 for Z, +2000 M, +3000 ZM).
 _POLYGON, _MULTIPOLYGON, _POLYHEDRAL, _TIN, _TRIANGLE = 3, 6, 15, 16, 17
@@ -92,10 +93,7 @@ def read_with_gdal(path: str | Path, *, epsilon: float = 0.1, layers: Iterable[s
     path = Path(path)
     if not (epsilon > 0 and np.isfinite(epsilon)):
         raise InputError(f"epsilon must be a finite number > 0, got {epsilon}")
-    wanted = list(_LAYER_ORDER if layers is None else layers)
-    unknown = sorted(set(wanted) - set(_LAYER_ORDER))
-    if unknown:
-        raise InputError(f"unknown layer(s) {', '.join(unknown)}; layers are {', '.join(_LAYER_ORDER)}")
+    wanted = check_layer_names(layers)
     if not gdal_available():
         raise InputError("GDAL's XODR driver is not available (osgeo.ogr is missing or was "
                          "built without libOpenDRIVE); use the native engine")

@@ -214,27 +214,28 @@ def load_root(source: str | Path | bytes):
 MAX_ABS = 1e9
 
 
-def _num(el, name: str, default: float = math.nan) -> float:
-    """The attribute as a float; NaN when unparsable, infinite or beyond :data:`MAX_ABS`."""
-    v = el.get(name)
-    if v is None:
-        return default
+def _sane_float(text: str) -> float | None:
+    """``text`` as a float; None when unparsable, infinite or beyond :data:`MAX_ABS`."""
     try:
-        f = float(v)
-    except ValueError:
-        return math.nan
-    return f if math.isfinite(f) and abs(f) <= MAX_ABS else math.nan
-
-
-def _opt(el, name: str) -> float | None:
-    v = el.get(name)
-    if v is None:
-        return None
-    try:
-        f = float(v)
+        f = float(text)
     except ValueError:
         return None
     return f if math.isfinite(f) and abs(f) <= MAX_ABS else None
+
+
+def _num(el, name: str, default: float = math.nan) -> float:
+    """The attribute as a float; ``default`` when absent, NaN when not a sane number."""
+    v = el.get(name)
+    if v is None:
+        return default
+    f = _sane_float(v)
+    return math.nan if f is None else f
+
+
+def _opt(el, name: str) -> float | None:
+    """The attribute as a float; None when absent or not a sane number."""
+    v = el.get(name)
+    return None if v is None else _sane_float(v)
 
 
 def _int(el, name: str, default: int = 0) -> int:

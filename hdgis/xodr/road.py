@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hdgis.xodr._poly import MAX_SAMPLES, CubicSpline, TooManySamples
-from hdgis.xodr.model import Lane, LaneSection, Road, RoadMarkGroup, RoadObject, RoadSignal
+from hdgis.xodr.model import Lane, LaneSection, Road, RoadObject, RoadSignal
 
 __all__ = ["RoadGeometry", "MarkPiece", "now", "SIGNAL_THICKNESS", "DEFAULT_BROKEN_PATTERN"]
 

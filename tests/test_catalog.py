@@ -1,0 +1,56 @@
+"""hdgis.catalog: a bad catalog is refused naming the file, the entry and what was expected."""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import pytest
+
+from hdgis.catalog import load_catalog, parse_catalog
+from hdgis.errors import InputError
+from hdgis.layers import MESH_LAYERS
+
+SHIPPED = resources.files("hdgis.data").joinpath("classes.toml").read_text(encoding="utf-8")
+
+
+def test_shipped_catalog_rules_name_only_mesh_layers() -> None:
+    catalog = load_catalog()
+    assert catalog.rules and {rule.layer for rule in catalog.rules} <= set(MESH_LAYERS)
+
+
+def test_rule_on_an_unknown_layer_is_refused_with_the_choices() -> None:
+    text = SHIPPED.replace('layer = "Lane"', 'layer = "Lanes"', 1)
+    assert text != SHIPPED
+    with pytest.raises(InputError) as info:
+        parse_catalog(text, "my.toml")
+    message = str(info.value)
+    assert message.startswith("my.toml: [[rule]] #") and "'Lanes'" in message
+    assert all(name in message for name in MESH_LAYERS)
+
+
+def test_rule_on_an_undefined_class_is_refused() -> None:
+    text = SHIPPED.replace('class = "driving"', 'class = "no_such_class"', 1)
+    assert text != SHIPPED
+    with pytest.raises(InputError, match=r"my\.toml: \[\[rule\]\] #\d+: class 'no_such_class' is not defined"):
+        parse_catalog(text, "my.toml")
+
+
+def test_class_of_asprs_inverts_asprs_for_the_first_class_of_each_code() -> None:
+    import numpy as np
+
+    from hdgis.catalog import UNKNOWN
+
+    catalog = load_catalog()
+    first = {}
+    for cls in catalog.classes:
+        first.setdefault(cls.asprs, cls.id)
+    codes = np.array(sorted(first))
+    np.testing.assert_array_equal(catalog.class_of_asprs(codes), [first[c] for c in codes])
+    # the round trip holds for every class that is the first with its code
+    ids = np.array(sorted(first.values()))
+    np.testing.assert_array_equal(catalog.class_of_asprs(catalog.asprs(ids)), ids)
+    unused = next(c for c in range(256) if c not in first)
+    assert catalog.class_of_asprs(np.array([unused])).tolist() == [UNKNOWN]
+    # codes outside a LAS byte are clamped to it, as before the lookup moved into the catalog
+    assert catalog.class_of_asprs(np.array([999, -5])).tolist() == catalog.class_of_asprs(
+        np.array([255, 0])).tolist()
