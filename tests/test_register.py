@@ -223,3 +223,26 @@ def test_recovers_the_pdal_reference_transform():
     assert np.abs(apply_transform(points, error) - points).max() < 0.002
     assert rotation_angle_deg(error) < 0.001
     assert 0.015 < result.plane_rmse < 0.024  # the scene's 2 cm noise
+
+
+def test_object_cap_gives_each_map_object_an_equal_say():
+    from hdgis.register import _cap_per_object
+
+    key = np.r_[np.full(50, -1), np.full(400, 3 << 32), np.full(7, (3 << 32) + 1), np.full(90, 5 << 32)]
+    kept = _cap_per_object(key, 60)
+    values, counts = np.unique(key[kept], return_counts=True)
+    assert dict(zip(values.tolist(), counts.tolist())) == {-1: 50, 3 << 32: 60, (3 << 32) + 1: 7, 5 << 32: 60}
+    assert np.array_equal(kept, _cap_per_object(key, 60))  # seeded: the same rows every run
+
+    scene, synthetic, scan, truth = _scene()
+    cls = np.asarray(synthetic.dims["class_id"])
+    solid = ~np.isin(cls, (0, 1, 11, 12, 19, 20, 21, 22))
+    # one "object" per class and 10 m of street (the street scene carries no feature ids)
+    feature = cls * 100 + np.floor((synthetic.xyz[:, 0] - synthetic.xyz[:, 0].min()) / 10)
+    dims = {**synthetic.dims, "layer_id": np.where(solid, 3, 4).astype(np.uint8),
+            "feature_id": feature.astype(np.int32)}
+    capped = register(PointCloud(synthetic.xyz, dims, synthetic.crs), scan,
+                      RegistrationConfig(schedule=FAST, object_cap=100))
+    plain = _registered()
+    assert capped.stages[-2]["source_points"] < plain.stages[-2]["source_points"]
+    assert _max_error(scene, capped.transform, truth) < 0.02

@@ -88,6 +88,7 @@ def test_map_transfer_meets_the_goals_on_a_street_and_beats_knn():
     by_id = {c.id: c for c in report.classes}
     assert by_id[4].iou > 0.95          # crowns bigger than the map's cylinder
     assert by_id[5].iou > 0.9           # street lamps (instance decision)
+    assert by_id[0].iou > 0.9           # mark edges by intensity (0.77 by the overlay alone)
     baseline = transfer_labels(scan, synthetic, None)
     knn = evaluate(truth, baseline.dims["class_id"], score_labels=mapped)
     assert knn.miou < report.miou - 0.1
@@ -102,3 +103,71 @@ def test_transform_maps_a_displaced_scan_back_to_the_map():
     via = transfer_labels(displaced, synthetic, scene.layers, TransferConfig(transform=moved))
     assert (via.dims["class_id"] == direct).mean() > 0.999
     np.testing.assert_array_equal(via.xyz, displaced.xyz)  # coordinates stay the scan's
+
+
+def _mark_scan(shift: float, intensity: bool, n: int = 20000):
+    """Ground points over _tiny_map's 0.12 m mark, seen 5 cm off the map (a registration
+    error): bright where they really hit the paint, intensity falling with x (range)."""
+    rng = np.random.default_rng(1)
+    xy = rng.uniform([0.1, 1.0], [9.9, 3.0], size=(n, 2))
+    on_paint = np.abs(xy[:, 1] - 2.0) <= 0.06
+    level = 1000.0 / (1.0 + xy[:, 0] / 5.0)  # range falloff: no global threshold works
+    value = np.where(on_paint, 5.0 * level, level) * rng.uniform(0.8, 1.2, n)
+    xyz = np.column_stack([xy[:, 0], xy[:, 1] + shift, rng.normal(0, 0.01, n)])
+    dims = {"intensity": value.astype(np.uint16)} if intensity else {}
+    return PointCloud(xyz, dims), on_paint
+
+
+def test_mark_edges_follow_the_paint_by_intensity():
+    truth_shift = 0.05
+    for use_intensity, min_iou, max_iou in ((False, 0.0, 0.45), (True, 0.9, 1.0)):
+        scan, on_paint = _mark_scan(truth_shift, use_intensity)
+        label = transfer_labels(scan, None, _tiny_map()).dims["class_id"]
+        mark = label == 0
+        iou = (mark & on_paint).sum() / (mark | on_paint).sum()
+        assert min_iou <= iou <= max_iou, (use_intensity, iou)
+        assert set(np.unique(label)) <= {0, 11}  # dark edge points go back to the lane
+    # switched off in the config: the plain overlay again
+    scan, on_paint = _mark_scan(truth_shift, True)
+    off = transfer_labels(scan, None, _tiny_map(), TransferConfig(mark_intensity=False))
+    mark = off.dims["class_id"] == 0
+    assert (mark & on_paint).sum() / (mark | on_paint).sum() < 0.45
+
+
+def test_mark_edges_keep_the_overlay_where_paint_is_not_brighter():
+    scan, on_paint = _mark_scan(0.0, True)
+    flat = PointCloud(scan.xyz, {"intensity": np.full(len(scan), 900, np.uint16)})
+    a = transfer_labels(flat, None, _tiny_map()).dims["class_id"]
+    b = transfer_labels(flat, None, _tiny_map(), TransferConfig(mark_intensity=False)).dims["class_id"]
+    assert np.array_equal(a, b)
+
+
+def _box(x0, y0, x1, y1, z0, z1):
+    """Bottom and top faces of a box (what gives a mesh its footprint)."""
+    bottom, top = _square(x0, y0, x1, y1, z0), _square(x0, y0, x1, y1, z1)
+    return shapely.MultiPolygon(list(bottom.geoms) + list(top.geoms))
+
+
+def test_the_post_under_a_sign_plate_is_the_pole():
+    layers = _tiny_map()
+    layers["RoadObject"] = gpd.GeoDataFrame({"Type": ["pole"], "Name": [""]},
+                                            geometry=[_box(4.95, 3.45, 5.05, 3.55, 0.0, 2.6)])
+    plate = shapely.MultiPolygon([shapely.Polygon([(5.06, 3.2, 2.0), (5.06, 3.8, 2.0), (5.06, 3.8, 2.6)]),
+                                  shapely.Polygon([(5.06, 3.2, 2.0), (5.06, 3.8, 2.6), (5.06, 3.2, 2.6)])])
+    layers["RoadSignal"] = gpd.GeoDataFrame({"Type": ["206"], "Name": [""], "Dynamic": ["no"]},
+                                            geometry=[plate])
+    rng = np.random.default_rng(2)
+    z = rng.uniform(0.3, 1.95, 300)
+    # the real post stands 0.1 m off the mapped one, right behind the plate
+    post = np.column_stack([5.1 + rng.normal(0, 0.005, 300), 3.5 + rng.normal(0, 0.01, 300), z])
+    face = np.column_stack([np.full(300, 5.07), rng.uniform(3.2, 3.8, 300), rng.uniform(2.05, 2.55, 300)])
+    scan = PointCloud(np.vstack([post, face]))
+    label = transfer_labels(scan, None, layers).dims["class_id"]
+    assert (label[:300] == 9).mean() > 0.97   # the post below the plate: pole
+    assert (label[300:] == 7).mean() > 0.95   # the plate: traffic sign
+    old = transfer_labels(scan, None, layers, TransferConfig(signal_bottom_margin=0.25)).dims["class_id"]
+    assert (old[:300] == 7).sum() > 10        # the plate's old 0.25 m reach took the post's top
+    # without a mapped pole the post carries the signal: it is the signal's (a mast)
+    del layers["RoadObject"]
+    alone = transfer_labels(scan, None, layers).dims["class_id"]
+    assert (alone[:300] == 7).mean() > 0.95 and (alone[300:] == 7).mean() > 0.95

@@ -154,11 +154,23 @@ class RegistrationConfig:
         off): keeps the ground from outweighing the vertical structures that fix the
         along-street position, so the coarse stages converge in fewer iterations; the
         final stage uses every point (its precision).
+    object_cap : int
+        Equal say per map object (0 = off): when the source carries ``layer_id`` and
+        ``feature_id``, each RoadObject / RoadSignal feature keeps at most this many points
+        per stage (a random subset). Every object is off the real world by its own error;
+        unbalanced, one long wall or barrier outweighs dozens of poles and signs and its
+        error becomes the registration's, while balanced objects' errors average out.
+        Ground (lanes, marks) is left whole: it carries height, roll and pitch.
     mark_refinement, mark_classes, mark_min_overlap, mark_max_shift
         After ICP, refine x, y and heading on the road marks when the target has an
         ``intensity`` dimension (see :func:`_refine_on_marks`): kept only if at least
         ``mark_min_overlap`` of the bright ground points then lie on marks and the shift
         is below ``mark_max_shift`` m.
+    mark_min_gain : float
+        The refined fit must raise the share of bright points on marks by at least this
+        (0: it must not lower it). After ICP the scan is already on the marks'
+        plateau (0.78 of the bright points on marks on a survey 9.6 cm off): requiring a
+        further gain of 0.01 rejected a fit that took the error to 6.4 cm.
     num_threads : int
         Backend threads; 0 = all cores.
     """
@@ -176,10 +188,12 @@ class RegistrationConfig:
     translation_epsilon: float = 1e-4
     planar_classes: tuple[int, ...] = (0, 1, 6, 8, 11, 12, 13, 14, 15, 16, 18, 19, 20, 21, 22)
     normal_space_bins: int = 8
+    object_cap: int = 0
     mark_refinement: bool = True
     mark_classes: tuple[int, ...] = (0,)
     mark_min_overlap: float = 0.5
     mark_max_shift: float = 1.0
+    mark_min_gain: float = 0.0
     num_threads: int = 0
 
     def __post_init__(self) -> None:
@@ -382,17 +396,20 @@ def _bbox_text(xyz: np.ndarray) -> str:
 
 
 def _estimate_normals(points: np.ndarray, radius: float, max_nn: int,
-                      workers: int = -1) -> tuple[np.ndarray, np.ndarray]:
+                      workers: int = -1, at: np.ndarray | None = None,
+                      tree: cKDTree | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Hybrid KD-tree normals (at most ``max_nn`` neighbours within ``radius``).
 
-    Returns unit normals and a planarity score (1 - smallest/middle eigenvalue ratio);
-    points with fewer than 3 neighbours get a zero normal and planarity 0.
+    Returns unit normals and a planarity score (1 - smallest/middle eigenvalue ratio)
+    of the rows ``at`` of ``points`` (all rows by default); points with fewer than 3
+    neighbours get a zero normal and planarity 0.
     """
-    tree = cKDTree(points)
+    tree = tree or cKDTree(points)
+    query = points if at is None else points[at]
     k = min(max_nn, len(points))
-    dist, idx = tree.query(points, k=k, distance_upper_bound=radius, workers=workers)
-    dist = dist.reshape(len(points), k)
-    idx = idx.reshape(len(points), k)
+    dist, idx = tree.query(query, k=k, distance_upper_bound=radius, workers=workers)
+    dist = dist.reshape(len(query), k)
+    idx = idx.reshape(len(query), k)
     valid = np.isfinite(dist)
     count = valid.sum(axis=1)
     safe = np.where(valid, idx, 0)
@@ -465,6 +482,14 @@ def register(source: PointCloud, target: PointCloud,
             "the clouds do not overlap: source (after the initial transform) covers "
             f"{_bbox_text(moved + origin)}, target covers {_bbox_text(tgt + origin)}")
 
+    object_key = None
+    if config.object_cap > 0 and {"layer_id", "feature_id"} <= set(source.dims):
+        layer = np.asarray(source.dims["layer_id"], dtype=np.int64)[use]
+        feature = np.asarray(source.dims["feature_id"], dtype=np.int64)[use]
+        # RoadObject (3) and RoadSignal (5) features; everything else is one "ground" key (-1)
+        object_key = np.where(np.isin(layer, _OBJECT_LAYERS) & (feature >= 0),
+                              layer * (1 << 32) + feature, -1)
+
     log: list[dict] = []
     total_iterations = 0
     converged = False
@@ -484,6 +509,8 @@ def register(source: PointCloud, target: PointCloud,
                 f"stage {number}: no source point lies within {2 * stage.max_distance:g} m of the "
                 f"target: the clouds do not overlap (source {_bbox_text(moved + origin)}, "
                 f"target {_bbox_text(tgt + origin)})")
+        if object_key is not None and config.object_cap > 0:
+            s_idx = s_idx[_cap_per_object(object_key[s_idx], config.object_cap)]
         if config.normal_space_bins and number < len(config.stages):
             s_idx = s_idx[_normal_space_sample(src[s_idx], config.normal_space_bins,
                                                config.normal_max_nn, threads)]
@@ -650,7 +677,8 @@ def _refine_on_marks(source: np.ndarray, classes: np.ndarray, target: np.ndarray
     info.update({"bright_points": int(len(bright)), "mark_share": share,
                  "overlap_before": before, "overlap_after": after,
                  "shift_m": shift, "heading_deg": angle})
-    if after < config.mark_min_overlap or after < before + 0.01 or shift > config.mark_max_shift \
+    if after < config.mark_min_overlap or after < before + config.mark_min_gain \
+            or shift > config.mark_max_shift \
             or abs(angle) > 0.5:
         info["reason"] = "no consistent fit of the bright points on the marks"
         return None, info
@@ -681,6 +709,28 @@ def alignment_figures(source: np.ndarray, target: np.ndarray, transform: np.ndar
     fitness = float(inlier.mean()) if len(dist) else 0.0
     rmse = float(np.sqrt(np.mean(dist[inlier] ** 2))) if inlier.any() else float("nan")
     return fitness, rmse, dist
+
+
+#: ``layer_id`` codes (:data:`hdgis.layers.LAYER_ORDER`) of RoadObject and RoadSignal.
+_OBJECT_LAYERS = (3, 5)
+
+
+def _cap_per_object(key: np.ndarray, cap: int) -> np.ndarray:
+    """Rows kept when each object key (>= 0) keeps at most ``cap`` rows, chosen at random
+    (seeded); rows of key -1 (ground) are all kept.
+
+    >>> _cap_per_object(np.array([-1, -1, 5, 5, 5, 7]), 2).tolist()
+    [0, 1, 2, 3, 5]
+    """
+    rng = np.random.default_rng(0)
+    order = rng.permutation(len(key))
+    shuffled = key[order]
+    by_key = np.argsort(shuffled, kind="stable")
+    sorted_keys = shuffled[by_key]
+    starts = np.searchsorted(sorted_keys, sorted_keys, side="left")
+    rank = np.empty(len(key), np.int64)
+    rank[order[by_key]] = np.arange(len(key)) - starts
+    return np.flatnonzero((key < 0) | (rank < cap))
 
 
 def _normal_space_sample(points: np.ndarray, bins: int, k: int, threads: int) -> np.ndarray:
@@ -717,6 +767,10 @@ def _normal_space_sample(points: np.ndarray, bins: int, k: int, threads: int) ->
     return np.flatnonzero(rank < cap)
 
 
+#: Scan points sampled for ``plane_rmse``.
+_PLANE_SAMPLE = 100_000
+
+
 def _plane_rmse(source: PointCloud, use: np.ndarray, s_idx: np.ndarray, src_f: np.ndarray,
                 tgt_f: np.ndarray, gate: float, config: RegistrationConfig) -> float:
     """Point-to-plane residual RMS of scan points against planar synthetic surfaces."""
@@ -726,16 +780,25 @@ def _plane_rmse(source: PointCloud, use: np.ndarray, s_idx: np.ndarray, src_f: n
     if planar.sum() < 10:
         planar[:] = True
     ref = src_f[planar]
-    normals, planarity = _estimate_normals(ref, config.normal_radius, config.normal_max_nn)
-    good = planarity > 0.9
-    if good.sum() < 10:
-        return float("nan")
-    ref, normals = ref[good], normals[good]
-    dist, idx = cKDTree(ref).query(tgt_f, k=1, distance_upper_bound=gate, workers=-1)
+    # A statistic: a fixed random sample of the scan points estimates it to a fraction of
+    # a per cent, and normals are needed only at the synthetic points they meet (the full
+    # clouds took ~10 s of the ~40 s final stage on a 1 M point scan).
+    rng = np.random.default_rng(0)
+    sample = tgt_f if len(tgt_f) <= _PLANE_SAMPLE else tgt_f[rng.choice(len(tgt_f), _PLANE_SAMPLE,
+                                                                         replace=False)]
+    ref_tree = cKDTree(ref)
+    dist, idx = ref_tree.query(sample, k=1, distance_upper_bound=gate, workers=-1)
     hit = np.isfinite(dist)
     if not hit.any():
         return float("nan")
-    residual = np.einsum("ij,ij->i", tgt_f[hit] - ref[idx[hit]], normals[idx[hit]])
+    met, which = np.unique(idx[hit], return_inverse=True)
+    normals, planarity = _estimate_normals(ref, config.normal_radius, config.normal_max_nn,
+                                           at=met, tree=ref_tree)
+    good = planarity[which] > 0.9
+    if good.sum() < 10:
+        return float("nan")
+    residual = np.einsum("ij,ij->i", sample[hit][good] - ref[met[which[good]]],
+                         normals[which[good]])
     # Trim at 3 robust sigmas (MAD): clutter standing on mapped ground (a car's side
     # within the gate of the road under it) is not sensor noise. For Gaussian noise the
     # trim lowers the RMS by about 1.5 %.

@@ -17,7 +17,10 @@ Two methods (:attr:`TransferConfig.method`):
        crosswalks): a 2D overlay of their triangles, marks on top of flat objects on top of
        lanes, applied only to points whose height above the mapped ground surface (the
        containing triangle's plane) is within ``ground_tolerance``. Clutter standing on
-       mapped ground is above it and is not labelled ground.
+       mapped ground is above it and is not labelled ground. When the scan has
+       ``intensity``, ground points within ``mark_edge_band`` of a mark's edge are then
+       decided by their own echo (paint is bright): the overlay alone cannot be sharper
+       than the points' horizontal error.
     2. **Solids** (buildings, barriers, obstacles...) and **vegetation** (trees, bushes):
        containment in the object's footprint buffered by ``object_buffer`` (vegetation:
        ``vegetation_buffer``) up to its height (vegetation: plus ``vegetation_top_margin``),
@@ -79,7 +82,10 @@ class TransferConfig:
         Footprint buffer (m) of solid objects (buildings, barriers, obstacles).
     vegetation_buffer, vegetation_top_margin : float
         Footprint buffer and height margin (m) of trees and vegetation: real crowns are
-        bigger than the map's boxes and cylinders.
+        bigger than the map's boxes and cylinders. Bushes and hedges overhang their mapped
+        footprint by decimetres, not metres: a wider buffer claims the unmapped bushes and
+        clutter beside them (1.5 m gave vegetation IoU 0.61 on the sample town, 0.5 m 0.81);
+        trees reach further through ``crown_ratio``.
     thin_gate, thin_buffer, thin_core, thin_cluster_eps, thin_min_cover : float
         Gates of the instance-level decision for thin vertical objects (see module doc).
     tree_classes, crown_ratio, crown_base
@@ -93,8 +99,24 @@ class TransferConfig:
         Added (m) to a signal's footprint distance when objects compete for a point: a
         sign plate's footprint contains the post it hangs on (0: off; 0.1 helped a
         synthetic street, not the simulated survey).
+    signal_bottom_margin : float
+        A signal's plate or head hangs on a post: scan points more than this (m) below the
+        signal's lowest point are the post. They go to a mapped pole (or other object)
+        that reaches them; only where the map has none do they stay the signal's (a
+        traffic light's mast).
     flat_height : float
         RoadObjects whose mesh is at most this tall (m) are ground (parking spaces...).
+    mark_intensity, mark_edge_band, mark_background_cell
+        Road-mark edges decided by the scan's intensity (when it has one): a ground point
+        within ``mark_edge_band`` (m, 2D) of the other side of a mark's edge is a mark
+        when it is bright, else the lane under it. The overlay alone cannot be sharper
+        than the points' horizontal error (range noise at grazing incidence plus the
+        registration's), which on 0.12 m wide lines costs a third of their IoU; paint
+        reflects several times more than asphalt, so the point's own echo says which
+        surface it hit. Brightness is relative to the median intensity of the ground in
+        a ``mark_background_cell`` (m) grid cell (intensity falls with range and
+        incidence), thresholded halfway (geometrically) between the marks' and the
+        lanes' typical ratios away from the edges.
     grid_cell : float
         Cell size (m) of the 2D index of map triangles and scan points.
     chunk_size : int
@@ -107,7 +129,7 @@ class TransferConfig:
     max_distance: float = 0.3
     ground_tolerance: float = 0.12
     object_buffer: float = 0.45
-    vegetation_buffer: float = 1.5
+    vegetation_buffer: float = 0.5
     vegetation_top_margin: float = 1.5
     thin_gate: float = 0.5
     thin_buffer: float = 0.25
@@ -120,7 +142,11 @@ class TransferConfig:
     crown_base: float = 0.25
     thin_classes: tuple[int, ...] = (5, 7, 9, 10)
     signal_penalty: float = 0.0
+    signal_bottom_margin: float = 0.05
     flat_height: float = 0.05
+    mark_intensity: bool = True
+    mark_edge_band: float = 0.2
+    mark_background_cell: float = 1.0
     grid_cell: float = 2.0
     chunk_size: int = 1_000_000
 
@@ -417,7 +443,8 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
             raise InputError("the k-NN transfer needs the synthetic cloud")
         label, conf, dist = knn_labels(xyz, synthetic, config.k, config.max_distance)
     else:
-        label, conf, dist = map_labels(xyz, layers, config, catalog)
+        intensity = scan.dims.get("intensity") if config.mark_intensity else None
+        label, conf, dist = map_labels(xyz, layers, config, catalog, intensity)
     dims = dict(scan.dims)
     dims["class_id"] = label.astype(np.int16)
     dims["confidence"] = conf.astype(np.float32)
@@ -427,8 +454,10 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
 
 
 def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: TransferConfig,
-               catalog: Catalog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The ``"map"`` method on points already in the map frame."""
+               catalog: Catalog, intensity: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ``"map"`` method on points already in the map frame (``intensity``: the scan's,
+    to sharpen road-mark edges; see :class:`TransferConfig`)."""
     n = len(xyz)
     label = np.full(n, UNKNOWN, np.int16)
     conf = np.zeros(n, np.float32)
@@ -451,6 +480,11 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
         conf[start:stop][on] = (1.0 - 0.5 * g_abs[on] / tol).astype(np.float32)
         dist[start:stop][on] = g_abs[on]
     ground = label != UNKNOWN
+    if intensity is not None and len(index.g_cls):
+        mark_classes = np.unique(index.g_cls[index.g_pri == PRIORITY_MARK])
+        if len(mark_classes):
+            _mark_edges_by_intensity(pts, label, np.asarray(intensity, dtype=np.float64),
+                                     mark_classes, config)
 
     # 2./3. objects compete for the points above the ground
     free = np.flatnonzero(~ground)
@@ -471,13 +505,89 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
     return label, conf, dist
 
 
+def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.ndarray,
+                             mark_classes: np.ndarray, config: TransferConfig) -> None:
+    """Relabel ground points at road-mark edges by their brightness (in place)."""
+    ground = np.flatnonzero(label != UNKNOWN)
+    is_mark = np.isin(label[ground], mark_classes)
+    if is_mark.sum() < 20 or (~is_mark).sum() < 20:
+        return
+    # brightness relative to the local ground: the median intensity per grid cell
+    xy = pts[ground, :2]
+    cell = np.floor((xy - xy.min(axis=0)) / config.mark_background_cell).astype(np.int64)
+    key = cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1]
+    order = np.lexsort((intensity[ground], key))
+    sorted_key = key[order]
+    start = np.searchsorted(sorted_key, sorted_key, side="left")
+    stop = np.searchsorted(sorted_key, sorted_key, side="right")
+    median = np.empty(len(ground))
+    median[order] = intensity[ground][order[(start + stop - 1) // 2]]
+    ratio = intensity[ground] / np.maximum(median, 1e-9)
+    # the edge band: points with a point of the other side within the band
+    band = config.mark_edge_band
+    mark_xy, lane_xy = xy[is_mark], xy[~is_mark]
+    d_to_mark, _ = cKDTree(mark_xy).query(lane_xy, k=1, distance_upper_bound=band, workers=-1)
+    lane_tree = cKDTree(lane_xy)
+    d_to_lane, nearest_lane = lane_tree.query(mark_xy, k=1, distance_upper_bound=band, workers=-1)
+    edge = np.zeros(len(ground), bool)
+    edge[np.flatnonzero(~is_mark)[np.isfinite(d_to_mark)]] = True
+    edge[np.flatnonzero(is_mark)[np.isfinite(d_to_lane)]] = True
+    # Two populations near the marks (paint, road): Otsu's threshold on the log ratio.
+    # Marks are often narrower than the band, so there may be no "deep" mark points.
+    near = edge | is_mark
+    if near.sum() < 40:
+        return
+    log_ratio = np.log(np.maximum(ratio[near], 1e-6))
+    # dropouts and saturated echoes must not stretch the histogram Otsu bins
+    log_ratio = np.clip(log_ratio, *np.percentile(log_ratio, [1, 99]))
+    threshold, low, high = _otsu(log_ratio)
+    if not high - low > np.log(1.5):  # paint not clearly brighter than the road here
+        return
+    bright = np.log(np.maximum(ratio, 1e-6)) >= threshold
+    # dark mark-labelled edge points take the nearest lane point's class
+    to_lane = edge & is_mark & ~bright
+    if to_lane.any():
+        _, j = lane_tree.query(xy[to_lane], k=1, workers=-1)
+        label[ground[to_lane]] = label[ground[np.flatnonzero(~is_mark)[j]]]
+    # bright lane-labelled edge points take the nearest mark point's class
+    to_mark = edge & ~is_mark & bright
+    if to_mark.any():
+        _, j = cKDTree(mark_xy).query(xy[to_mark], k=1, workers=-1)
+        label[ground[to_mark]] = label[ground[np.flatnonzero(is_mark)[j]]]
+
+
+def _otsu(values: np.ndarray, bins: int = 256) -> tuple[float, float, float]:
+    """Otsu's two-class threshold of ``values`` and the two classes' means.
+
+    >>> t, lo, hi = _otsu(np.r_[np.zeros(50), np.ones(50)])
+    >>> bool(0 < t <= 1), round(lo, 3), round(hi, 3)
+    (True, 0.0, 1.0)
+    """
+    counts, edges = np.histogram(values, bins=bins)
+    centres = (edges[:-1] + edges[1:]) / 2
+    w0 = np.cumsum(counts)
+    w1 = w0[-1] - w0
+    m0 = np.cumsum(counts * centres) / np.maximum(w0, 1)
+    m1 = ((counts * centres).sum() - np.cumsum(counts * centres)) / np.maximum(w1, 1)
+    between = w0 * w1 * (m0 - m1) ** 2
+    best = int(np.argmax(between))
+    threshold = float(edges[best + 1])
+    below = values < threshold
+    if below.all() or not below.any():  # one population (constant values): no split
+        mean = float(values.mean())
+        return threshold, mean, mean
+    return threshold, float(values[below].mean()), float(values[~below].mean())
+
+
 def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray,
            grid: _Grid2D, config: TransferConfig, best_d: np.ndarray, best_cls: np.ndarray,
            best_conf: np.ndarray, best_dist: np.ndarray) -> None:
     """Let one object claim the points it explains better than the objects before it."""
     if feature.kind == "thin":
         reach, top = config.thin_gate, feature.zmax + config.thin_buffer
-        bottom = feature.zmin - config.thin_buffer
+        # A signal hangs on a post: what lies below its plate or head is that post. It is
+        # the signal's only where no mapped pole claims it (see the score below).
+        bottom = feature.zmin - config.thin_buffer if feature.standing else -np.inf
     elif feature.kind == "vegetation":
         tall = feature.zmax - feature.zmin
         reach, top = config.vegetation_buffer, feature.zmax + config.vegetation_top_margin
@@ -499,6 +609,10 @@ def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray
     base = feature.zmin if feature.standing else -np.inf
     above = np.where(np.isfinite(h), h, z[cand] - base) > config.ground_tolerance
     keep = above & (z[cand] >= bottom) & (z[cand] <= top)
+    if not feature.standing:
+        # a post below a signal stands on mapped ground: off it (terrain, unmapped
+        # ground), nothing says how high above the ground a point is
+        keep &= (z[cand] >= feature.zmin - config.signal_bottom_margin) | np.isfinite(h)
     cand = cand[keep]
     if len(cand) == 0:
         return
@@ -523,6 +637,10 @@ def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray
             return
     # A sign's footprint holds its own post: where a pole is as close, the pole wins.
     score = d + (config.signal_penalty if not feature.standing else 0.0)
+    if not feature.standing:
+        # below the plate: any other object within its reach wins
+        score = score + np.where(pts[cand, 2] < feature.zmin - config.signal_bottom_margin,
+                                 config.thin_gate + config.object_buffer, 0.0)
     better = score < best_d[cand]
     cand, d, score = cand[better], d[better], score[better]
     best_d[cand] = score

@@ -1,0 +1,205 @@
+"""Issue 4 acceptance: simulate, annotate and score a few scenes against their known truth.
+
+For each scene the scan is simulated once (seeded; cached under ``--cache``), then
+``hdgis.annotate.annotate`` runs on it and the script prints:
+
+- registration: translation error (mean over the scan's points of |T_est p - T_true p|,
+  and at the scene centre), rotation error (angle of R_est^T R_true), fitness, inlier
+  RMSE, point-to-plane RMSE;
+- labels vs the ``truth`` dimension: overall accuracy over all points (unknown included),
+  mIoU over the *mapped* classes (every catalog class except unknown that has truth or
+  predicted points in the scene; the classes are listed), recall of unknown on
+  the truth-unknown points (unmapped clutter and terrain), per-class IoU;
+- wall time of annotate;
+- with ``--oracle``: the same label scores with the *true* transform, which separates
+  what the transfer gets wrong from what the registration gets wrong.
+
+Goals (issue 4): translation <= 0.02 m, rotation <= 0.01 deg, inlier RMSE <= 1.2 x 0.02 m,
+OA >= 0.97, mIoU >= 0.90, unknown recall on clutter >= 0.90.
+
+    python bench/annotate_acceptance.py                 # all scenes
+    python bench/annotate_acceptance.py --scenes town marcel --oracle
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared" / "data" / "xodr"
+NOISE = 0.02
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    map_path: Path
+    scan_path: Path | None = None  # a committed scan (the sample town); else simulated
+    settings: tuple = ()  # SimulationConfig overrides
+
+
+SCENES = {
+    "town": Scene("town", ROOT / "sample_data" / "town.xodr", ROOT / "sample_data" / "town_scan.laz"),
+    "marcel": Scene("marcel", SHARED / "MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6.xodr",
+                    settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
+    "ka": Scene("ka", SHARED / "commonroad-scenario-designer__KA-Suedtangente-atlatec.xodr",
+                settings=(("beams", 16), ("lanes", "right"), ("max_length", 300.0))),
+    "multi": Scene("multi", SHARED / "esmini__multi_intersections.xodr",
+                   settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
+    "parking": Scene("parking", SHARED / "esmini__parking_demo.xodr",
+                     settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
+}
+
+
+def load_scene(scene: Scene, cache: Path):
+    """(scan PointCloud, true 4x4 transform points_scan = T @ points_true)."""
+    from hdgis.lasio import read_cloud
+    from hdgis.register import read_transform
+    from hdgis.simulate import SimulationConfig, run_simulation, transform_path, write_scan
+
+    path = scene.scan_path or cache / f"{scene.name}_scan.laz"
+    if not path.exists():
+        started = time.perf_counter()
+        sim = run_simulation(scene.map_path, SimulationConfig(seed=0, **dict(scene.settings)))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_scan(path, sim, overwrite=True)
+        print(f"[{scene.name}] simulated {len(sim.cloud):,} points in "
+              f"{time.perf_counter() - started:.1f} s -> {path}", file=sys.stderr)
+    return read_cloud(path), read_transform(transform_path(path))
+
+
+def registration_errors(estimate: np.ndarray, truth: np.ndarray, scan_xyz: np.ndarray) -> dict:
+    """Errors of the estimated map->scan transform against the true one."""
+    from hdgis.register import apply_transform, rotation_angle_deg
+
+    true_pts = apply_transform(scan_xyz, np.linalg.inv(truth))
+    diff = apply_transform(true_pts, estimate) - scan_xyz
+    centre = (true_pts.min(axis=0) + true_pts.max(axis=0)) / 2
+    at_centre = apply_transform(centre[None], estimate)[0] - apply_transform(centre[None], truth)[0]
+    return {"mean_3d": float(np.linalg.norm(diff, axis=1).mean()),
+            "mean_xy": float(np.linalg.norm(diff[:, :2], axis=1).mean()),
+            "mean_z": float(np.abs(diff[:, 2]).mean()),
+            "centre": at_centre.tolist(),
+            "rotation_deg": rotation_angle_deg(estimate[:3, :3].T @ truth[:3, :3])}
+
+
+def label_scores(truth: np.ndarray, pred: np.ndarray, names: dict[int, str]) -> dict:
+    from hdgis.catalog import UNKNOWN
+    from hdgis.evaluate import evaluate
+
+    present = sorted(int(c) for c in np.union1d(np.unique(truth), np.unique(pred)) if c != UNKNOWN)
+    ev = evaluate(truth, pred, names, score_labels=present)
+    clutter = truth == UNKNOWN
+    return {"oa": ev.accuracy, "miou": ev.miou, "mapped_classes": [names.get(c, str(c)) for c in present],
+            "unknown_recall": float((pred[clutter] == UNKNOWN).mean()) if clutter.any() else float("nan"),
+            "classes": {c.name: (c.iou, c.precision, c.recall, c.support) for c in ev.classes}}
+
+
+def run_scene(scene: Scene, cache: Path, oracle: bool) -> dict:
+    from hdgis.annotate import AnnotateConfig, annotate
+    from hdgis.catalog import load_catalog
+    from hdgis.transfer import TransferConfig, transfer_labels, with_transform
+
+    from hdgis.errors import RegistrationError
+
+    scan, truth_t = load_scene(scene, cache)
+    started = time.perf_counter()
+    try:
+        result = annotate(scene.map_path, scan, AnnotateConfig(progress=False))
+    except RegistrationError as error:
+        return {"scene": scene.name, "points": len(scan), "failed": str(error),
+                "wall_s": time.perf_counter() - started}
+    wall = time.perf_counter() - started
+    catalog = load_catalog()
+    names = {c.id: c.name for c in catalog.classes}
+    reg = result.registration
+    row = {"scene": scene.name, "points": len(scan), "wall_s": wall, "timings": result.timings,
+           "stages": reg.stages,
+           "fitness": reg.fitness, "inlier_rmse": reg.inlier_rmse, "plane_rmse": reg.plane_rmse,
+           **registration_errors(reg.transform, truth_t, scan.xyz),
+           "labels": label_scores(scan.dims["truth"], result.labelled.dims["class_id"], names)}
+    if oracle:
+        labelled = transfer_labels(scan, None, result.layers,
+                                   with_transform(TransferConfig(), truth_t), catalog)
+        row["oracle"] = label_scores(scan.dims["truth"], labelled.dims["class_id"], names)
+    return row
+
+
+def verdict(ok: bool) -> str:
+    return "ok" if ok else "FAIL"
+
+
+def print_row(row: dict) -> None:
+    if "failed" in row:
+        print(f"\n== {row['scene']}: {row['points']:,} points: FAILED after {row['wall_s']:.1f} s: {row['failed']}")
+        return
+    c = row["centre"]
+    print(f"\n== {row['scene']}: {row['points']:,} points, annotate {row['wall_s']:.1f} s "
+          f"({', '.join(f'{k} {v:.1f}' for k, v in row['timings'].items())})")
+    print(f"registration: mean error {row['mean_3d'] * 100:.2f} cm (xy {row['mean_xy'] * 100:.2f}, "
+          f"z {row['mean_z'] * 100:.2f}) [{verdict(row['mean_3d'] <= 0.02)}]; at centre "
+          f"{c[0] * 100:+.2f} {c[1] * 100:+.2f} {c[2] * 100:+.2f} cm; rotation {row['rotation_deg']:.4f} deg "
+          f"[{verdict(row['rotation_deg'] <= 0.01)}]")
+    print(f"  fitness {row['fitness']:.3f}, inlier RMSE {row['inlier_rmse']:.4f} m "
+          f"[{verdict(row['inlier_rmse'] <= 1.2 * NOISE)}], point-to-plane RMSE {row['plane_rmse']:.4f} m "
+          f"[{verdict(row['plane_rmse'] <= 1.2 * NOISE)}]")
+    print("  stages: " + "; ".join(f"{s.get('kind', s['stage'])} {s['seconds']:.1f} s"
+                                   for s in row["stages"]))
+    for s in row["stages"]:
+        if "applied" in s:
+            print("  " + s["kind"] + ": " + ", ".join(
+                f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in s.items()
+                if k not in ("stage", "kind", "seconds")))
+    for key, title in (("labels", "labels"), ("oracle", "labels with the true transform")):
+        if key not in row:
+            continue
+        lab = row[key]
+        print(f"{title}: OA {lab['oa']:.4f} [{verdict(lab['oa'] >= 0.97)}], mIoU {lab['miou']:.4f} "
+              f"[{verdict(lab['miou'] >= 0.90)}], unknown recall on clutter {lab['unknown_recall']:.4f} "
+              f"[{verdict(lab['unknown_recall'] >= 0.90)}]")
+        print("  mIoU over: " + ", ".join(lab["mapped_classes"]))
+        print("  IoU (precision/recall, support): " + "; ".join(
+            f"{n} {v[0]:.3f} ({v[1]:.2f}/{v[2]:.2f}, {v[3]:,})" for n, v in lab["classes"].items()))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
+    parser.add_argument("--cache", type=Path, default=ROOT / "build" / "acceptance",
+                        help="folder of the simulated scans (made once)")
+    parser.add_argument("--oracle", action="store_true",
+                        help="also score the transfer with the true transform")
+    parser.add_argument("--json", type=Path, help="write the rows as JSON")
+    args = parser.parse_args(argv)
+    rows = []
+    for name in args.scenes:
+        scene = SCENES[name]
+        if not scene.map_path.exists():
+            print(f"[{name}] skipped: {scene.map_path} not found", file=sys.stderr)
+            continue
+        row = run_scene(scene, args.cache, args.oracle)
+        print_row(row)
+        sys.stdout.flush()
+        rows.append(row)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1, default=float) + "\n")
+    print("\nscene      err cm  rot deg  inlRMSE   OA      mIoU    unk rec  wall s")
+    for r in rows:
+        if "failed" in r:
+            print(f"{r['scene']:<10} registration failed")
+            continue
+        lab = r["labels"]
+        print(f"{r['scene']:<10} {r['mean_3d'] * 100:6.2f}  {r['rotation_deg']:7.4f}  {r['inlier_rmse']:.4f}  "
+              f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {r['wall_s']:6.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
