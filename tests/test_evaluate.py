@@ -83,6 +83,20 @@ def test_cli_with_a_truth_file_and_the_thesis9_remap(tmp_path):
     assert "0.6667" in result.output
 
 
+def test_cli_reads_a_truth_file_with_only_asprs_classification(tmp_path):
+    # A manual annotation from another tool carries ASPRS codes, not hdgis class ids.
+    from hdgis.catalog import load_catalog
+
+    path, truth, _ = _labelled(tmp_path)
+    other = tmp_path / "asprs_truth.las"
+    codes = load_catalog().asprs(truth).astype(np.uint8)
+    write_cloud(other, PointCloud(np.arange(24, dtype=float).reshape(8, 3), {"classification": codes}))
+    by_file = CliRunner().invoke(cli, ["evaluate", str(path), "--truth", str(other)])
+    by_dim = CliRunner().invoke(cli, ["evaluate", str(path), "--truth", "truth"])
+    assert by_file.exit_code == 0, by_file.output
+    assert by_file.output == by_dim.output  # the same scores as from the class ids themselves
+
+
 def test_cli_refuses_a_missing_dimension_and_a_short_truth_file(tmp_path):
     path, truth, _ = _labelled(tmp_path)
     result = CliRunner().invoke(cli, ["evaluate", str(path), "--truth", "nope"])

@@ -58,6 +58,8 @@ def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap:
         if dim is None:
             raise InputError(f"{truth}: has no class_id, truth or classification dimension")
         truth_values = other.dims[dim]
+        if dim == "classification":  # ASPRS codes, not class ids: translate through the catalog
+            truth_values = catalog.class_of_asprs(truth_values)
     else:
         raise InputError(f"--truth {truth!r}: neither a dimension of {labelled} "
                          f"({', '.join(sorted(cloud.dims))}) nor a .las/.laz file")
