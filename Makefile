@@ -21,7 +21,9 @@ demo: env
 	$(BIN)/hdgis synth $(DEMO)/town.gpkg -o $(DEMO)/town_synth.laz --density 100 --overwrite
 	$(BIN)/hdgis render sample_data/town_scan.laz -o $(DEMO)/town_scan.png --by truth --overwrite
 	$(BIN)/hdgis render $(DEMO)/town_synth.laz -o $(DEMO)/town_synth.png --overwrite
-	@echo "demo outputs in $(DEMO)/"
+	$(BIN)/hdgis annotate sample_data/town.xodr sample_data/town_scan.laz -o $(DEMO)/town_labelled.laz \
+		--report $(DEMO)/report --overwrite
+	@echo "demo outputs in $(DEMO)/ (the annotation report: $(DEMO)/report/index.html)"
 
 test: env
 	$(BIN)/python -m pytest -q
