@@ -1,0 +1,152 @@
+"""Settings of the registration stage: ICP variants, the coarse-to-fine schedule, the config."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hdgis.errors import InputError
+
+
+METHODS = {"point_to_plane": "PLANE_ICP", "point_to_point": "ICP", "gicp": "GICP"}
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One step of the coarse-to-fine schedule.
+
+    Parameters
+    ----------
+    voxel : float
+        Decimation voxel (m) of both clouds in this stage.
+    max_distance : float
+        Maximum correspondence distance (m).
+    max_iterations : int
+        Iteration cap of this stage.
+    """
+
+    voxel: float
+    max_distance: float
+    max_iterations: int = 30
+
+
+#: Pulls in misregistrations of a few metres / degrees, ends at 0.1 m voxels.
+#: The last (fine) stage's 0.1 m gate is 5 sigma of a 2 cm sensor: it trims clutter the
+#: map lacks (cars, people), which would otherwise bias the along-street direction.
+DEFAULT_SCHEDULE: tuple[Stage, ...] = (
+    Stage(1.0, 3.0, 30),
+    Stage(0.5, 1.0, 30),
+    Stage(0.2, 0.3, 30),
+    Stage(0.1, 0.2, 30),
+    Stage(0.1, 0.1, 60),
+)
+
+
+@dataclass(frozen=True)
+class RegistrationConfig:
+    """Settings of :func:`register` (defaults after the thesis' Table 4.1, plus a schedule).
+
+    Parameters
+    ----------
+    method : {"point_to_plane", "point_to_point", "gicp"}
+        ICP variant ("transformation type" of Table 4.1).
+    schedule : tuple of Stage
+        Coarse-to-fine stages; the last one is the "fine" stage whose gate defines
+        fitness and inlier RMSE.
+    max_distance, max_iterations : float, int, optional
+        Override the last stage's gate and iteration cap (the CLI's ``--max-distance``).
+    init : 4x4 array-like, optional
+        Initial guess of the source-to-target transform (identity by default, as in the thesis).
+    normal_radius, normal_max_nn : float, int
+        KD-tree neighbourhood for normals (Table 4.1: 0.2 m, 30). small_gicp estimates the
+        target normals from the ``normal_max_nn`` nearest voxels of each stage; the radius
+        bounds the neighbourhood of the synthetic normals behind ``plane_rmse``.
+    min_fitness : float
+        Below this final fitness the registration is refused. The map holds surfaces no
+        mobile scanner sees (roofs, back faces, far sides of blocks), so a correct
+        registration has a fitness well below 1 (0.34 on :func:`hdgis.annotate.scene.street_scene`).
+    exclude_classes : tuple of int
+        Source ``class_id`` values kept out of the registration (unknown, vegetation, tree).
+    rotation_epsilon_deg, translation_epsilon : float
+        Convergence thresholds of each ICP stage (the aim is 0.01 deg / 2 cm).
+    planar_classes : tuple of int
+        Map classes whose surfaces are planar enough for ``plane_rmse`` (roadmark,
+        parking, lanes, building, barrier).
+    normal_space_bins : int
+        Azimuth bins of the normal-space sampling of the source in the coarse stages (0 =
+        off): keeps the ground from outweighing the vertical structures that fix the
+        along-street position, so the coarse stages converge in fewer iterations; the
+        final stage uses every point (its precision).
+    object_cap : int
+        Equal say per map object (0 = off): when the source carries ``layer_id`` and
+        ``feature_id``, each RoadObject / RoadSignal feature keeps at most this many points
+        per stage (a random subset). Every object is off the real world by its own error;
+        unbalanced, one long wall or barrier outweighs dozens of poles and signs and its
+        error becomes the registration's, while balanced objects' errors average out.
+        Ground (lanes, marks) is left whole: it carries height, roll and pitch.
+    mark_refinement, mark_classes, mark_min_overlap, mark_max_shift
+        After ICP, refine x, y and heading on the road marks when the target has an
+        ``intensity`` dimension (see :func:`_refine_on_marks`): kept only if at least
+        ``mark_min_overlap`` of the bright ground points then lie on marks and the shift
+        is below ``mark_max_shift`` m.
+    mark_min_gain : float
+        The refined fit must raise the share of bright points on marks by at least this
+        (0: it must not lower it). After ICP the scan is already on the marks'
+        plateau (0.78 of the bright points on marks on a survey 9.6 cm off): requiring a
+        further gain of 0.01 rejected a fit that took the error to 6.4 cm.
+    num_threads : int
+        Backend threads; 0 = all cores.
+    """
+
+    method: str = "point_to_plane"
+    schedule: tuple[Stage, ...] = DEFAULT_SCHEDULE
+    max_distance: float | None = None
+    max_iterations: int | None = None
+    init: tuple[tuple[float, ...], ...] | None = None
+    normal_radius: float = 0.2
+    normal_max_nn: int = 30
+    min_fitness: float = 0.15
+    exclude_classes: tuple[int, ...] = (-1, 3, 4)
+    rotation_epsilon_deg: float = 1e-4
+    translation_epsilon: float = 1e-4
+    planar_classes: tuple[int, ...] = (0, 1, 6, 8, 11, 12, 13, 14, 15, 16, 18, 19, 20, 21, 22)
+    normal_space_bins: int = 8
+    object_cap: int = 0
+    mark_refinement: bool = True
+    mark_classes: tuple[int, ...] = (0,)
+    mark_min_overlap: float = 0.5
+    mark_max_shift: float = 1.0
+    mark_min_gain: float = 0.0
+    num_threads: int = 0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise InputError(f"registration method {self.method!r}: expected one of {', '.join(METHODS)}")
+        if not self.schedule:
+            raise InputError("registration schedule is empty")
+        for stage in self.schedule:
+            if stage.voxel <= 0 or stage.max_distance <= 0 or stage.max_iterations < 1:
+                raise InputError(f"registration stage {stage}: voxel, max_distance and "
+                                 "max_iterations must be positive")
+        if self.max_distance is not None and self.max_distance <= 0:
+            raise InputError(f"max correspondence distance {self.max_distance}: must be > 0")
+        if self.init is not None:
+            init = np.asarray(self.init, dtype=np.float64)
+            if init.shape != (4, 4) or not np.all(np.isfinite(init)):
+                raise InputError("initial transform must be a finite 4x4 matrix")
+            object.__setattr__(self, "init", tuple(map(tuple, init.tolist())))
+        object.__setattr__(self, "schedule", tuple(self.schedule))
+        object.__setattr__(self, "exclude_classes", tuple(int(c) for c in self.exclude_classes))
+
+    @property
+    def stages(self) -> tuple[Stage, ...]:
+        """The schedule with the overrides applied to its last stage."""
+        last = self.schedule[-1]
+        last = Stage(last.voxel, self.max_distance or last.max_distance,
+                     self.max_iterations or last.max_iterations)
+        return (*self.schedule[:-1], last)
+
+    @property
+    def final_max_distance(self) -> float:
+        return self.stages[-1].max_distance

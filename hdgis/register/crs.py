@@ -1,0 +1,50 @@
+"""Bringing both clouds of a registration into one coordinate reference system."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pyproj
+
+from hdgis.errors import HdgisWarning, InputError
+from hdgis.lasio import PointCloud
+
+
+def harmonise_crs(source: PointCloud, target: PointCloud,
+                  assume_crs: str | pyproj.CRS | None = None,
+                  names: tuple[str, str] = ("source", "target")) -> tuple[PointCloud, PointCloud]:
+    """Bring both clouds into the target's CRS.
+
+    A cloud without a CRS takes ``assume_crs``; a CRS mismatch is reprojected (with a
+    warning); one cloud with a CRS and one without, and no ``assume_crs``, is refused.
+    """
+    assumed = None if assume_crs is None else _parse_crs(assume_crs)
+    s_crs = source.crs or assumed
+    t_crs = target.crs or assumed
+    if (s_crs is None) != (t_crs is None):
+        missing = names[0] if s_crs is None else names[1]
+        raise InputError(f"{missing} has no CRS and the other cloud has one; "
+                         "pass --assume-crs (assume_crs=) to say which CRS it is in")
+    if s_crs is None:
+        warnings.warn(f"neither {names[0]} nor {names[1]} has a CRS: assuming one coordinate frame",
+                      HdgisWarning, stacklevel=2)
+        return source, target
+    source = PointCloud(source.xyz, source.dims, s_crs)
+    target = PointCloud(target.xyz, target.dims, t_crs)
+    if not s_crs.equals(t_crs, ignore_axis_order=True):
+        warnings.warn(f"{names[0]} is in {s_crs.name}, {names[1]} in {t_crs.name}: "
+                      f"reprojecting {names[0]} to {t_crs.name}", HdgisWarning, stacklevel=2)
+        transformer = pyproj.Transformer.from_crs(s_crs, t_crs, always_xy=True)
+        x, y, z = transformer.transform(source.xyz[:, 0], source.xyz[:, 1], source.xyz[:, 2])
+        source = PointCloud(np.column_stack([x, y, z]), source.dims, t_crs)
+        if not np.all(np.isfinite(source.xyz)):
+            raise InputError(f"{names[0]}: reprojection to {t_crs.name} gave non-finite coordinates")
+    return source, target
+
+
+def _parse_crs(value: str | pyproj.CRS) -> pyproj.CRS:
+    try:
+        return pyproj.CRS.from_user_input(value)
+    except pyproj.exceptions.CRSError as error:
+        raise InputError(f"CRS {value!r} is not understood: {error}") from None

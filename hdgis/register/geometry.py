@@ -1,0 +1,79 @@
+"""Rigid-transform and point-set helpers shared by the registration modules."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+def apply_transform(xyz: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """``xyz`` (N, 3) float64 mapped by the 4x4 ``matrix``."""
+    m = np.asarray(matrix, dtype=np.float64)
+    return np.asarray(xyz, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]
+
+
+def _translation(offset: np.ndarray) -> np.ndarray:
+    t = np.eye(4)
+    t[:3, 3] = offset
+    return t
+
+
+def voxel_decimate(xyz: np.ndarray, voxel: float, origin: np.ndarray | None = None) -> np.ndarray:
+    """Indices of one real point per occupied voxel (the first in input order).
+
+    Keeping real points (rather than voxel centroids) keeps the sensor noise honest and
+    lets every kept point carry its attributes (classes) along.
+
+    >>> voxel_decimate(np.array([[0.1, 0, 0], [0.2, 0, 0], [1.5, 0, 0]]), 1.0).tolist()
+    [0, 2]
+    """
+    xyz = np.asarray(xyz, dtype=np.float64)
+    if len(xyz) == 0:
+        return np.zeros(0, np.int64)
+    origin = xyz.min(axis=0) if origin is None else np.asarray(origin, dtype=np.float64)
+    cells = np.floor((xyz - origin) / voxel).astype(np.int64)
+    cells -= cells.min(axis=0)
+    span = cells.max(axis=0) + 1
+    if np.prod(span.astype(np.float64)) < 2.0 ** 62:
+        key = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]
+        _, first = np.unique(key, return_index=True)
+    else:  # astronomically large extents: fall back to row-unique
+        _, first = np.unique(cells, axis=0, return_index=True)
+    return np.sort(first)
+
+
+def _bbox_text(xyz: np.ndarray) -> str:
+    lo, hi = xyz.min(axis=0), xyz.max(axis=0)
+    return f"x {lo[0]:.2f}..{hi[0]:.2f}, y {lo[1]:.2f}..{hi[1]:.2f}, z {lo[2]:.2f}..{hi[2]:.2f}"
+
+
+def _estimate_normals(points: np.ndarray, radius: float, max_nn: int,
+                      workers: int = -1, at: np.ndarray | None = None,
+                      tree: cKDTree | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Hybrid KD-tree normals (at most ``max_nn`` neighbours within ``radius``).
+
+    Returns unit normals and a planarity score (1 - smallest/middle eigenvalue ratio)
+    of the rows ``at`` of ``points`` (all rows by default); points with fewer than 3
+    neighbours get a zero normal and planarity 0.
+    """
+    tree = tree or cKDTree(points)
+    query = points if at is None else points[at]
+    k = min(max_nn, len(points))
+    dist, idx = tree.query(query, k=k, distance_upper_bound=radius, workers=workers)
+    dist = dist.reshape(len(query), k)
+    idx = idx.reshape(len(query), k)
+    valid = np.isfinite(dist)
+    count = valid.sum(axis=1)
+    safe = np.where(valid, idx, 0)
+    nb = points[safe]  # (N, k, 3)
+    w = valid[..., None]
+    mean = (nb * w).sum(axis=1) / np.maximum(count, 1)[:, None]
+    d = (nb - mean[:, None, :]) * w
+    cov = np.einsum("nki,nkj->nij", d, d) / np.maximum(count, 1)[:, None, None]
+    evals, evecs = np.linalg.eigh(cov)
+    normals = evecs[:, :, 0]
+    planarity = 1.0 - evals[:, 0] / np.maximum(evals[:, 1], 1e-18)
+    bad = count < 3
+    normals[bad] = 0.0
+    planarity[bad] = 0.0
+    return normals, planarity

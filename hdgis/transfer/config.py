@@ -1,0 +1,116 @@
+"""Settings of the label transfer stage."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from hdgis.errors import InputError
+
+
+@dataclass(frozen=True)
+class TransferConfig:
+    """Settings of :func:`transfer_labels`.
+
+    Parameters
+    ----------
+    method : {"map", "knn"}
+        ``"map"`` needs the layers; ``"knn"`` only the synthetic cloud.
+    transform : 4x4, optional
+        Synthetic (map) -> scan transform from :func:`hdgis.register.register`; the scan is
+        mapped back into the map frame with its inverse. None = already registered.
+    k, max_distance : int, float
+        k-NN vote size and gate (m) of the ``"knn"`` method.
+    ground_tolerance : float
+        |Height above the mapped ground surface| (m) of points labelled with a ground class.
+    object_buffer : float
+        Footprint buffer (m) of solid objects (buildings, barriers, obstacles).
+    vegetation_buffer, vegetation_top_margin : float
+        Footprint buffer and height margin (m) of trees and vegetation: real crowns are
+        bigger than the map's boxes and cylinders. Bushes and hedges overhang their mapped
+        footprint by decimetres, not metres: a wider buffer claims the unmapped bushes and
+        clutter beside them (1.5 m gave vegetation IoU 0.61 on the sample town, 0.5 m 0.81);
+        trees reach further through ``crown_ratio``.
+    thin_gate, thin_buffer, thin_core, thin_cluster_eps, thin_min_cover : float
+        Gates of the instance-level decision for thin vertical objects (see module doc).
+    tree_classes, crown_ratio, crown_base
+        Trees: the footprint buffer is at least ``crown_ratio`` x the tree's height (maps
+        often model a tree as its trunk), and beyond ``object_buffer`` of the trunk only
+        points above ``crown_base`` x its height count (the crown, not what stands under it).
+    vegetation_classes, thin_classes : tuple of int
+        Catalog ids treated as vegetation / thin vertical objects (RoadSignal features are
+        always thin).
+    signal_penalty : float
+        Added (m) to a signal's footprint distance when objects compete for a point: a
+        sign plate's footprint contains the post it hangs on (0: off; 0.1 helped a
+        synthetic street, not the simulated survey).
+    signal_bottom_margin : float
+        A signal's plate or head hangs on a post: scan points more than this (m) below the
+        signal's lowest point are the post. They go to a mapped pole (or other object)
+        that reaches them; only where the map has none do they stay the signal's (a
+        traffic light's mast).
+    flat_height : float
+        RoadObjects whose mesh is at most this tall (m) are ground (parking spaces...).
+    mark_intensity, mark_edge_band, mark_background_cell
+        Road-mark edges decided by the scan's intensity (when it has one): a ground point
+        within ``mark_edge_band`` (m, 2D) of the other side of a mark's edge is a mark
+        when it is bright, else the lane under it. The overlay alone cannot be sharper
+        than the points' horizontal error (range noise at grazing incidence plus the
+        registration's), which on 0.12 m wide lines costs a third of their IoU; paint
+        reflects several times more than asphalt, so the point's own echo says which
+        surface it hit. Brightness is relative to the median intensity of the ground in
+        a ``mark_background_cell`` (m) grid cell (intensity falls with range and
+        incidence), thresholded halfway (geometrically) between the marks' and the
+        lanes' typical ratios away from the edges.
+    grid_cell : float
+        Cell size (m) of the 2D index of map triangles and scan points.
+    chunk_size : int
+        Points per chunk of the ground overlay (bounds memory on large scans).
+    """
+
+    method: str = "map"
+    transform: tuple[tuple[float, ...], ...] | None = None
+    k: int = 5
+    max_distance: float = 0.3
+    ground_tolerance: float = 0.12
+    object_buffer: float = 0.45
+    vegetation_buffer: float = 0.5
+    vegetation_top_margin: float = 1.5
+    thin_gate: float = 0.5
+    thin_buffer: float = 0.25
+    thin_core: float = 0.1
+    thin_cluster_eps: float = 0.15
+    thin_min_cover: float = 0.8
+    vegetation_classes: tuple[int, ...] = (3, 4)
+    tree_classes: tuple[int, ...] = (4,)
+    crown_ratio: float = 0.5
+    crown_base: float = 0.25
+    thin_classes: tuple[int, ...] = (5, 7, 9, 10)
+    signal_penalty: float = 0.0
+    signal_bottom_margin: float = 0.05
+    flat_height: float = 0.05
+    mark_intensity: bool = True
+    mark_edge_band: float = 0.2
+    mark_background_cell: float = 1.0
+    grid_cell: float = 2.0
+    chunk_size: int = 1_000_000
+
+    def __post_init__(self) -> None:
+        if self.method not in ("map", "knn"):
+            raise InputError(f"transfer method {self.method!r}: expected 'map' or 'knn'")
+        if self.k < 1:
+            raise InputError(f"k = {self.k}: must be >= 1")
+        for name in ("max_distance", "ground_tolerance", "grid_cell", "thin_gate", "thin_cluster_eps"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"{name} = {getattr(self, name)}: must be > 0")
+        if self.transform is not None:
+            m = np.asarray(self.transform, dtype=np.float64)
+            if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+                raise InputError("transfer transform must be a finite 4x4 matrix")
+            object.__setattr__(self, "transform", tuple(map(tuple, m.tolist())))
+
+
+def with_transform(config: TransferConfig, transform: np.ndarray | None) -> TransferConfig:
+    """``config`` with its transform replaced."""
+    return replace(config, transform=None if transform is None else tuple(map(tuple, np.asarray(transform).tolist())))

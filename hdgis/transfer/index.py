@@ -1,0 +1,227 @@
+"""The map's layers prepared for labelling: ground triangles, object footprints, a 2D grid."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import geopandas as gpd
+import numpy as np
+import shapely
+
+from hdgis.catalog import UNKNOWN, UNMAPPED, Catalog
+from hdgis.transfer.config import TransferConfig
+
+
+#: Ground overlay priorities: a mark beats a flat object (parking space, crosswalk),
+#: which beats the lane under it.
+PRIORITY_MARK, PRIORITY_FLAT, PRIORITY_LANE = 3, 2, 1
+
+
+# ---------------------------------------------------------------------------- map index
+
+class _Grid2D:
+    """Points bucketed in square cells for bounding-box queries (sorted keys, no trees)."""
+
+    def __init__(self, xy: np.ndarray, cell: float) -> None:
+        self.cell = cell
+        self.origin = xy.min(axis=0) if len(xy) else np.zeros(2)
+        c = np.floor((xy - self.origin) / cell).astype(np.int64)
+        self.ny = int(c[:, 1].max()) + 1 if len(xy) else 1
+        self.nx = int(c[:, 0].max()) + 1 if len(xy) else 1
+        key = c[:, 0] * self.ny + c[:, 1]
+        self.order = np.argsort(key, kind="stable")
+        self.keys = key[self.order]
+
+    def query_bbox(self, xmin: float, ymin: float, xmax: float, ymax: float) -> np.ndarray:
+        cx0, cy0 = np.floor((np.array([xmin, ymin]) - self.origin) / self.cell).astype(int)
+        cx1, cy1 = np.floor((np.array([xmax, ymax]) - self.origin) / self.cell).astype(int)
+        cx0, cx1 = max(cx0, 0), min(cx1, self.nx - 1)
+        cy0, cy1 = max(cy0, 0), min(cy1, self.ny - 1)
+        if cx0 > cx1 or cy0 > cy1:
+            return np.zeros(0, np.int64)
+        columns = np.arange(cx0, cx1 + 1) * self.ny
+        lo = np.searchsorted(self.keys, columns + cy0, side="left")
+        hi = np.searchsorted(self.keys, columns + cy1, side="right")
+        parts = [self.order[a:b] for a, b in zip(lo, hi) if b > a]
+        return np.concatenate(parts) if parts else np.zeros(0, np.int64)
+
+
+@dataclass
+class _Feature:
+    class_id: int
+    footprint: shapely.Geometry
+    zmin: float
+    zmax: float
+    kind: str  # "solid" | "vegetation" | "thin"
+    standing: bool = True  # stands on the ground (objects), or hangs (signals)
+
+
+class MapIndex:
+    """The map's layers prepared for labelling: ground triangles and object footprints.
+
+    Coordinates are shifted by ``origin`` (float64 throughout; the shift keeps the
+    barycentric arithmetic well conditioned at UTM magnitudes).
+    """
+
+    def __init__(self, layers: dict[str, gpd.GeoDataFrame], catalog: Catalog,
+                 config: TransferConfig, origin: np.ndarray) -> None:
+        from hdgis.layers import triangles
+
+        self.origin = np.asarray(origin, dtype=np.float64)
+        self.config = config
+        ground_tris, ground_cls, ground_pri = [], [], []
+        self.features: list[_Feature] = []
+        for name in ("RoadMark", "Lane", "RoadObject", "RoadSignal"):
+            df = layers.get(name)
+            if df is None or len(df) == 0:
+                continue
+            cls = _classify(catalog, name, df)
+            tri, row = triangles(df)
+            tri = tri - self.origin
+            if name in ("RoadMark", "Lane"):
+                ok = cls[row] != UNMAPPED
+                ground_tris.append(tri[ok])
+                ground_cls.append(cls[row[ok]])
+                ground_pri.append(np.full(ok.sum(), PRIORITY_MARK if name == "RoadMark" else PRIORITY_LANE))
+                continue
+            # Objects and signals: one entry per feature.
+            order = np.argsort(row, kind="stable")
+            tri, row = tri[order], row[order]
+            bounds = np.searchsorted(row, np.arange(len(df) + 1))
+            for f in range(len(df)):
+                if cls[f] == UNMAPPED or bounds[f + 1] == bounds[f]:
+                    continue
+                t = tri[bounds[f]:bounds[f + 1]]
+                zmin, zmax = float(t[..., 2].min()), float(t[..., 2].max())
+                if name == "RoadObject" and zmax - zmin <= config.flat_height:
+                    ground_tris.append(t)
+                    ground_cls.append(np.full(len(t), cls[f]))
+                    ground_pri.append(np.full(len(t), PRIORITY_FLAT))
+                    continue
+                footprint = _footprint(t)
+                if footprint is None:
+                    continue
+                if name == "RoadSignal" or cls[f] in config.thin_classes:
+                    kind = "thin"
+                elif cls[f] in config.vegetation_classes:
+                    kind = "vegetation"
+                else:
+                    kind = "solid"
+                self.features.append(_Feature(int(cls[f]), footprint, zmin, zmax, kind,
+                                              standing=name == "RoadObject"))
+        if ground_tris:
+            tri = np.concatenate(ground_tris)
+            cls = np.concatenate(ground_cls)
+            pri = np.concatenate(ground_pri)
+        else:
+            tri, cls, pri = np.zeros((0, 3, 3)), np.zeros(0, np.int64), np.zeros(0, np.int64)
+        self._prepare_ground(tri, cls, pri)
+
+    # ---- ground triangles: 2D barycentric tests through a cell index
+    def _prepare_ground(self, tri: np.ndarray, cls: np.ndarray, pri: np.ndarray) -> None:
+        e1 = tri[:, 1, :2] - tri[:, 0, :2]
+        e2 = tri[:, 2, :2] - tri[:, 0, :2]
+        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        ok = np.abs(det) > 1e-10  # vertical faces have no 2D area
+        tri, cls, pri, e1, e2, det = tri[ok], cls[ok], pri[ok], e1[ok], e2[ok], det[ok]
+        self.g_v0 = tri[:, 0, :]
+        self.g_inv = np.stack([np.stack([e2[:, 1], -e2[:, 0]], -1),
+                               np.stack([-e1[:, 1], e1[:, 0]], -1)], 1) / det[:, None, None]
+        self.g_dz = np.stack([tri[:, 1, 2] - tri[:, 0, 2], tri[:, 2, 2] - tri[:, 0, 2]], -1)
+        self.g_cls = cls.astype(np.int16)
+        self.g_pri = pri.astype(np.int8)
+        cell = self.config.grid_cell
+        if len(tri) == 0:
+            self.g_keys = np.zeros(0, np.int64)
+            return
+        lo = tri[:, :, :2].min(axis=1)
+        hi = tri[:, :, :2].max(axis=1)
+        self.g_origin = lo.min(axis=0)
+        c0 = np.floor((lo - self.g_origin) / cell).astype(np.int64)
+        c1 = np.floor((hi - self.g_origin) / cell).astype(np.int64)
+        self.g_ny = int(c1[:, 1].max()) + 1
+        self.g_nx = int(c1[:, 0].max()) + 1
+        nx, ny = c1[:, 0] - c0[:, 0] + 1, c1[:, 1] - c0[:, 1] + 1
+        count = nx * ny
+        tri_id = np.repeat(np.arange(len(tri)), count)
+        within = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        cx = c0[tri_id, 0] + within // ny[tri_id]
+        cy = c0[tri_id, 1] + within % ny[tri_id]
+        key = cx * self.g_ny + cy
+        order = np.argsort(key, kind="stable")
+        self.g_keys = key[order]
+        self.g_tri = tri_id[order]
+
+    def ground(self, xyz: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per point: ground class (-1 where not on mapped ground), height above the mapped
+        ground (NaN where no ground triangle lies under it) and that height's absolute value
+        for the chosen ground class."""
+        n = len(xyz)
+        label = np.full(n, UNKNOWN, np.int16)
+        height = np.full(n, np.nan)
+        if n == 0 or len(self.g_keys) == 0:
+            return label, height, np.full(n, np.nan)
+        cell = self.config.grid_cell
+        c = np.floor((xyz[:, :2] - self.g_origin) / cell).astype(np.int64)
+        inside_grid = (c[:, 0] >= 0) & (c[:, 0] < self.g_nx) & (c[:, 1] >= 0) & (c[:, 1] < self.g_ny)
+        key = np.where(inside_grid, c[:, 0] * self.g_ny + c[:, 1], -1)
+        lo = np.searchsorted(self.g_keys, key, side="left")
+        hi = np.searchsorted(self.g_keys, key, side="right")
+        count = np.where(inside_grid, hi - lo, 0)
+        point = np.repeat(np.arange(n), count)
+        within = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        tri = self.g_tri[lo[point] + within]
+        d = xyz[point, :2] - self.g_v0[tri, :2]
+        uv = np.einsum("nij,nj->ni", self.g_inv[tri], d)
+        eps = 1e-9
+        inside = (uv[:, 0] >= -eps) & (uv[:, 1] >= -eps) & (uv.sum(axis=1) <= 1 + eps)
+        point, tri, uv = point[inside], tri[inside], uv[inside]
+        h = xyz[point, 2] - (self.g_v0[tri, 2] + np.einsum("ni,ni->n", uv, self.g_dz[tri]))
+        absh = np.abs(h)
+        # height above ground: the containing triangle nearest in z
+        order = np.lexsort((absh, point))
+        first = np.ones(len(order), bool)
+        first[1:] = point[order][1:] != point[order][:-1]
+        nearest = order[first]
+        height[point[nearest]] = h[nearest]
+        # ground class: highest priority among triangles within tolerance, then nearest in z
+        on = absh <= tolerance
+        point, tri, absh = point[on], tri[on], absh[on]
+        order = np.lexsort((absh, -self.g_pri[tri], point))
+        first = np.ones(len(order), bool)
+        first[1:] = point[order][1:] != point[order][:-1]
+        best = order[first]
+        label[point[best]] = self.g_cls[tri[best]]
+        out_h = np.full(n, np.nan)
+        out_h[point[best]] = absh[best]
+        return label, height, out_h
+
+
+def _classify(catalog: Catalog, layer: str, df: gpd.GeoDataFrame) -> np.ndarray:
+    types = df["Type"].astype(str).to_numpy() if "Type" in df else np.full(len(df), "")
+    names = df["Name"].fillna("").astype(str).to_numpy() if "Name" in df else None
+    dynamic = None
+    if "Dynamic" in df:
+        raw = df["Dynamic"]
+        dynamic = raw.map(lambda v: str(v).strip().lower() in ("1", "true", "yes")).to_numpy()
+    return catalog.classify(layer, types, names, dynamic)
+
+
+def _footprint(tri: np.ndarray) -> shapely.Geometry | None:
+    """2D footprint of a mesh: the union of its triangles' projections (vertical faces
+    vanish); a thin vertical plate (a sign) falls back to its vertices' hull."""
+    e1 = tri[:, 1, :2] - tri[:, 0, :2]
+    e2 = tri[:, 2, :2] - tri[:, 0, :2]
+    area = np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) / 2
+    flat = tri[area > 1e-6]
+    if len(flat):
+        polys = shapely.polygons(flat[:, :, :2])
+        shape = shapely.union_all(shapely.make_valid(polys))
+    else:
+        shape = shapely.MultiPoint(tri.reshape(-1, 3)[:, :2]).convex_hull
+    if shape.is_empty:
+        return None
+    if shape.area < 1e-6:  # a line (vertical plate seen from above): give it a width
+        shape = shape.buffer(0.02)
+    shapely.prepare(shape)
+    return shape

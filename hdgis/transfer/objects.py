@@ -1,0 +1,111 @@
+"""Object claims: footprint prisms over the scan, thin objects kept by instance."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from hdgis.transfer.config import TransferConfig
+from hdgis.transfer.index import _Feature, _Grid2D
+
+
+def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray,
+           grid: _Grid2D, config: TransferConfig, best_d: np.ndarray, best_cls: np.ndarray,
+           best_conf: np.ndarray, best_dist: np.ndarray) -> None:
+    """Let one object claim the points it explains better than the objects before it."""
+    if feature.kind == "thin":
+        reach, top = config.thin_gate, feature.zmax + config.thin_buffer
+        # A signal hangs on a post: what lies below its plate or head is that post. It is
+        # the signal's only where no mapped pole claims it (see the score below).
+        bottom = feature.zmin - config.thin_buffer if feature.standing else -np.inf
+    elif feature.kind == "vegetation":
+        tall = feature.zmax - feature.zmin
+        reach, top = config.vegetation_buffer, feature.zmax + config.vegetation_top_margin
+        if feature.class_id in config.tree_classes:
+            # a map tree is often just its trunk: the crown reaches out with the height
+            reach = max(reach, config.crown_ratio * tall)
+            top = feature.zmax + max(config.vegetation_top_margin, 0.15 * tall)
+        bottom = feature.zmin
+    else:
+        reach, top = config.object_buffer, feature.zmax + config.object_buffer
+        bottom = feature.zmin
+    xmin, ymin, xmax, ymax = feature.footprint.bounds
+    cand = grid.query_bbox(xmin - reach, ymin - reach, xmax + reach, ymax + reach)
+    if len(cand) == 0:
+        return
+    # above the ground: the mapped ground where known, else the base of an object that
+    # stands on the ground (signals hang: no base)
+    h = height[cand]
+    base = feature.zmin if feature.standing else -np.inf
+    above = np.where(np.isfinite(h), h, z[cand] - base) > config.ground_tolerance
+    keep = above & (z[cand] >= bottom) & (z[cand] <= top)
+    if not feature.standing:
+        # a post below a signal stands on mapped ground: off it (terrain, unmapped
+        # ground), nothing says how high above the ground a point is
+        keep &= (z[cand] >= feature.zmin - config.signal_bottom_margin) | np.isfinite(h)
+    cand = cand[keep]
+    if len(cand) == 0:
+        return
+    x, y = pts[cand, 0], pts[cand, 1]
+    d = np.zeros(len(cand))
+    inside = shapely.contains_xy(feature.footprint, x, y)
+    out = ~inside
+    if out.any():
+        d[out] = shapely.distance(feature.footprint, shapely.points(x[out], y[out]))
+    near = d <= reach
+    if feature.kind == "vegetation" and feature.class_id in config.tree_classes:
+        # beyond the trunk only the crown counts: not the clutter and ground under it
+        crown_base = feature.zmin + config.crown_base * (feature.zmax - feature.zmin)
+        near &= (d <= config.object_buffer) | (pts[cand, 2] >= crown_base)
+    cand, d = cand[near], d[near]
+    if len(cand) == 0:
+        return
+    if feature.kind == "thin":
+        accept = _thin_instances(pts[cand], d, feature, config)
+        cand, d = cand[accept], d[accept]
+        if len(cand) == 0:
+            return
+    # A sign's footprint holds its own post: where a pole is as close, the pole wins.
+    score = d + (config.signal_penalty if not feature.standing else 0.0)
+    if not feature.standing:
+        # below the plate: any other object within its reach wins
+        score = score + np.where(pts[cand, 2] < feature.zmin - config.signal_bottom_margin,
+                                 config.thin_gate + config.object_buffer, 0.0)
+    better = score < best_d[cand]
+    cand, d, score = cand[better], d[better], score[better]
+    best_d[cand] = score
+    best_dist[cand] = d
+    best_cls[cand] = feature.class_id
+    best_conf[cand] = (1.0 - 0.5 * d / reach).astype(np.float32)
+
+
+def _thin_instances(pts: np.ndarray, d: np.ndarray, feature: _Feature,
+                    config: TransferConfig) -> np.ndarray:
+    """Which candidate points belong to the thin object: decided per cluster."""
+    n = len(pts)
+    if n == 1:
+        return d <= config.thin_core
+    pairs = cKDTree(pts).query_pairs(config.thin_cluster_eps, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    count, comp = connected_components(graph, directed=False)
+    accept = d <= config.thin_core
+    height = max(feature.zmax - feature.zmin, 1e-3)
+    fx0, fy0, fx1, fy1 = feature.footprint.bounds
+    width = max(fx1 - fx0, fy1 - fy0)
+    order = np.argsort(comp, kind="stable")
+    bounds = np.searchsorted(comp[order], np.arange(count + 1))
+    for c in range(count):
+        members = order[bounds[c]:bounds[c + 1]]
+        if len(members) < 3:
+            continue
+        hugs = np.median(d[members]) <= config.thin_buffer
+        p = pts[members]
+        cover = (p[:, 2].max() - p[:, 2].min()) / height
+        span = max(np.ptp(p[:, 0]), np.ptp(p[:, 1]))
+        shaped = cover >= config.thin_min_cover and span <= width + config.thin_gate
+        if hugs or shaped:
+            accept[members] = True
+    return accept
