@@ -55,6 +55,8 @@ def read_layers(path: str | Path, layers: Iterable[str] | None = None,
     wanted = check_layer_names(layers)
     if not path.exists():
         raise InputError(f"{path}: no such file")
+    if path.suffix.lower() not in (".xodr", ".gpkg"):
+        raise InputError(f"{path}: expected a map: OpenDRIVE (.xodr) or GeoPackage (.gpkg)")
     if path.suffix.lower() == ".xodr":
         from hdgis.xodr import read_xodr
 

@@ -79,3 +79,10 @@ def test_layer_names_checked_once_for_every_entry_point(tmp_path: Path) -> None:
     # read_layers refuses an unknown layer before it even looks for the file
     with pytest.raises(InputError, match="unknown layer.*Nope"):
         read_layers(tmp_path / "absent.gpkg", layers=["Nope"])
+
+
+def test_a_map_must_be_opendrive_or_geopackage(tmp_path):
+    notes = tmp_path / "notes.md"
+    notes.write_text("# not a map")
+    with pytest.raises(InputError, match=r"notes\.md: expected a map: OpenDRIVE \(\.xodr\) or GeoPackage"):
+        read_layers(notes)
