@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import classes_option, epsilon_option
 from hdgis.register import METHODS
 
 
@@ -27,10 +28,8 @@ from hdgis.register import METHODS
               show_default=True, help="Label transfer method.")
 @click.option("--density", type=float, default=100.0, show_default=True,
               help="Synthetic cloud: surface points per m².")
-@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
-              help="Class catalog TOML (default: the shipped one).")
-@click.option("--epsilon", type=float, default=0.1, show_default=True,
-              help="OpenDRIVE input: linear-approximation tolerance (m).")
+@classes_option()
+@epsilon_option()
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,

@@ -6,14 +6,15 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import classes_option
+
 
 @click.command()
 @click.argument("labelled", metavar="LABELLED", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--truth", required=True, help="Truth: a dimension of LABELLED (e.g. truth) or a "
               "LAS/LAZ file with the same points (its class_id, else truth, else Classification).")
 @click.option("--pred", default="class_id", show_default=True, help="Dimension with the predictions.")
-@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
-              help="Class catalog TOML (default: the shipped one).")
+@classes_option()
 @click.option("--remap", help="Score in a model's class set, e.g. thesis9 (its id 0 is ignored).")
 @click.option("--ignore", default="", help="Comma-separated truth ids left out (after --remap).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import classes_option
 from hdgis.register import METHODS
 
 
@@ -26,8 +27,7 @@ from hdgis.register import METHODS
 @click.option("--init", "init_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Initial guess: a transform JSON (default identity).")
 @click.option("--assume-crs", help="CRS of a cloud that has none (EPSG code, WKT, PROJ).")
-@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
-              help="Class catalog TOML (class names in the per-class table).")
+@classes_option(help="Class catalog TOML (class names in the per-class table).")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, method: str,
              max_distance: float | None, max_iterations: int | None, min_fitness: float,

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import classes_option, epsilon_option
+
 
 @click.command()
 @click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
@@ -23,10 +25,8 @@ import click
 @click.option("--k", type=int, default=5, show_default=True, help="k-NN: neighbours that vote.")
 @click.option("--ground-tolerance", type=float, default=0.12, show_default=True,
               help="Map: |height above mapped ground| (m) of ground-class points.")
-@click.option("--classes", type=click.Path(dir_okay=False, path_type=Path),
-              help="Class catalog TOML (default: the shipped one).")
-@click.option("--epsilon", type=float, default=0.1, show_default=True,
-              help="OpenDRIVE input: linear-approximation tolerance (m).")
+@classes_option()
+@epsilon_option()
 @click.option("--overwrite", is_flag=True, help="Replace an existing output.")
 def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
              transform_path: Path | None, method: str | None, max_distance: float, k: int,
