@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
+from hdgis._matrix import frozen_matrix4
 from hdgis.errors import InputError
 
 
@@ -132,10 +131,7 @@ class RegistrationConfig:
         if self.max_distance is not None and self.max_distance <= 0:
             raise InputError(f"max correspondence distance {self.max_distance}: must be > 0")
         if self.init is not None:
-            init = np.asarray(self.init, dtype=np.float64)
-            if init.shape != (4, 4) or not np.all(np.isfinite(init)):
-                raise InputError("initial transform must be a finite 4x4 matrix")
-            object.__setattr__(self, "init", tuple(map(tuple, init.tolist())))
+            object.__setattr__(self, "init", frozen_matrix4(self.init, "initial transform"))
         object.__setattr__(self, "schedule", tuple(self.schedule))
         object.__setattr__(self, "exclude_classes", tuple(int(c) for c in self.exclude_classes))
 

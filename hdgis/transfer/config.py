@@ -6,6 +6,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hdgis._matrix import frozen_matrix4
 from hdgis.errors import InputError
 
 
@@ -105,12 +106,9 @@ class TransferConfig:
             if not getattr(self, name) > 0:
                 raise InputError(f"{name} = {getattr(self, name)}: must be > 0")
         if self.transform is not None:
-            m = np.asarray(self.transform, dtype=np.float64)
-            if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-                raise InputError("transfer transform must be a finite 4x4 matrix")
-            object.__setattr__(self, "transform", tuple(map(tuple, m.tolist())))
+            object.__setattr__(self, "transform", frozen_matrix4(self.transform, "transfer transform"))
 
 
 def with_transform(config: TransferConfig, transform: np.ndarray | None) -> TransferConfig:
     """``config`` with its transform replaced."""
-    return replace(config, transform=None if transform is None else tuple(map(tuple, np.asarray(transform).tolist())))
+    return replace(config, transform=transform)  # __post_init__ checks and freezes it
