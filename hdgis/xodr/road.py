@@ -95,28 +95,24 @@ class RoadGeometry:
         return np.clip(np.searchsorted(self.road.geom_s0, s, side="right") - 1, 0,
                        max(len(self.road.geometries) - 1, 0))
 
-    def ref_xy(self, s: np.ndarray) -> np.ndarray:
+    def _per_geometry(self, s: np.ndarray, evaluate) -> np.ndarray:
+        """(..., 2) values of ``evaluate(geometry, s_part)`` over the planView pieces of ``s``."""
         s = np.asarray(s, dtype=float)
         out = np.zeros(s.shape + (2,))
         if not self.road.geometries:
             return out
         idx = self._geom_index(s)
-        for i in np.unique(idx):
+        for i in np.unique(idx):  # a loop over geometry pieces, vectorised over s within each
             m = idx == i
-            g = self.road.geometries[i]
-            out[m] = g.xy(s[m], self.compat) if g.kind == "paramPoly3" else g.xy(s[m])
+            out[m] = evaluate(self.road.geometries[i], s[m])
         return out
 
+    def ref_xy(self, s: np.ndarray) -> np.ndarray:
+        return self._per_geometry(
+            s, lambda g, part: g.xy(part, self.compat) if g.kind == "paramPoly3" else g.xy(part))
+
     def ref_tangent(self, s: np.ndarray) -> np.ndarray:
-        s = np.asarray(s, dtype=float)
-        out = np.zeros(s.shape + (2,))
-        if not self.road.geometries:
-            return out
-        idx = self._geom_index(s)
-        for i in np.unique(idx):
-            m = idx == i
-            out[m] = self.road.geometries[i].tangent(s[m], self.compat)
-        return out
+        return self._per_geometry(s, lambda g, part: g.tangent(part, self.compat))
 
     def sample_spline(self, spline: CubicSpline, s0: float, s1: float, eps: float | None = None) -> np.ndarray:
         eps = self.eps if eps is None else eps
