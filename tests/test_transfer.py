@@ -165,9 +165,65 @@ def test_the_post_under_a_sign_plate_is_the_pole():
     label = transfer_labels(scan, None, layers).dims["class_id"]
     assert (label[:300] == 9).mean() > 0.97   # the post below the plate: pole
     assert (label[300:] == 7).mean() > 0.95   # the plate: traffic sign
-    old = transfer_labels(scan, None, layers, TransferConfig(signal_bottom_margin=0.25)).dims["class_id"]
-    assert (old[:300] == 7).sum() > 10        # the plate's old 0.25 m reach took the post's top
+    # the pole's observed axis keeps the post's top even when the plate reaches 0.25 m down
+    wide = transfer_labels(scan, None, layers, TransferConfig(signal_bottom_margin=0.25)).dims["class_id"]
+    assert (wide[:300] == 9).mean() > 0.97
     # without a mapped pole the post carries the signal: it is the signal's (a mast)
     del layers["RoadObject"]
     alone = transfer_labels(scan, None, layers).dims["class_id"]
     assert (alone[:300] == 7).mean() > 0.95 and (alone[300:] == 7).mean() > 0.95
+
+
+def _kerb_map(sidewalk_z: float):
+    """A driving lane (y 0..4) beside a 0.3 m curb lane and a sidewalk (y 4.3..7)."""
+    lanes = gpd.GeoDataFrame({"LaneID": [-1, -2, -3], "RoadID": ["1"] * 3,
+                              "Type": ["driving", "curb", "sidewalk"]},
+                             geometry=[_square(0, 0, 10, 4), _square(0, 4, 10, 4.3, sidewalk_z),
+                                       _square(0, 4.3, 10, 7, sidewalk_z)])
+    return {"Lane": lanes}
+
+
+def _kerb_scan(rng, top: float, noise: float = 0.01):
+    road = np.column_stack([rng.uniform(0.2, 9.8, 3000), rng.uniform(0.2, 3.9, 3000), np.zeros(3000)])
+    face = np.column_stack([rng.uniform(0.2, 9.8, 600), np.full(600, 4.0), rng.uniform(0.05, top, 600)])
+    kerb = np.column_stack([rng.uniform(0.2, 9.8, 3000), rng.uniform(4.02, 6.8, 3000), np.full(3000, top)])
+    xyz = np.vstack([road, face, kerb])
+    return xyz + rng.normal(0, noise, xyz.shape)
+
+
+@pytest.mark.parametrize("mapped_z", [0.12, 0.0])
+def test_the_kerb_face_belongs_to_the_raised_lane(mapped_z):
+    """The step's face, half of it in the road's polygon, is the kerb's; a sidewalk that the
+    map draws level with the road (mapped_z 0) is still the sidewalk 12 cm up."""
+    rng = np.random.default_rng(5)
+    xyz = _kerb_scan(rng, 0.12)
+    label = transfer_labels(PointCloud(xyz), None, _kerb_map(mapped_z)).dims["class_id"]
+    road, face, kerb = label[:3000], label[3000:3600], label[3600:]
+    assert (road == 11).mean() > 0.99
+    assert np.isin(face[xyz[3000:3600, 2] > 0.06], (22, 12)).mean() > 0.9   # curb or sidewalk, not road
+    assert np.isin(kerb, (22, 12)).mean() > 0.99
+    plain = transfer_labels(PointCloud(xyz), None, _kerb_map(mapped_z),
+                            TransferConfig(step_min=1.0, raised_margin=0.0)).dims["class_id"]
+    assert np.isin(plain[3000:3600][xyz[3000:3600, 2] > 0.06], (22, 12)).mean() < 0.7  # without the relief rules
+
+
+def test_the_feet_of_what_stands_on_the_ground_are_not_ground():
+    rng = np.random.default_rng(6)
+    ground = np.column_stack([rng.uniform(0.1, 9.9, 4000), rng.uniform(0.1, 3.9, 4000), rng.normal(0, 0.01, 4000)])
+    # a box standing on the lane, its lowest points 5-12 cm above the road
+    side = np.column_stack([np.full(800, 5.0), rng.uniform(1, 2, 800), rng.uniform(0.05, 1.2, 800)])
+    xyz = np.vstack([ground, side])
+    label = transfer_labels(PointCloud(xyz), None, _tiny_map()).dims["class_id"]
+    assert (label[4000:] == -1).all()
+    assert np.isin(label[:4000], (0, 11)).mean() > 0.99
+
+
+def test_a_kerb_high_barrier_off_the_mapped_ground_is_labelled():
+    layers = _tiny_map()
+    layers["RoadObject"] = gpd.GeoDataFrame({"Type": ["barrier"], "Name": [""]},
+                                            geometry=[_box(0, 5, 10, 5.2, 0.0, 0.2)])
+    rng = np.random.default_rng(7)
+    top = np.column_stack([rng.uniform(0, 10, 500), rng.uniform(5.02, 5.18, 500), np.full(500, 0.2)])
+    face = np.column_stack([rng.uniform(0, 10, 500), np.full(500, 5.0), rng.uniform(0.06, 0.2, 500)])
+    label = transfer_labels(PointCloud(np.vstack([top, face])), None, layers).dims["class_id"]
+    assert (label == 6).mean() > 0.95

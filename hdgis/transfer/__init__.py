@@ -53,6 +53,7 @@ from hdgis.lasio import PointCloud
 from hdgis.transfer.config import TransferConfig, with_transform  # noqa: F401
 from hdgis.transfer.ground import _mark_edges_by_intensity
 from hdgis.transfer.index import PRIORITY_FLAT, PRIORITY_LANE, PRIORITY_MARK, MapIndex, _Grid2D  # noqa: F401
+from hdgis.transfer import relief
 from hdgis.transfer.knn import knn_labels
 from hdgis.transfer.objects import _claim
 
@@ -113,20 +114,36 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
 
     # 1. ground overlay, chunked to bound the memory of the point-triangle pairs
     height = np.full(n, np.nan)
+    under = np.full(n, UNKNOWN, np.int16)
     for start in range(0, n, config.chunk_size):
         stop = min(n, start + config.chunk_size)
-        g_label, g_height, g_abs = index.ground(pts[start:stop], tol)
+        g_label, g_height, g_abs, g_under = index.ground(pts[start:stop], tol)
         label[start:stop] = g_label
         height[start:stop] = g_height
+        under[start:stop] = g_under
         on = g_label != UNKNOWN
         conf[start:stop][on] = (1.0 - 0.5 * g_abs[on] / tol).astype(np.float32)
         dist[start:stop][on] = g_abs[on]
-    ground = label != UNKNOWN
+    raised = np.asarray(config.raised_classes, np.int16)
+    relief.raise_kerbs(label, height, under, raised, config)
     if intensity is not None and len(index.g_cls):
         mark_classes = np.unique(index.g_cls[index.g_pri == PRIORITY_MARK])
         if len(mark_classes):
             _mark_edges_by_intensity(pts, label, np.asarray(intensity, dtype=np.float64),
                                      mark_classes, config)
+    # 1b. relief: the bottoms of standing things leave the ground, kerb faces join the kerb
+    hloc = relief.local_height(pts[:, :2], height, label, config.relief_cell, tol + config.raised_margin)
+    feet = relief.release_feet(pts[:, :2], label, hloc, config)
+    label[feet] = UNKNOWN
+    relief.step_faces(pts[:, :2], label, hloc, raised, config)
+    ground = label != UNKNOWN
+    conf[~ground] = 0.0
+    dist[~ground] = np.nan
+    moved = ground & np.isnan(dist)  # labelled by the relief, not the overlay
+    conf[moved] = 0.5
+    dist[moved] = np.abs(height[moved])
+    # what leaves the ground stands on it: above the ground tolerance for the objects below
+    height[feet] = np.maximum(height[feet], 2 * tol)
 
     # 2./3. objects compete for the points above the ground
     free = np.flatnonzero(~ground)

@@ -64,6 +64,24 @@ class TransferConfig:
         a ``mark_background_cell`` (m) grid cell (intensity falls with range and
         incidence), thresholded halfway (geometrically) between the marks' and the
         lanes' typical ratios away from the edges.
+    raised_classes : tuple of int
+        Ground classes that stand a kerb above the road (curb, sidewalk). Their step's
+        face belongs to them; see :mod:`hdgis.transfer.relief`.
+    raised_margin : float
+        Raised lanes may stand this much (m) higher than the map puts them (maps drawn
+        level with the road; a kerb is 10-15 cm): the ground tolerance above them grows by it.
+    step_min, step_depth, step_band : float
+        A ground point more than ``step_min`` (m; about twice the range noise) above the
+        local ground, at most ``step_depth`` above it and within ``step_band`` (m, 2D) of a
+        raised lane's points is on the step's face; below a raised lane's surface, points
+        down to ``step_depth`` are its face too.
+    foot_height, foot_radius : float
+        A ground point more than ``step_min`` above the local ground with scan points
+        between ``foot_height`` and 1 m above the ground within about ``foot_radius`` (m,
+        2D) is the bottom of what stands there (a car, a barrier, a wall), not ground.
+    relief_cell : float
+        Cell (m) over which the local ground height is averaged per class: the map's own
+        height error must not look like a step.
     grid_cell : float
         Cell size (m) of the 2D index of map triangles and scan points.
     chunk_size : int
@@ -94,6 +112,14 @@ class TransferConfig:
     mark_intensity: bool = True
     mark_edge_band: float = 0.2
     mark_background_cell: float = 1.0
+    raised_classes: tuple[int, ...] = (22, 12)
+    raised_margin: float = 0.15
+    step_min: float = 0.04
+    step_depth: float = 0.3
+    step_band: float = 0.15
+    foot_height: float = 0.25
+    foot_radius: float = 0.1
+    relief_cell: float = 4.0
     grid_cell: float = 2.0
     chunk_size: int = 1_000_000
 
@@ -102,7 +128,8 @@ class TransferConfig:
             raise InputError(f"transfer method {self.method!r}: expected 'map' or 'knn'")
         if self.k < 1:
             raise InputError(f"k = {self.k}: must be >= 1")
-        for name in ("max_distance", "ground_tolerance", "grid_cell", "thin_gate", "thin_cluster_eps"):
+        for name in ("max_distance", "ground_tolerance", "grid_cell", "thin_gate", "thin_cluster_eps",
+                     "step_band", "foot_radius", "relief_cell"):
             if not getattr(self, name) > 0:
                 raise InputError(f"{name} = {getattr(self, name)}: must be > 0")
         if self.transform is not None:

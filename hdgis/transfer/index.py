@@ -152,15 +152,18 @@ class MapIndex:
         self.g_keys = key[order]
         self.g_tri = tri_id[order]
 
-    def ground(self, xyz: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def ground(self, xyz: np.ndarray, tolerance: float
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Per point: ground class (-1 where not on mapped ground), height above the mapped
-        ground (NaN where no ground triangle lies under it) and that height's absolute value
-        for the chosen ground class."""
+        ground (NaN where no ground triangle lies under it), that height's absolute value
+        for the chosen ground class, and the class of the ground triangle the height is
+        measured to (-1 where none)."""
         n = len(xyz)
         label = np.full(n, UNKNOWN, np.int16)
         height = np.full(n, np.nan)
+        under = np.full(n, UNKNOWN, np.int16)
         if n == 0 or len(self.g_keys) == 0:
-            return label, height, np.full(n, np.nan)
+            return label, height, np.full(n, np.nan), under
         cell = self.config.grid_cell
         c = np.floor((xyz[:, :2] - self.g_origin) / cell).astype(np.int64)
         inside_grid = (c[:, 0] >= 0) & (c[:, 0] < self.g_nx) & (c[:, 1] >= 0) & (c[:, 1] < self.g_ny)
@@ -184,6 +187,7 @@ class MapIndex:
         first[1:] = point[order][1:] != point[order][:-1]
         nearest = order[first]
         height[point[nearest]] = h[nearest]
+        under[point[nearest]] = self.g_cls[tri[nearest]]
         # ground class: highest priority among triangles within tolerance, then nearest in z
         on = absh <= tolerance
         point, tri, absh = point[on], tri[on], absh[on]
@@ -194,7 +198,7 @@ class MapIndex:
         label[point[best]] = self.g_cls[tri[best]]
         out_h = np.full(n, np.nan)
         out_h[point[best]] = absh[best]
-        return label, height, out_h
+        return label, height, out_h, under
 
 
 def _classify(catalog: Catalog, layer: str, df: gpd.GeoDataFrame) -> np.ndarray:

@@ -17,7 +17,10 @@ def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray
            best_conf: np.ndarray, best_dist: np.ndarray) -> None:
     """Let one object claim the points it explains better than the objects before it."""
     if feature.kind == "thin":
-        reach, top = config.thin_gate, feature.zmax + config.thin_buffer
+        # A signal's plate is mapped with its true height: what rises above it is the
+        # pole it hangs on. A pole's own top is less certain (lamps, arms).
+        reach = config.thin_gate
+        top = feature.zmax + (config.thin_buffer if feature.standing else config.signal_bottom_margin)
         # A signal hangs on a post: what lies below its plate or head is that post. It is
         # the signal's only where no mapped pole claims it (see the score below).
         bottom = feature.zmin - config.thin_buffer if feature.standing else -np.inf
@@ -36,12 +39,15 @@ def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray
     cand = grid.query_bbox(xmin - reach, ymin - reach, xmax + reach, ymax + reach)
     if len(cand) == 0:
         return
-    # above the ground: the mapped ground where known, else the base of an object that
-    # stands on the ground (signals hang: no base)
+    # Above the ground: the mapped ground where known, else the base of an object that
+    # stands on the ground (signals hang: no base). Off mapped ground, on the object's
+    # own footprint (within foot_radius) a noise margin above its base suffices (a
+    # kerb-high barrier); around it, the ground tolerance.
     h = height[cand]
     base = feature.zmin if feature.standing else -np.inf
-    above = np.where(np.isfinite(h), h, z[cand] - base) > config.ground_tolerance
-    keep = above & (z[cand] >= bottom) & (z[cand] <= top)
+    over = np.isfinite(h)
+    keep = (z[cand] >= bottom) & (z[cand] <= top) & (~over | (h > config.ground_tolerance)) \
+        & (over | (z[cand] - base > config.step_min))
     if not feature.standing:
         # a post below a signal stands on mapped ground: off it (terrain, unmapped
         # ground), nothing says how high above the ground a point is
@@ -55,7 +61,7 @@ def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray
     out = ~inside
     if out.any():
         d[out] = shapely.distance(feature.footprint, shapely.points(x[out], y[out]))
-    near = d <= reach
+    near = (d <= reach) & (over[keep] | (d <= config.foot_radius) | (z[cand] - base > config.ground_tolerance))
     if feature.kind == "vegetation" and feature.class_id in config.tree_classes:
         # beyond the trunk only the crown counts: not the clutter and ground under it
         crown_base = feature.zmin + config.crown_base * (feature.zmax - feature.zmin)
@@ -70,6 +76,8 @@ def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray
             return
     # A sign's footprint holds its own post: where a pole is as close, the pole wins.
     score = d + (config.signal_penalty if not feature.standing else 0.0)
+    if feature.kind == "thin" and feature.standing:
+        score = _pole_axis_score(pts[cand], d, feature, config)
     if not feature.standing:
         # below the plate: any other object within its reach wins
         score = score + np.where(pts[cand, 2] < feature.zmin - config.signal_bottom_margin,
@@ -109,3 +117,21 @@ def _thin_instances(pts: np.ndarray, d: np.ndarray, feature: _Feature,
         if hugs or shaped:
             accept[members] = True
     return accept
+
+
+def _pole_axis_score(pts: np.ndarray, d: np.ndarray, feature: _Feature,
+                     config: TransferConfig) -> np.ndarray:
+    """Scores of a pole's accepted points: the footprint distance, except that points
+    within the pole's radius of its *observed* axis score below zero and beat every
+    other claim (a sign plate mapped around the pole it hangs on, a barrier beside it).
+
+    The axis is the median position of the accepted points in the lower 40 % of the
+    pole, below where plates and arms hang; the radius is their 90th percentile distance
+    to it, capped at ``thin_core``."""
+    low = pts[:, 2] < feature.zmin + 0.4 * (feature.zmax - feature.zmin)
+    if low.sum() < 5:
+        return d
+    axis = np.median(pts[low, :2], axis=0)
+    to_axis = np.hypot(pts[:, 0] - axis[0], pts[:, 1] - axis[1])
+    core = min(float(np.percentile(to_axis[low], 90)), config.thin_core)
+    return np.where(to_axis <= core, to_axis - core - 1e-6, d)

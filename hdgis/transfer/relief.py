@@ -1,0 +1,139 @@
+"""Ground relief: kerb steps and the feet of things standing on the ground.
+
+The 2D overlay decides ground classes by the triangle a point falls in and its height
+above that triangle's plane. Two kinds of points break that rule on real scans:
+
+- **Steps.** A kerb's vertical face stands on the lane boundary; with centimetres of
+  horizontal noise half of its points fall in the road's polygon, a few centimetres above
+  the road, and the other half in the kerb's polygon, below its top. Maps drawn level with
+  the road put the whole kerb too low. Points of a step belong to the raised lane.
+- **Feet.** The bottom of a car, a pedestrian, a barrier or a wall lies within the ground
+  tolerance of the surface it stands on. A ground point a little above the local ground
+  with something standing right above it is the bottom of that thing, not the ground.
+
+Heights are measured against the *local* ground: the mean height of the ground points of
+the same class in a ``relief_cell`` square, so that the map's own height error (drift of
+centimetres over tens of metres) does not look like a step. Everything here works on
+hashed grid cells (sorted integer keys), not per-point Python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hdgis.catalog import UNKNOWN
+from hdgis.transfer.config import TransferConfig
+
+
+def local_height(xy: np.ndarray, height: np.ndarray, label: np.ndarray, cell: float,
+                 tolerance: float) -> np.ndarray:
+    """``height`` minus the mean height of the ground points of the same class and cell
+    (NaN where ``height`` is)."""
+    ground = (label != UNKNOWN) & np.isfinite(height) & (np.abs(height) <= tolerance)
+    out = height.copy()
+    if not ground.any():
+        return out
+    key = _cell_class_key(xy, label, cell)
+    uniq, inverse = np.unique(key, return_inverse=True)
+    sums = np.bincount(inverse, weights=np.where(ground, height, 0.0), minlength=len(uniq))
+    counts = np.bincount(inverse, weights=ground.astype(np.float64), minlength=len(uniq))
+    offset = np.where(counts > 0, sums / np.maximum(counts, 1.0), 0.0)
+    labelled = label != UNKNOWN
+    out[labelled] = height[labelled] - offset[inverse[labelled]]
+    return out
+
+
+def raise_kerbs(label: np.ndarray, height: np.ndarray, under: np.ndarray,
+                raised: np.ndarray, config: TransferConfig) -> None:
+    """Unlabelled points over a raised lane (kerb, sidewalk) within ``raised_margin`` above
+    the ground tolerance, or below its surface down to ``step_depth`` (the step's face seen
+    from its top), take that lane's class (in place)."""
+    tol = config.ground_tolerance
+    free = (label == UNKNOWN) & np.isfinite(height) & np.isin(under, raised)
+    up = free & (height > tol) & (height <= tol + config.raised_margin)
+    down = free & (height < -tol) & (height >= -config.step_depth)
+    hit = up | down
+    label[hit] = under[hit]
+
+
+def release_feet(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray,
+                 config: TransferConfig) -> np.ndarray:
+    """Ground points more than ``step_min`` above the local ground with a point between
+    ``foot_height`` and 1 m above the ground within about ``foot_radius`` (2D): the
+    bottom of something standing there. Returns their mask (the caller unlabels them)."""
+    cell = config.foot_radius
+    standing = np.isfinite(hloc) & (hloc > config.foot_height) & (hloc < 1.0)
+    cand = (label != UNKNOWN) & np.isfinite(hloc) & (hloc > config.step_min)
+    out = np.zeros(len(label), bool)
+    if not standing.any() or not cand.any():
+        return out
+    occupied = np.unique(_cell_key(xy[standing], cell))
+    idx = np.flatnonzero(cand)
+    out[idx] = _near_cells(xy[idx], cell, occupied)
+    return out
+
+
+def step_faces(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray, raised: np.ndarray,
+               config: TransferConfig) -> None:
+    """Ground points of a lower class more than ``step_min`` above the local ground and
+    within about ``step_band`` (2D) of a raised lane's points: the step's face, which
+    belongs to the raised lane (in place)."""
+    is_raised = np.isin(label, raised)
+    cand = (label != UNKNOWN) & ~is_raised & np.isfinite(hloc) & (hloc > config.step_min) \
+        & (hloc <= config.step_depth)
+    if not is_raised.any() or not cand.any():
+        return
+    cell = config.step_band
+    rkey = _cell_key(xy[is_raised], cell)
+    order = np.argsort(rkey, kind="stable")
+    rkey, rcls = rkey[order], label[is_raised][order]
+    idx = np.flatnonzero(cand)
+    found = np.full(len(idx), UNKNOWN, label.dtype)
+    c = np.floor(xy[idx] / cell).astype(np.int64)
+    for dx, dy in _RING:  # the own cell first, then its neighbours
+        todo = found == UNKNOWN
+        if not todo.any():
+            break
+        key = _pack(c[todo, 0] + dx, c[todo, 1] + dy)
+        pos = np.searchsorted(rkey, key)
+        pos = np.minimum(pos, len(rkey) - 1)
+        hit = rkey[pos] == key
+        sub = np.flatnonzero(todo)[hit]
+        found[sub] = rcls[pos[hit]]
+    ok = found != UNKNOWN
+    label[idx[ok]] = found[ok]
+
+
+# ---------------------------------------------------------------------------- cell hashing
+
+_RING = [(0, 0)] + [(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if (dx, dy) != (0, 0)]
+_SPAN = np.int64(1 << 26)  # cells per axis: 6,700 km at 0.1 m
+
+
+def _pack(cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+    return (cx + _SPAN // 2) * _SPAN + (cy + _SPAN // 2)
+
+
+def _cell_key(xy: np.ndarray, cell: float) -> np.ndarray:
+    c = np.floor(xy / cell).astype(np.int64)
+    return _pack(c[:, 0], c[:, 1])
+
+
+def _cell_class_key(xy: np.ndarray, label: np.ndarray, cell: float) -> np.ndarray:
+    # class ids are small (catalog ids, -1 upwards): 8 bits beside the cell key
+    return _cell_key(xy, cell) * 256 + (label.astype(np.int64) + 1)
+
+
+def _near_cells(xy: np.ndarray, cell: float, occupied: np.ndarray) -> np.ndarray:
+    """Whether the cell of each point, or one of its 8 neighbours, is in ``occupied``
+    (sorted unique keys)."""
+    c = np.floor(xy / cell).astype(np.int64)
+    hit = np.zeros(len(xy), bool)
+    for dx, dy in _RING:
+        todo = ~hit
+        if not todo.any():
+            break
+        key = _pack(c[todo, 0] + dx, c[todo, 1] + dy)
+        pos = np.minimum(np.searchsorted(occupied, key), len(occupied) - 1)
+        hit[np.flatnonzero(todo)] = occupied[pos] == key
+    return hit
