@@ -152,11 +152,16 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
         best_cls = np.full(len(free), UNKNOWN, np.int16)
         best_conf = np.zeros(len(free), np.float32)
         best_dist = np.full(len(free), np.nan)
-        grid = _Grid2D(pts[free, :2], config.grid_cell)
-        fz = pts[free, 2]
+        fpts = pts[free]
+        grid = _Grid2D(fpts[:, :2], config.grid_cell)
+        fz = fpts[:, 2]
         fh = height[free]
+        # off the mapped ground, the lowest scan points around stand in for the terrain
+        off = np.isnan(fh)
+        terrain = np.full(len(free), np.nan)
+        terrain[off] = relief.terrain_floor(fpts[off], config.terrain_cell)
         for feature in index.features:
-            _claim(feature, pts[free], fz, fh, grid, config, best_d, best_cls, best_conf, best_dist)
+            _claim(feature, fpts, fh, terrain, grid, config, best_d, best_cls, best_conf, best_dist)
         hit = best_cls != UNKNOWN
         label[free[hit]] = best_cls[hit]
         conf[free[hit]] = best_conf[hit]

@@ -82,6 +82,11 @@ class TransferConfig:
     relief_cell : float
         Cell (m) over which the local ground height is averaged per class: the map's own
         height error must not look like a step.
+    terrain_cell, terrain_window : float
+        Off the mapped ground, the lowest scan point in its ``terrain_cell`` (m) square is
+        the terrain, and a standing object's height is taken from it where it lies within
+        ``terrain_window`` (m) of the object's mapped base (grass undulates around a tree's
+        base; a roof seen alone is far above it).
     grid_cell : float
         Cell size (m) of the 2D index of map triangles and scan points.
     chunk_size : int
@@ -120,6 +125,8 @@ class TransferConfig:
     foot_height: float = 0.25
     foot_radius: float = 0.1
     relief_cell: float = 4.0
+    terrain_cell: float = 0.5
+    terrain_window: float = 0.5
     grid_cell: float = 2.0
     chunk_size: int = 1_000_000
 
@@ -129,7 +136,7 @@ class TransferConfig:
         if self.k < 1:
             raise InputError(f"k = {self.k}: must be >= 1")
         for name in ("max_distance", "ground_tolerance", "grid_cell", "thin_gate", "thin_cluster_eps",
-                     "step_band", "foot_radius", "relief_cell"):
+                     "step_band", "foot_radius", "relief_cell", "terrain_cell"):
             if not getattr(self, name) > 0:
                 raise InputError(f"{name} = {getattr(self, name)}: must be > 0")
         if self.transform is not None:

@@ -12,10 +12,14 @@ from hdgis.transfer.config import TransferConfig
 from hdgis.transfer.index import _Feature, _Grid2D
 
 
-def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray,
+def _claim(feature: _Feature, pts: np.ndarray, height: np.ndarray, terrain: np.ndarray,
            grid: _Grid2D, config: TransferConfig, best_d: np.ndarray, best_cls: np.ndarray,
            best_conf: np.ndarray, best_dist: np.ndarray) -> None:
-    """Let one object claim the points it explains better than the objects before it."""
+    """Let one object claim the points it explains better than the objects before it.
+
+    ``height``: above the mapped ground (NaN off it); ``terrain``: the scan's own floor
+    where the map has no ground (:func:`hdgis.transfer.relief.terrain_floor`)."""
+    z = pts[:, 2]
     if feature.kind == "thin":
         # A signal's plate is mapped with its true height: what rises above it is the
         # pole it hangs on. A pole's own top is less certain (lamps, arms).
@@ -44,7 +48,12 @@ def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray
     # own footprint (within foot_radius) a noise margin above its base suffices (a
     # kerb-high barrier); around it, the ground tolerance.
     h = height[cand]
-    base = feature.zmin if feature.standing else -np.inf
+    if feature.standing:
+        # the terrain where it lies near the object's mapped base (not a roof seen alone)
+        floor = terrain[cand]
+        base = np.where(np.abs(floor - feature.zmin) <= config.terrain_window, floor, feature.zmin)
+    else:
+        base = np.full(len(cand), -np.inf)
     over = np.isfinite(h)
     keep = (z[cand] >= bottom) & (z[cand] <= top) & (~over | (h > config.ground_tolerance)) \
         & (over | (z[cand] - base > config.step_min))
@@ -61,7 +70,7 @@ def _claim(feature: _Feature, pts: np.ndarray, z: np.ndarray, height: np.ndarray
     out = ~inside
     if out.any():
         d[out] = shapely.distance(feature.footprint, shapely.points(x[out], y[out]))
-    near = (d <= reach) & (over[keep] | (d <= config.foot_radius) | (z[cand] - base > config.ground_tolerance))
+    near = (d <= reach) & (over[keep] | (d <= config.foot_radius) | (z[cand] - base[keep] > config.ground_tolerance))
     if feature.kind == "vegetation" and feature.class_id in config.tree_classes:
         # beyond the trunk only the crown counts: not the clutter and ground under it
         crown_base = feature.zmin + config.crown_base * (feature.zmax - feature.zmin)

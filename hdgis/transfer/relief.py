@@ -104,6 +104,23 @@ def step_faces(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray, raised: np.n
     label[idx[ok]] = found[ok]
 
 
+def terrain_floor(xyz: np.ndarray, cell: float) -> np.ndarray:
+    """Per point, the lowest z among the points of its ``cell`` square: the terrain where
+    the map has no ground (grass undulates by decimetres around the base the map gives a
+    tree or a barrier). One cell, not its neighbours too: on a 15 % slope a 1.5 m window
+    puts the floor 10 cm too low."""
+    if len(xyz) == 0:
+        return np.zeros(0)
+    key = _cell_key(xyz[:, :2], cell)
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    starts = np.flatnonzero(np.r_[True, skey[1:] != skey[:-1]])
+    cell_min = np.minimum.reduceat(xyz[order, 2], starts)
+    floor = np.empty(len(xyz))
+    floor[order] = np.repeat(cell_min, np.diff(np.r_[starts, len(skey)]))
+    return floor
+
+
 # ---------------------------------------------------------------------------- cell hashing
 
 _RING = [(0, 0)] + [(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if (dx, dy) != (0, 0)]
