@@ -224,10 +224,16 @@ def test_a_kerb_high_barrier_off_the_mapped_ground_is_labelled():
                                             geometry=[_box(0, 5, 10, 5.2, 0.0, 0.2)])
     rng = np.random.default_rng(7)
     top = np.column_stack([rng.uniform(0, 10, 500), rng.uniform(5.02, 5.18, 500), np.full(500, 0.2)])
-    face = np.column_stack([rng.uniform(0, 10, 500), np.full(500, 5.0), rng.uniform(0.06, 0.2, 500)])
+    face = np.column_stack([rng.uniform(0, 10, 500), np.full(500, 5.0), rng.uniform(0.0, 0.2, 500)])
     # unmapped grass behind it (beyond foot_radius), undulating 15 cm about the mapped base
     grass = np.column_stack([rng.uniform(0, 10, 1000), rng.uniform(5.35, 7, 1000), np.zeros(1000)])
     grass[:, 2] = 0.15 * np.sin(grass[:, 0]) + rng.normal(0, 0.01, 1000)
-    label = transfer_labels(PointCloud(np.vstack([top, face, grass])), None, layers).dims["class_id"]
-    assert (label[:1000] == 6).mean() > 0.95
-    assert (label[1000:] == -1).mean() > 0.99   # the terrain's own floor, not the base, decides
+    scan = PointCloud(np.vstack([top, face, grass]))
+    label = transfer_labels(scan, None, layers).dims["class_id"]
+    assert (label[:500] == 6).all()
+    assert (label[500:1000][face[:, 2] > 0.06] == 6).mean() > 0.95   # 6 cm up is not the terrain
+    # the terrain's own floor, not the mapped base, says how high the grass stands
+    claimed = (label[1000:] != -1).mean()
+    base_only = (transfer_labels(scan, None, layers, TransferConfig(terrain_window=0.0))
+                 .dims["class_id"][1000:] != -1).mean()
+    assert claimed < 0.02 and claimed < base_only / 2, (claimed, base_only)
