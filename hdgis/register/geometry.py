@@ -9,7 +9,17 @@ from scipy.spatial import cKDTree
 def apply_transform(xyz: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """``xyz`` (N, 3) float64 mapped by the 4x4 ``matrix``."""
     m = np.asarray(matrix, dtype=np.float64)
-    return np.asarray(xyz, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]
+    xyz = np.asarray(xyz, dtype=np.float64)
+    # Column by column, in place: a (N, 3) @ (3, 3) matmul takes 2-3x longer on tall arrays,
+    # and the label transfer maps every point of a 54 M point scan.
+    out = np.empty(xyz.shape)
+    for row in range(3):
+        column = out[:, row]
+        np.multiply(xyz[:, 0], m[row, 0], out=column)
+        column += xyz[:, 1] * m[row, 1]
+        column += xyz[:, 2] * m[row, 2]
+        column += m[row, 3]
+    return out
 
 
 def _translation(offset: np.ndarray) -> np.ndarray:
@@ -77,3 +87,25 @@ def _estimate_normals(points: np.ndarray, radius: float, max_nn: int,
     normals[bad] = 0.0
     planarity[bad] = 0.0
     return normals, planarity
+
+
+def _lowest_layer(xyz: np.ndarray, cell: float = 1.0, tolerance: float = 0.1) -> np.ndarray:
+    """Mask of the points within ``tolerance`` (m) above the lowest point of their
+    ``cell`` x ``cell`` plan-view column.
+
+    Used on the map's flat features (marks, crosswalks, parking spaces): some maps give
+    them a height (esmini's parking spaces are 4 m boxes), and the synthetic cloud then
+    samples walls and a lid that no scanner sees; only their bottom lies on the road.
+
+    >>> _lowest_layer(np.array([[0.2, 0.2, 0.0], [0.5, 0.5, 4.0], [0.7, 0.1, 0.05]])).tolist()
+    [True, False, True]
+    """
+    xyz = np.asarray(xyz, dtype=np.float64)
+    if len(xyz) == 0:
+        return np.zeros(0, bool)
+    cells = np.floor((xyz[:, :2] - xyz[:, :2].min(axis=0)) / cell).astype(np.int64)
+    key = cells[:, 0] * (cells[:, 1].max() + 1) + cells[:, 1]
+    _, group = np.unique(key, return_inverse=True)
+    lowest = np.full(group.max() + 1, np.inf)
+    np.minimum.at(lowest, group, xyz[:, 2])
+    return xyz[:, 2] <= lowest[group] + tolerance

@@ -88,7 +88,11 @@ class TransferConfig:
         ``terrain_window`` (m) of the object's mapped base (grass undulates around a tree's
         base; a roof seen alone is far above it).
     grid_cell : float
-        Cell size (m) of the 2D index of map triangles and scan points.
+        Cell size (m) of the 2D index of the scan points that objects claim.
+    ground_cell : float
+        Cell size (m) of the 2D index of the ground triangles (smaller cells: fewer
+        candidate triangles per point, more cells per triangle; 0.5 m halved the overlay's
+        time against 2 m on the sample town).
     chunk_size : int
         Points per chunk of the ground overlay (bounds memory on large scans).
     """
@@ -128,6 +132,7 @@ class TransferConfig:
     terrain_cell: float = 0.5
     terrain_window: float = 0.5
     grid_cell: float = 2.0
+    ground_cell: float = 0.5
     chunk_size: int = 1_000_000
 
     def __post_init__(self) -> None:
@@ -135,7 +140,7 @@ class TransferConfig:
             raise InputError(f"transfer method {self.method!r}: expected 'map' or 'knn'")
         if self.k < 1:
             raise InputError(f"k = {self.k}: must be >= 1")
-        for name in ("max_distance", "ground_tolerance", "grid_cell", "thin_gate", "thin_cluster_eps",
+        for name in ("max_distance", "ground_tolerance", "grid_cell", "ground_cell", "thin_gate", "thin_cluster_eps",
                      "step_band", "foot_radius", "relief_cell", "terrain_cell"):
             if not getattr(self, name) > 0:
                 raise InputError(f"{name} = {getattr(self, name)}: must be > 0")

@@ -7,6 +7,7 @@ from scipy.spatial import cKDTree
 
 from hdgis.catalog import UNKNOWN
 from hdgis.transfer.config import TransferConfig
+from hdgis.transfer.relief import _cell_key, near_cells
 
 
 def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.ndarray,
@@ -16,29 +17,38 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     is_mark = np.isin(label[ground], mark_classes)
     if is_mark.sum() < 20 or (~is_mark).sum() < 20:
         return
-    # brightness relative to the local ground: the median intensity per grid cell
     xy = pts[ground, :2]
-    cell = np.floor((xy - xy.min(axis=0)) / config.mark_background_cell).astype(np.int64)
-    key = cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1]
-    order = np.lexsort((intensity[ground], key))
-    sorted_key = key[order]
-    start = np.searchsorted(sorted_key, sorted_key, side="left")
-    stop = np.searchsorted(sorted_key, sorted_key, side="right")
-    median = np.empty(len(ground))
-    median[order] = intensity[ground][order[(start + stop - 1) // 2]]
-    ratio = intensity[ground] / np.maximum(median, 1e-9)
-    # the edge band: points with a point of the other side within the band
+    xy = xy - xy.min(axis=0)
     band = config.mark_edge_band
-    mark_xy, lane_xy = xy[is_mark], xy[~is_mark]
+    # Only ground near a mark can be on its edge: a cheap cell test (cells of the band's
+    # size, 3 x 3 around each point) keeps the trees and the medians off the rest.
+    maybe = np.zeros(len(ground), bool)
+    lane_idx, mark_idx = np.flatnonzero(~is_mark), np.flatnonzero(is_mark)
+    maybe[lane_idx] = near_cells(xy[lane_idx], xy[mark_idx], band)
+    maybe[mark_idx] = near_cells(xy[mark_idx], xy[lane_idx], band)
+    # the edge band: points with a point of the other side within the band
+    mark_xy = xy[is_mark]
+    lane_near = np.flatnonzero(~is_mark & maybe)
+    if len(lane_near) == 0:
+        return
+    lane_xy = xy[lane_near]
     d_to_mark, _ = cKDTree(mark_xy).query(lane_xy, k=1, distance_upper_bound=band, workers=-1)
     lane_tree = cKDTree(lane_xy)
-    d_to_lane, nearest_lane = lane_tree.query(mark_xy, k=1, distance_upper_bound=band, workers=-1)
+    mark_near = np.flatnonzero(is_mark & maybe)
+    d_to_lane, _ = lane_tree.query(xy[mark_near], k=1, distance_upper_bound=band, workers=-1)
     edge = np.zeros(len(ground), bool)
-    edge[np.flatnonzero(~is_mark)[np.isfinite(d_to_mark)]] = True
-    edge[np.flatnonzero(is_mark)[np.isfinite(d_to_lane)]] = True
+    edge[lane_near[np.isfinite(d_to_mark)]] = True
+    edge[mark_near[np.isfinite(d_to_lane)]] = True
+    # brightness relative to the local ground: the median intensity per grid cell, for
+    # the cells that hold a mark or an edge point
+    near = edge | is_mark
+    cell = _cell_key(xy, config.mark_background_cell)
+    in_cells = np.isin(cell, np.unique(cell[near]))
+    ratio = np.full(len(ground), np.nan)
+    sub = np.flatnonzero(in_cells)
+    ratio[sub] = _ratio_to_cell_median(intensity[ground[sub]], cell[sub])
     # Two populations near the marks (paint, road): Otsu's threshold on the log ratio.
     # Marks are often narrower than the band, so there may be no "deep" mark points.
-    near = edge | is_mark
     if near.sum() < 40:
         return
     log_ratio = np.log(np.maximum(ratio[near], 1e-6))
@@ -47,17 +57,28 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     threshold, low, high = _otsu(log_ratio)
     if not high - low > np.log(1.5):  # paint not clearly brighter than the road here
         return
-    bright = np.log(np.maximum(ratio, 1e-6)) >= threshold
+    bright = np.log(np.maximum(ratio, 1e-6)) >= threshold  # NaN (far from marks): False
     # dark mark-labelled edge points take the nearest lane point's class
     to_lane = edge & is_mark & ~bright
     if to_lane.any():
         _, j = lane_tree.query(xy[to_lane], k=1, workers=-1)
-        label[ground[to_lane]] = label[ground[np.flatnonzero(~is_mark)[j]]]
+        label[ground[to_lane]] = label[ground[lane_near[j]]]
     # bright lane-labelled edge points take the nearest mark point's class
     to_mark = edge & ~is_mark & bright
     if to_mark.any():
         _, j = cKDTree(mark_xy).query(xy[to_mark], k=1, workers=-1)
-        label[ground[to_mark]] = label[ground[np.flatnonzero(is_mark)[j]]]
+        label[ground[to_mark]] = label[ground[mark_idx[j]]]
+
+
+def _ratio_to_cell_median(intensity: np.ndarray, cell: np.ndarray) -> np.ndarray:
+    """Each intensity over the median intensity of its cell (the upper median)."""
+    order = np.lexsort((intensity, cell))
+    sorted_cell = cell[order]
+    start = np.searchsorted(sorted_cell, sorted_cell, side="left")
+    stop = np.searchsorted(sorted_cell, sorted_cell, side="right")
+    median = np.empty(len(cell))
+    median[order] = intensity[order[(start + stop - 1) // 2]]
+    return intensity / np.maximum(median, 1e-9)
 
 
 def _otsu(values: np.ndarray, bins: int = 256) -> tuple[float, float, float]:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import geopandas as gpd
 import numpy as np
@@ -15,6 +15,8 @@ from hdgis.transfer.config import TransferConfig
 #: Ground overlay priorities: a mark beats a flat object (parking space, crosswalk),
 #: which beats the lane under it.
 PRIORITY_MARK, PRIORITY_FLAT, PRIORITY_LANE = 3, 2, 1
+#: Most (triangle, cell) entries the ground index holds before its cells grow.
+_MAX_CELL_ENTRIES = 20_000_000
 
 
 # ---------------------------------------------------------------------------- map index
@@ -54,6 +56,8 @@ class _Feature:
     zmax: float
     kind: str  # "solid" | "vegetation" | "thin"
     standing: bool = True  # stands on the ground (objects), or hangs (signals)
+    buffers: dict = field(default_factory=dict)  # footprint buffers by reach (objects._buffered)
+    segments: np.ndarray | None = None  # boundary segments (x0, y0, x1, y1), objects._distance_outside
 
 
 class MapIndex:
@@ -130,12 +134,16 @@ class MapIndex:
         self.g_dz = np.stack([tri[:, 1, 2] - tri[:, 0, 2], tri[:, 2, 2] - tri[:, 0, 2]], -1)
         self.g_cls = cls.astype(np.int16)
         self.g_pri = pri.astype(np.int8)
-        cell = self.config.grid_cell
+        cell = self.config.ground_cell
         if len(tri) == 0:
             self.g_keys = np.zeros(0, np.int64)
             return
         lo = tri[:, :, :2].min(axis=1)
         hi = tri[:, :, :2].max(axis=1)
+        # big maps with big triangles: coarser cells rather than an index of 10^8 entries
+        while (np.floor(hi / cell) - np.floor(lo / cell) + 1).prod(axis=1).sum() > _MAX_CELL_ENTRIES:
+            cell *= 2
+        self.g_cell = cell
         self.g_origin = lo.min(axis=0)
         c0 = np.floor((lo - self.g_origin) / cell).astype(np.int64)
         c1 = np.floor((hi - self.g_origin) / cell).astype(np.int64)
@@ -164,7 +172,7 @@ class MapIndex:
         under = np.full(n, UNKNOWN, np.int16)
         if n == 0 or len(self.g_keys) == 0:
             return label, height, np.full(n, np.nan), under
-        cell = self.config.grid_cell
+        cell = self.g_cell
         c = np.floor((xyz[:, :2] - self.g_origin) / cell).astype(np.int64)
         inside_grid = (c[:, 0] >= 0) & (c[:, 0] < self.g_nx) & (c[:, 1] >= 0) & (c[:, 1] < self.g_ny)
         key = np.where(inside_grid, c[:, 0] * self.g_ny + c[:, 1], -1)
@@ -182,23 +190,38 @@ class MapIndex:
         h = xyz[point, 2] - (self.g_v0[tri, 2] + np.einsum("ni,ni->n", uv, self.g_dz[tri]))
         absh = np.abs(h)
         # height above ground: the containing triangle nearest in z
-        order = np.lexsort((absh, point))
-        first = np.ones(len(order), bool)
-        first[1:] = point[order][1:] != point[order][:-1]
-        nearest = order[first]
+        nearest = _best_per_point(point, absh)
         height[point[nearest]] = h[nearest]
         under[point[nearest]] = self.g_cls[tri[nearest]]
         # ground class: highest priority among triangles within tolerance, then nearest in z
         on = absh <= tolerance
         point, tri, absh = point[on], tri[on], absh[on]
-        order = np.lexsort((absh, -self.g_pri[tri], point))
-        first = np.ones(len(order), bool)
-        first[1:] = point[order][1:] != point[order][:-1]
-        best = order[first]
+        best = _best_per_point(point, absh, -self.g_pri[tri])
         label[point[best]] = self.g_cls[tri[best]]
         out_h = np.full(n, np.nan)
         out_h[point[best]] = absh[best]
         return label, height, out_h, under
+
+
+def _best_per_point(point: np.ndarray, *keys: np.ndarray) -> np.ndarray:
+    """Index of the best pair of each point among (point, candidate) pairs grouped by
+    ascending ``point``: smallest last key first, then the one before (np.lexsort's order).
+
+    Most points have one candidate; only the points with several are sorted (a lexsort
+    of every pair was most of the ground overlay's time).
+    """
+    if len(point) == 0:
+        return np.zeros(0, np.int64)
+    starts = np.flatnonzero(np.r_[True, point[1:] != point[:-1]])
+    sizes = np.diff(np.r_[starts, len(point)])
+    best = starts.copy()
+    several = np.flatnonzero(sizes > 1)
+    if len(several):
+        pairs = np.flatnonzero(np.repeat(sizes > 1, sizes))
+        order = pairs[np.lexsort(tuple(k[pairs] for k in keys) + (point[pairs],))]
+        first = np.r_[True, point[order][1:] != point[order][:-1]]
+        best[several] = order[first]
+    return best
 
 
 def _classify(catalog: Catalog, layer: str, df: gpd.GeoDataFrame) -> np.ndarray:

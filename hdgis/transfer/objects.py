@@ -66,10 +66,13 @@ def _claim(feature: _Feature, pts: np.ndarray, height: np.ndarray, terrain: np.n
         return
     x, y = pts[cand, 0], pts[cand, 1]
     d = np.zeros(len(cand))
-    inside = shapely.contains_xy(feature.footprint, x, y)
-    out = ~inside
-    if out.any():
-        d[out] = shapely.distance(feature.footprint, shapely.points(x[out], y[out]))
+    out = np.flatnonzero(~shapely.contains_xy(feature.footprint, x, y))
+    if len(out):
+        # distances only for the points within reach: a buffered footprint (2 % wider, as
+        # its arcs are polygons inscribed in the true ones) tells which
+        d[out] = np.inf
+        ring = out[shapely.contains_xy(_buffered(feature, reach), x[out], y[out])]
+        d[ring] = _distance_outside(feature, x[ring], y[ring])
     near = (d <= reach) & (over[keep] | (d <= config.foot_radius) | (z[cand] - base[keep] > config.ground_tolerance))
     if feature.kind == "vegetation" and feature.class_id in config.tree_classes:
         # beyond the trunk only the crown counts: not the clutter and ground under it
@@ -126,6 +129,49 @@ def _thin_instances(pts: np.ndarray, d: np.ndarray, feature: _Feature,
         if hugs or shaped:
             accept[members] = True
     return accept
+
+
+def _distance_outside(feature: _Feature, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Distances of points outside the footprint to it, i.e. to its boundary: in numpy
+    over the boundary's segments when they are few (creating a shapely point per scan
+    point cost more than GEOS' distance itself), else through shapely."""
+    segments = feature.segments
+    if segments is None:
+        rings = shapely.get_rings(shapely.get_parts(feature.footprint))
+        parts = [np.asarray(shapely.get_coordinates(r)) for r in rings]
+        segments = np.concatenate([np.hstack([c[:-1], c[1:]]) for c in parts if len(c) > 1]) \
+            if parts else np.zeros((0, 4))
+        feature.segments = segments
+    if len(segments) == 0 or len(segments) > _MAX_SEGMENTS:
+        return shapely.distance(feature.footprint, shapely.points(x, y))
+    ax, ay, bx, by = segments.T
+    ex, ey = bx - ax, by - ay
+    inv_len2 = 1.0 / np.maximum(ex * ex + ey * ey, 1e-300)
+    out = np.empty(len(x))
+    step = max(1, _PAIRS_PER_CHUNK // len(segments))
+    for start in range(0, len(x), step):
+        px = x[start:start + step, None] - ax
+        py = y[start:start + step, None] - ay
+        t = np.clip((px * ex + py * ey) * inv_len2, 0.0, 1.0)
+        px -= t * ex
+        py -= t * ey
+        out[start:start + step] = np.sqrt((px * px + py * py).min(axis=1))
+    return out
+
+
+_MAX_SEGMENTS = 64
+_PAIRS_PER_CHUNK = 2_000_000
+
+
+def _buffered(feature: _Feature, reach: float) -> shapely.Geometry:
+    """The feature's footprint grown by a little more than ``reach``, prepared, cached."""
+    key = round(reach, 9)
+    shape = feature.buffers.get(key)
+    if shape is None:
+        shape = feature.footprint.buffer(reach * 1.02 + 1e-6)
+        shapely.prepare(shape)
+        feature.buffers[key] = shape
+    return shape
 
 
 def _pole_axis_score(pts: np.ndarray, d: np.ndarray, feature: _Feature,

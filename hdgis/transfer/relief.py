@@ -33,10 +33,9 @@ def local_height(xy: np.ndarray, height: np.ndarray, label: np.ndarray, cell: fl
     out = height.copy()
     if not ground.any():
         return out
-    key = _cell_class_key(xy, label, cell)
-    uniq, inverse = np.unique(key, return_inverse=True)
-    sums = np.bincount(inverse, weights=np.where(ground, height, 0.0), minlength=len(uniq))
-    counts = np.bincount(inverse, weights=ground.astype(np.float64), minlength=len(uniq))
+    inverse, bins = _cell_class_bins(xy, label, cell)
+    sums = np.bincount(inverse, weights=np.where(ground, height, 0.0), minlength=bins)
+    counts = np.bincount(inverse, weights=ground.astype(np.float64), minlength=bins)
     offset = np.where(counts > 0, sums / np.maximum(counts, 1.0), 0.0)
     labelled = label != UNKNOWN
     out[labelled] = height[labelled] - offset[inverse[labelled]]
@@ -67,9 +66,8 @@ def release_feet(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray,
     out = np.zeros(len(label), bool)
     if not standing.any() or not cand.any():
         return out
-    occupied = np.unique(_cell_key(xy[standing], cell))
     idx = np.flatnonzero(cand)
-    out[idx] = _near_cells(xy[idx], cell, occupied)
+    out[idx] = near_cells(xy[idx], xy[standing], cell)
     return out
 
 
@@ -124,7 +122,9 @@ def terrain_floor(xyz: np.ndarray, cell: float) -> np.ndarray:
 # ---------------------------------------------------------------------------- cell hashing
 
 _RING = [(0, 0)] + [(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if (dx, dy) != (0, 0)]
-_SPAN = np.int64(1 << 26)  # cells per axis: 6,700 km at 0.1 m
+_SPAN = np.int64(1 << 26)
+#: Largest dense occupancy grid (cells, one byte each) before hashing takes over.
+_MAX_DENSE_CELLS = 1 << 28  # cells per axis: 6,700 km at 0.1 m
 
 
 def _pack(cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
@@ -136,21 +136,51 @@ def _cell_key(xy: np.ndarray, cell: float) -> np.ndarray:
     return _pack(c[:, 0], c[:, 1])
 
 
-def _cell_class_key(xy: np.ndarray, label: np.ndarray, cell: float) -> np.ndarray:
-    # class ids are small (catalog ids, -1 upwards): 8 bits beside the cell key
-    return _cell_key(xy, cell) * 256 + (label.astype(np.int64) + 1)
-
-
-def _near_cells(xy: np.ndarray, cell: float, occupied: np.ndarray) -> np.ndarray:
-    """Whether the cell of each point, or one of its 8 neighbours, is in ``occupied``
-    (sorted unique keys)."""
+def _cell_class_bins(xy: np.ndarray, label: np.ndarray, cell: float) -> tuple[np.ndarray, int]:
+    """A bin index per point for its (cell, class) and the number of bins: dense when the
+    grid is small enough (a bincount, no sort of every point), else through np.unique."""
     c = np.floor(xy / cell).astype(np.int64)
-    hit = np.zeros(len(xy), bool)
+    c -= c.min(axis=0)
+    # class ids are small integers (catalog ids, -1 upwards): a lookup table, not a sort
+    shifted = label.astype(np.int64) - int(label.min())
+    present = np.flatnonzero(np.bincount(shifted))
+    lookup = np.zeros(int(shifted.max()) + 1, np.int64)
+    lookup[present] = np.arange(len(present))
+    ny = int(c[:, 1].max()) + 1
+    nx = int(c[:, 0].max()) + 1
+    bins = nx * ny * len(present)
+    key = (c[:, 0] * ny + c[:, 1]) * len(present) + lookup[shifted]
+    if bins <= 1 << 24:
+        return key, bins
+    uniq, inverse = np.unique(key, return_inverse=True)
+    return inverse.reshape(-1), len(uniq)
+
+
+def near_cells(query_xy: np.ndarray, occupied_xy: np.ndarray, cell: float) -> np.ndarray:
+    """Whether the ``cell`` square of each query point, or one of its 8 neighbours, holds
+    one of ``occupied_xy``: a dense occupancy grid dilated by one cell where the extent
+    allows (one lookup per point), hashed cell keys otherwise."""
+    out = np.zeros(len(query_xy), bool)
+    if len(query_xy) == 0 or len(occupied_xy) == 0:
+        return out
+    # cells aligned on multiples of ``cell`` (the same squares whatever the extent)
+    low = np.floor(np.minimum(query_xy.min(axis=0), occupied_xy.min(axis=0)) / cell).astype(np.int64)
+    cq = np.floor(query_xy / cell).astype(np.int64) - low + 1
+    co = np.floor(occupied_xy / cell).astype(np.int64) - low + 1
+    shape = np.maximum(cq.max(axis=0), co.max(axis=0)) + 2
+    if float(shape[0]) * float(shape[1]) <= _MAX_DENSE_CELLS:
+        grid = np.zeros(tuple(shape), bool)
+        grid[co[:, 0], co[:, 1]] = True
+        dilated = grid.copy()
+        for dx, dy in _RING[1:]:
+            dilated[1:-1, 1:-1] |= grid[1 + dx:shape[0] - 1 + dx, 1 + dy:shape[1] - 1 + dy]
+        return dilated[cq[:, 0], cq[:, 1]]
+    occupied = np.unique(_pack(co[:, 0], co[:, 1]))
     for dx, dy in _RING:
-        todo = ~hit
-        if not todo.any():
+        todo = np.flatnonzero(~out)
+        if not len(todo):
             break
-        key = _pack(c[todo, 0] + dx, c[todo, 1] + dy)
+        key = _pack(cq[todo, 0] + dx, cq[todo, 1] + dy)
         pos = np.minimum(np.searchsorted(occupied, key), len(occupied) - 1)
-        hit[np.flatnonzero(todo)] = occupied[pos] == key
-    return hit
+        out[todo] = occupied[pos] == key
+    return out
