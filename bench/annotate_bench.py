@@ -19,10 +19,13 @@ from __future__ import annotations
 import argparse
 import os
 import resource
+import subprocess
 import sys
+import tempfile
 import time
 import tracemalloc
 from contextlib import contextmanager
+from pathlib import Path
 
 import numpy as np
 
@@ -69,33 +72,72 @@ def open3d_icp(source: np.ndarray, target: np.ndarray, schedule, init: np.ndarra
     return transform, time.perf_counter() - started
 
 
+def street_settings(scale: float) -> tuple[float, float, float]:
+    """Street length (m), scan and synthetic densities (points/m²) of a bench scale."""
+    length = max(60.0, 500.0 * scale)
+    return (length, FULL_SCAN * scale / (SCAN_PER_M_DENSITY * length),
+            FULL_SYNTH * scale / (SYNTH_PER_M_DENSITY * length))
+
+
+def generate_inputs(folder: Path, scale: float, seed: int) -> int:
+    """Simulate the scan and sample the synthetic cloud; save them as .npy in ``folder``."""
+    from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
+
+    length, scan_density, synth_density = street_settings(scale)
+    scene = street_scene(length=length, seed=seed)
+    truth_t = rigid_transform(1.0, (1.2, -0.9, 0.3), centre=scene.origin + [length / 2, 0, 0])
+    scan = simulate_scan(scene, density=scan_density, noise=0.02, transform=truth_t, seed=seed + 1)
+    np.save(folder / "scan_xyz.npy", scan.xyz)
+    for name in ("truth", "intensity"):
+        np.save(folder / f"scan_{name}.npy", scan.dims[name])
+    del scan
+    synthetic = sample_synthetic(scene, density=synth_density, seed=seed + 2)
+    np.save(folder / "synthetic_xyz.npy", synthetic.xyz)
+    for name, values in synthetic.dims.items():
+        np.save(folder / f"synthetic_{name}.npy", values)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scale", type=float, default=1.0, help="fraction of the thesis' point counts")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-open3d", action="store_true", help="skip the Open3D comparison")
+    parser.add_argument("--generate-into", type=Path, help=argparse.SUPPRESS)  # the child's job
     args = parser.parse_args(argv)
+    if args.generate_into:
+        return generate_inputs(args.generate_into, args.scale, args.seed)
 
-    from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
+    from hdgis.annotate.scene import rigid_transform, street_scene
     from hdgis.evaluate import evaluate
     from hdgis.lasio import PointCloud
     from hdgis.register import (RegistrationConfig, apply_transform, register,
                                 rotation_angle_deg, voxel_decimate)
     from hdgis.transfer import TransferConfig, transfer_labels
 
-    length = max(60.0, 500.0 * args.scale)
-    scan_density = FULL_SCAN * args.scale / (SCAN_PER_M_DENSITY * length)
-    synth_density = FULL_SYNTH * args.scale / (SYNTH_PER_M_DENSITY * length)
+    length, scan_density, synth_density = street_settings(args.scale)
     print(f"hdgis annotate bench: scale {args.scale:g}, street {length:.0f} m, "
           f"scan {scan_density:.0f} pts/m², synthetic {synth_density:.0f} pts/m², "
           f"{os.cpu_count()} CPUs", flush=True)
     t0 = time.perf_counter()
     scene = street_scene(length=length, seed=args.seed)
     truth_t = rigid_transform(1.0, (1.2, -0.9, 0.3), centre=scene.origin + [length / 2, 0, 0])
-    scan = simulate_scan(scene, density=scan_density, noise=0.02, transform=truth_t, seed=args.seed + 1)
-    synthetic = sample_synthetic(scene, density=synth_density, seed=args.seed + 2)
+    with tempfile.TemporaryDirectory(prefix="hdgis-bench-") as folder:
+        # The clouds are made in a child process and loaded here, as a user loads LAS
+        # files: simulating 54 M points peaks far above what the pipeline needs, and that
+        # peak must not count in the pipeline's max RSS.
+        subprocess.run([sys.executable, __file__, "--generate-into", folder, "--scale", str(args.scale),
+                        "--seed", str(args.seed)], check=True)
+        scan = PointCloud(np.load(Path(folder, "scan_xyz.npy")),
+                          {name: np.load(Path(folder, f"scan_{name}.npy")) for name in ("truth", "intensity")},
+                          scene.crs)
+        synthetic = PointCloud(np.load(Path(folder, "synthetic_xyz.npy")),
+                               {p.stem.removeprefix("synthetic_"): np.load(p)
+                                for p in Path(folder).glob("synthetic_*.npy") if p.stem != "synthetic_xyz"},
+                               scene.crs)
     print(f"generated {len(scan):,} scan points and {len(synthetic):,} synthetic points "
-          f"in {time.perf_counter() - t0:.1f} s (not part of the timings)", flush=True)
+          f"in {time.perf_counter() - t0:.1f} s (a child process; not part of the timings); "
+          f"max RSS {rss_gb():.2f} GB with them loaded", flush=True)
 
     config = RegistrationConfig()
     tracemalloc.start()

@@ -76,10 +76,12 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
     if not isinstance(catalog, Catalog):
         catalog = load_catalog(catalog)
     xyz = scan.xyz
+    owned = False
     if config.transform is not None:
         from hdgis.register import apply_transform
 
         xyz = apply_transform(xyz, np.linalg.inv(np.asarray(config.transform)))
+        owned = True
     method = "knn" if layers is None else config.method
     if method == "knn":
         if synthetic is None:
@@ -87,7 +89,7 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
         label, conf, dist = knn_labels(xyz, synthetic, config.k, config.max_distance)
     else:
         intensity = scan.dims.get("intensity") if config.mark_intensity else None
-        label, conf, dist = map_labels(xyz, layers, config, catalog, intensity)
+        label, conf, dist = map_labels(xyz, layers, config, catalog, intensity, _shift_in_place=owned)
     dims = dict(scan.dims)
     dims["class_id"] = label.astype(np.int16)
     dims["confidence"] = conf.astype(np.float32)
@@ -97,10 +99,13 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
 
 
 def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: TransferConfig,
-               catalog: Catalog, intensity: np.ndarray | None = None
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+               catalog: Catalog, intensity: np.ndarray | None = None, *,
+               _shift_in_place: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The ``"map"`` method on points already in the map frame (``intensity``: the scan's,
-    to sharpen road-mark edges; see :class:`TransferConfig`)."""
+    to sharpen road-mark edges; see :class:`TransferConfig`).
+
+    ``_shift_in_place``: ``xyz`` is a scratch copy that may be overwritten (saves one copy
+    of the coordinates, 1.3 GB on a 54 M point scan)."""
     n = len(xyz)
     label = np.full(n, UNKNOWN, np.int16)
     conf = np.zeros(n, np.float32)
@@ -108,7 +113,11 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
     if n == 0:
         return label, conf, dist
     origin = np.floor(xyz.min(axis=0))
-    pts = xyz - origin
+    if _shift_in_place:
+        xyz -= origin
+        pts = xyz
+    else:
+        pts = xyz - origin
     index = MapIndex(layers, catalog, config, origin)
     tol = config.ground_tolerance
 
@@ -129,8 +138,7 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
     if intensity is not None and len(index.g_cls):
         mark_classes = np.unique(index.g_cls[index.g_pri == PRIORITY_MARK])
         if len(mark_classes):
-            _mark_edges_by_intensity(pts, label, np.asarray(intensity, dtype=np.float64),
-                                     mark_classes, config)
+            _mark_edges_by_intensity(pts, label, np.asarray(intensity), mark_classes, config)
     # 1b. relief: the bottoms of standing things leave the ground, kerb faces join the kerb
     hloc = relief.local_height(pts[:, :2], height, label, config.relief_cell, tol + config.raised_margin)
     feet = relief.release_feet(pts[:, :2], label, hloc, config)

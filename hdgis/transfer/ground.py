@@ -18,7 +18,7 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     if is_mark.sum() < 20 or (~is_mark).sum() < 20:
         return
     xy = pts[ground, :2]
-    xy = xy - xy.min(axis=0)
+    xy -= xy.min(axis=0)
     band = config.mark_edge_band
     # Only ground near a mark can be on its edge: a cheap cell test (cells of the band's
     # size, 3 x 3 around each point) keeps the trees and the medians off the rest.
@@ -46,7 +46,7 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     in_cells = np.isin(cell, np.unique(cell[near]))
     ratio = np.full(len(ground), np.nan)
     sub = np.flatnonzero(in_cells)
-    ratio[sub] = _ratio_to_cell_median(intensity[ground[sub]], cell[sub])
+    ratio[sub] = _ratio_to_cell_median(intensity[ground[sub]].astype(np.float64), cell[sub])
     # Two populations near the marks (paint, road): Otsu's threshold on the log ratio.
     # Marks are often narrower than the band, so there may be no "deep" mark points.
     if near.sum() < 40:

@@ -29,16 +29,17 @@ def local_height(xy: np.ndarray, height: np.ndarray, label: np.ndarray, cell: fl
                  tolerance: float) -> np.ndarray:
     """``height`` minus the mean height of the ground points of the same class and cell
     (NaN where ``height`` is)."""
-    ground = (label != UNKNOWN) & np.isfinite(height) & (np.abs(height) <= tolerance)
     out = height.copy()
+    labelled = np.flatnonzero(label != UNKNOWN)
+    h = height[labelled]
+    ground = np.isfinite(h) & (np.abs(h) <= tolerance)
     if not ground.any():
         return out
-    inverse, bins = _cell_class_bins(xy, label, cell)
-    sums = np.bincount(inverse, weights=np.where(ground, height, 0.0), minlength=bins)
-    counts = np.bincount(inverse, weights=ground.astype(np.float64), minlength=bins)
-    offset = np.where(counts > 0, sums / np.maximum(counts, 1.0), 0.0)
-    labelled = label != UNKNOWN
-    out[labelled] = height[labelled] - offset[inverse[labelled]]
+    inverse, bins = _cell_class_bins(xy[labelled], label[labelled], cell)
+    sums = np.bincount(inverse[ground], weights=h[ground], minlength=bins)
+    counts = np.bincount(inverse[ground], minlength=bins)
+    offset = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+    out[labelled] = h - offset[inverse]
     return out
 
 
