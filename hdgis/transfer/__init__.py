@@ -20,19 +20,26 @@ Two methods (:attr:`TransferConfig.method`):
        mapped ground is above it and is not labelled ground. When the scan has
        ``intensity``, ground points within ``mark_edge_band`` of a mark's edge are then
        decided by their own echo (paint is bright): the overlay alone cannot be sharper
-       than the points' horizontal error.
+       than the points' horizontal error. Then the relief (:mod:`hdgis.transfer.relief`),
+       against the local ground of each class: a kerb's face and a kerb the map draws
+       too low join the raised lane, and the bottom few centimetres of whatever stands
+       on the ground (cars, barriers, walls) leave the ground for the objects below.
     2. **Solids** (buildings, barriers, obstacles...) and **vegetation** (trees, bushes):
        containment in the object's footprint buffered by ``object_buffer`` (vegetation:
        ``vegetation_buffer``) up to its height (vegetation: plus ``vegetation_top_margin``),
-       for points above the ground. A tree's buffer grows with its height (maps often hold
-       only the trunk) and, beyond the trunk, starts at its crown base. A point claimed by several objects goes to the nearest
-       footprint.
+       for points above the ground. Off the mapped ground, "above" is measured from the
+       scan's own terrain floor where it lies near the object's mapped base (grass
+       undulates). A tree's buffer grows with its height (maps often hold only the trunk)
+       and, beyond the trunk, starts at its crown base. A point claimed by several objects
+       goes to the nearest footprint.
     3. **Thin vertical objects** (poles, street lamps, signs, traffic lights): the scan
        points above ground within ``thin_gate`` of the object's footprint are clustered
        (``thin_cluster_eps``); a cluster is the object when it hugs the footprint (median
        distance <= ``thin_buffer``) or when it is pole-shaped (covers ``thin_min_cover`` of
        the object's height and is no wider than the object plus ``thin_gate``). Points of
-       other clusters keep their class only within ``thin_core`` of the footprint.
+       other clusters keep their class only within ``thin_core`` of the footprint. A
+       pole's points within its radius of its *observed* axis (from its lower part) beat
+       every other claim: signs are often mapped around the pole they hang on.
     4. Everything else (unmapped clutter, unmapped ground) stays unknown (-1).
 
 Output dims: ``class_id`` (int16, catalog id), ``confidence`` (float32, 0..1),
@@ -75,21 +82,20 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
     config = config or TransferConfig()
     if not isinstance(catalog, Catalog):
         catalog = load_catalog(catalog)
-    xyz = scan.xyz
-    owned = False
-    if config.transform is not None:
-        from hdgis.register import apply_transform
-
-        xyz = apply_transform(xyz, np.linalg.inv(np.asarray(config.transform)))
-        owned = True
+    to_map = None if config.transform is None else np.linalg.inv(np.asarray(config.transform))
     method = "knn" if layers is None else config.method
     if method == "knn":
         if synthetic is None:
             raise InputError("the k-NN transfer needs the synthetic cloud")
+        xyz = scan.xyz
+        if to_map is not None:
+            from hdgis.register import apply_transform
+
+            xyz = apply_transform(xyz, to_map)
         label, conf, dist = knn_labels(xyz, synthetic, config.k, config.max_distance)
     else:
         intensity = scan.dims.get("intensity") if config.mark_intensity else None
-        label, conf, dist = map_labels(xyz, layers, config, catalog, intensity, _shift_in_place=owned)
+        label, conf, dist = map_labels(scan.xyz, layers, config, catalog, intensity, transform=to_map)
     dims = dict(scan.dims)
     dims["class_id"] = label.astype(np.int16)
     dims["confidence"] = conf.astype(np.float32)
@@ -100,23 +106,27 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
 
 def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: TransferConfig,
                catalog: Catalog, intensity: np.ndarray | None = None, *,
-               _shift_in_place: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The ``"map"`` method on points already in the map frame (``intensity``: the scan's,
-    to sharpen road-mark edges; see :class:`TransferConfig`).
+               transform: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ``"map"`` method (``intensity``: the scan's, to sharpen road-mark edges; see
+    :class:`TransferConfig`). ``transform`` (4x4) maps ``xyz`` into the map frame; None:
+    they are in it already.
 
-    ``_shift_in_place``: ``xyz`` is a scratch copy that may be overwritten (saves one copy
-    of the coordinates, 1.3 GB on a 54 M point scan)."""
+    Memory: one shifted float64 copy of the coordinates, dropped once the ground is done
+    (1.3 GB on a 54 M point scan), plus a few bytes per point of labels and heights."""
     n = len(xyz)
     label = np.full(n, UNKNOWN, np.int16)
     conf = np.zeros(n, np.float32)
     dist = np.full(n, np.nan, np.float32)
     if n == 0:
         return label, conf, dist
-    origin = np.floor(xyz.min(axis=0))
-    if _shift_in_place:
-        xyz -= origin
-        pts = xyz
+    if transform is not None:
+        from hdgis.register import apply_transform
+
+        pts = apply_transform(xyz, transform)
+        origin = np.floor(pts.min(axis=0))
+        pts -= origin
     else:
+        origin = np.floor(xyz.min(axis=0))
         pts = xyz - origin
     index = MapIndex(layers, catalog, config, origin)
     tol = config.ground_tolerance
@@ -135,6 +145,7 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
         dist[start:stop][on] = g_abs[on]
     raised = np.asarray(config.raised_classes, np.int16)
     relief.raise_kerbs(label, height, under, raised, config)
+    del under
     if intensity is not None and len(index.g_cls):
         mark_classes = np.unique(index.g_cls[index.g_pri == PRIORITY_MARK])
         if len(mark_classes):
@@ -144,6 +155,7 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
     feet = relief.release_feet(pts[:, :2], label, hloc, config)
     label[feet] = UNKNOWN
     relief.step_faces(pts[:, :2], label, hloc, raised, config)
+    del hloc
     ground = label != UNKNOWN
     conf[~ground] = 0.0
     dist[~ground] = np.nan
@@ -159,15 +171,15 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
         best_d = np.full(len(free), np.inf)
         best_cls = np.full(len(free), UNKNOWN, np.int16)
         best_conf = np.zeros(len(free), np.float32)
-        best_dist = np.full(len(free), np.nan)
+        best_dist = np.full(len(free), np.nan, np.float32)
         fpts = pts[free]
-        grid = _Grid2D(fpts[:, :2], config.grid_cell)
-        fz = fpts[:, 2]
         fh = height[free]
+        del pts, height  # the free points' copies are all the objects need
+        grid = _Grid2D(fpts[:, :2], config.grid_cell)
         # off the mapped ground, the lowest scan points around stand in for the terrain
         off = np.isnan(fh)
         terrain = np.full(len(free), np.nan)
-        terrain[off] = relief.terrain_floor(fpts[off], config.terrain_cell)
+        terrain[off] = relief.terrain_floor(fpts[off, 0], fpts[off, 1], fpts[off, 2], config.terrain_cell)
         for feature in index.features:
             _claim(feature, fpts, fh, terrain, grid, config, best_d, best_cls, best_conf, best_dist)
         hit = best_cls != UNKNOWN

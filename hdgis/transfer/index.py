@@ -31,8 +31,10 @@ class _Grid2D:
         self.ny = int(c[:, 1].max()) + 1 if len(xy) else 1
         self.nx = int(c[:, 0].max()) + 1 if len(xy) else 1
         key = c[:, 0] * self.ny + c[:, 1]
-        self.order = np.argsort(key, kind="stable")
-        self.keys = key[self.order]
+        order = np.argsort(key, kind="stable")
+        self.keys = key[order]
+        # 32-bit indices where they fit: this index spans every free point of the scan
+        self.order = order.astype(np.int32) if len(xy) < 2 ** 31 else order
 
     def query_bbox(self, xmin: float, ymin: float, xmax: float, ymax: float) -> np.ndarray:
         cx0, cy0 = np.floor((np.array([xmin, ymin]) - self.origin) / self.cell).astype(int)

@@ -19,7 +19,6 @@ def _claim(feature: _Feature, pts: np.ndarray, height: np.ndarray, terrain: np.n
 
     ``height``: above the mapped ground (NaN off it); ``terrain``: the scan's own floor
     where the map has no ground (:func:`hdgis.transfer.relief.terrain_floor`)."""
-    z = pts[:, 2]
     if feature.kind == "thin":
         # A signal's plate is mapped with its true height: what rises above it is the
         # pole it hangs on. A pole's own top is less certain (lamps, arms).
@@ -40,9 +39,24 @@ def _claim(feature: _Feature, pts: np.ndarray, height: np.ndarray, terrain: np.n
         reach, top = config.object_buffer, feature.zmax + config.object_buffer
         bottom = feature.zmin
     xmin, ymin, xmax, ymax = feature.footprint.bounds
-    cand = grid.query_bbox(xmin - reach, ymin - reach, xmax + reach, ymax + reach)
-    if len(cand) == 0:
-        return
+    everything = grid.query_bbox(xmin - reach, ymin - reach, xmax + reach, ymax + reach)
+    # Solids decide point by point: in slices, so a long façade or barrier over a large
+    # scan does not hold ten temporaries of every point in its box. A thin object decides
+    # per cluster: all at once (its box is small).
+    step = len(everything) if feature.kind == "thin" else _CLAIM_CHUNK
+    for start in range(0, len(everything), max(step, 1)):
+        _claim_points(feature, everything[start:start + step], pts, height, terrain, config,
+                      reach, top, bottom, best_d, best_cls, best_conf, best_dist)
+
+
+_CLAIM_CHUNK = 1_000_000
+
+
+def _claim_points(feature: _Feature, cand: np.ndarray, pts: np.ndarray, height: np.ndarray,
+                  terrain: np.ndarray, config: TransferConfig, reach: float, top: float,
+                  bottom: float, best_d: np.ndarray, best_cls: np.ndarray, best_conf: np.ndarray,
+                  best_dist: np.ndarray) -> None:
+    z = pts[:, 2]
     # Above the ground: the mapped ground where known, else the base of an object that
     # stands on the ground (signals hang: no base). Off mapped ground, on the object's
     # own footprint (within foot_radius) a noise margin above its base suffices (a

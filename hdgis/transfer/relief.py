@@ -88,7 +88,7 @@ def step_faces(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray, raised: np.n
     rkey, rcls = rkey[order], label[is_raised][order]
     idx = np.flatnonzero(cand)
     found = np.full(len(idx), UNKNOWN, label.dtype)
-    c = np.floor(xy[idx] / cell).astype(np.int64)
+    c = np.column_stack([_cells(xy[idx, 0], cell), _cells(xy[idx, 1], cell)])
     for dx, dy in _RING:  # the own cell first, then its neighbours
         todo = found == UNKNOWN
         if not todo.any():
@@ -103,19 +103,25 @@ def step_faces(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray, raised: np.n
     label[idx[ok]] = found[ok]
 
 
-def terrain_floor(xyz: np.ndarray, cell: float) -> np.ndarray:
-    """Per point, the lowest z among the points of its ``cell`` square: the terrain where
+def terrain_floor(x: np.ndarray, y: np.ndarray, z: np.ndarray, cell: float) -> np.ndarray:
+    """Per point, the lowest ``z`` among the points of its ``cell`` square: the terrain where
     the map has no ground (grass undulates by decimetres around the base the map gives a
     tree or a barrier). One cell, not its neighbours too: on a 15 % slope a 1.5 m window
     puts the floor 10 cm too low."""
-    if len(xyz) == 0:
+    if len(z) == 0:
         return np.zeros(0)
-    key = _cell_key(xyz[:, :2], cell)
-    order = np.argsort(key, kind="stable")
-    skey = key[order]
+    cx, cy = _cells(x, cell), _cells(y, cell)
+    cx -= cx.min()
+    cy -= cy.min()
+    cx *= int(cy.max()) + 1
+    cx += cy
+    del cy
+    order = np.argsort(cx, kind="stable")
+    skey = cx[order]
+    del cx
     starts = np.flatnonzero(np.r_[True, skey[1:] != skey[:-1]])
-    cell_min = np.minimum.reduceat(xyz[order, 2], starts)
-    floor = np.empty(len(xyz))
+    cell_min = np.minimum.reduceat(z[order], starts)
+    floor = np.empty(len(z))
     floor[order] = np.repeat(cell_min, np.diff(np.r_[starts, len(skey)]))
     return floor
 
@@ -132,15 +138,25 @@ def _pack(cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
     return (cx + _SPAN // 2) * _SPAN + (cy + _SPAN // 2)
 
 
+def _cells(values: np.ndarray, cell: float) -> np.ndarray:
+    """floor(values / cell) as int64, one column at a time (no (N, 2) float temporaries:
+    these run over every point of 50 M point scans)."""
+    out = np.empty(len(values), np.int64)
+    scratch = values / cell
+    np.floor(scratch, out=scratch)
+    out[:] = scratch
+    return out
+
+
 def _cell_key(xy: np.ndarray, cell: float) -> np.ndarray:
-    c = np.floor(xy / cell).astype(np.int64)
+    c = np.column_stack([_cells(xy[:, 0], cell), _cells(xy[:, 1], cell)])
     return _pack(c[:, 0], c[:, 1])
 
 
 def _cell_class_bins(xy: np.ndarray, label: np.ndarray, cell: float) -> tuple[np.ndarray, int]:
     """A bin index per point for its (cell, class) and the number of bins: dense when the
     grid is small enough (a bincount, no sort of every point), else through np.unique."""
-    c = np.floor(xy / cell).astype(np.int64)
+    c = np.column_stack([_cells(xy[:, 0], cell), _cells(xy[:, 1], cell)])
     c -= c.min(axis=0)
     # class ids are small integers (catalog ids, -1 upwards): a lookup table, not a sort
     shifted = label.astype(np.int64) - int(label.min())
@@ -166,8 +182,8 @@ def near_cells(query_xy: np.ndarray, occupied_xy: np.ndarray, cell: float) -> np
         return out
     # cells aligned on multiples of ``cell`` (the same squares whatever the extent)
     low = np.floor(np.minimum(query_xy.min(axis=0), occupied_xy.min(axis=0)) / cell).astype(np.int64)
-    cq = np.floor(query_xy / cell).astype(np.int64) - low + 1
-    co = np.floor(occupied_xy / cell).astype(np.int64) - low + 1
+    cq = np.column_stack([_cells(query_xy[:, i], cell) for i in range(2)]) - low + 1
+    co = np.column_stack([_cells(occupied_xy[:, i], cell) for i in range(2)]) - low + 1
     shape = np.maximum(cq.max(axis=0), co.max(axis=0)) + 2
     if float(shape[0]) * float(shape[1]) <= _MAX_DENSE_CELLS:
         grid = np.zeros(tuple(shape), bool)
