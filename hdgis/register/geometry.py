@@ -37,18 +37,33 @@ def voxel_decimate(xyz: np.ndarray, voxel: float, origin: np.ndarray | None = No
     >>> voxel_decimate(np.array([[0.1, 0, 0], [0.2, 0, 0], [1.5, 0, 0]]), 1.0).tolist()
     [0, 2]
     """
+    import pandas as pd  # (a geopandas dependency) its hash table finds first occurrences
+
     xyz = np.asarray(xyz, dtype=np.float64)
     if len(xyz) == 0:
         return np.zeros(0, np.int64)
     origin = xyz.min(axis=0) if origin is None else np.asarray(origin, dtype=np.float64)
-    cells = np.floor((xyz - origin) / voxel).astype(np.int64)
-    cells -= cells.min(axis=0)
-    span = cells.max(axis=0) + 1
-    if np.prod(span.astype(np.float64)) < 2.0 ** 62:
-        key = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]
-        _, first = np.unique(key, return_index=True)
-    else:  # astronomically large extents: fall back to row-unique
-        _, first = np.unique(cells, axis=0, return_index=True)
+    # voxel indices one axis at a time: no (N, 3) float temporaries on 50 M point scans
+    cells = []
+    for axis in range(3):
+        scaled = xyz[:, axis] - origin[axis]
+        scaled /= voxel
+        np.floor(scaled, out=scaled)
+        index = scaled.astype(np.int64)
+        del scaled
+        index -= index.min()
+        cells.append(index)
+    span = [int(c.max()) + 1 for c in cells]
+    if float(span[0]) * span[1] * span[2] < 2.0 ** 62:
+        key = cells[0]
+        key *= span[1]
+        key += cells[1]
+        key *= span[2]
+        key += cells[2]
+        # hashing, not sorting: the first point of each voxel, in input order
+        return np.flatnonzero(~pd.Series(key, copy=False).duplicated().to_numpy())
+    # astronomically large extents: fall back to row-unique
+    _, first = np.unique(np.column_stack(cells), axis=0, return_index=True)
     return np.sort(first)
 
 
