@@ -154,7 +154,7 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
     hloc = relief.local_height(pts[:, :2], height, label, config.relief_cell, tol + config.raised_margin)
     feet = relief.release_feet(pts[:, :2], label, hloc, config)
     label[feet] = UNKNOWN
-    relief.step_faces(pts[:, :2], label, hloc, raised, config)
+    relief.step_faces(pts[:, :2], label, hloc, raised, config, feet)
     del hloc
     ground = label != UNKNOWN
     conf[~ground] = 0.0

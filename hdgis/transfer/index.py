@@ -166,8 +166,8 @@ class MapIndex:
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Per point: ground class (-1 where not on mapped ground), height above the mapped
         ground (NaN where no ground triangle lies under it), that height's absolute value
-        for the chosen ground class, and the class of the ground triangle the height is
-        measured to (-1 where none)."""
+        for the chosen ground class, and the class of the raised lane (``raised_classes``:
+        kerb, sidewalk) whose triangle lies under it, if any (-1 where none)."""
         n = len(xyz)
         label = np.full(n, UNKNOWN, np.int16)
         height = np.full(n, np.nan)
@@ -194,7 +194,8 @@ class MapIndex:
         # height above ground: the containing triangle nearest in z
         nearest = _best_per_point(point, absh)
         height[point[nearest]] = h[nearest]
-        under[point[nearest]] = self.g_cls[tri[nearest]]
+        raised = np.isin(self.g_cls[tri], self.config.raised_classes)
+        under[point[raised]] = self.g_cls[tri[raised]]
         # ground class: highest priority among triangles within tolerance, then nearest in z
         on = absh <= tolerance
         point, tri, absh = point[on], tri[on], absh[on]

@@ -43,27 +43,36 @@ def local_height(xy: np.ndarray, height: np.ndarray, label: np.ndarray, cell: fl
     return out
 
 
-def raise_kerbs(label: np.ndarray, height: np.ndarray, under: np.ndarray,
+def raise_kerbs(label: np.ndarray, height: np.ndarray, raised_under: np.ndarray,
                 raised: np.ndarray, config: TransferConfig) -> None:
-    """Unlabelled points over a raised lane (kerb, sidewalk) within ``raised_margin`` above
-    the ground tolerance, or below its surface down to ``step_depth`` (the step's face seen
-    from its top), take that lane's class (in place)."""
+    """Points over a raised lane (kerb, sidewalk; ``raised_under`` its class) take that
+    lane's class (in place) when they are
+
+    - unlabelled, within ``raised_margin`` above the ground tolerance (a kerb the map draws
+      too low) or below its surface down to ``step_depth`` (the step's face seen from its
+      top);
+    - labelled with a lower class (the road mark at the kerb's foot, whose polygon reaches
+      under the kerb) but more than ``step_min`` above that surface: the paint there is
+      hidden under the kerb, what was hit is the kerb."""
     tol = config.ground_tolerance
-    free = (label == UNKNOWN) & np.isfinite(height) & np.isin(under, raised)
+    over = np.isfinite(height) & (raised_under != UNKNOWN)
+    free = over & (label == UNKNOWN)
     up = free & (height > tol) & (height <= tol + config.raised_margin)
     down = free & (height < -tol) & (height >= -config.step_depth)
-    hit = up | down
-    label[hit] = under[hit]
+    lower = over & (label != UNKNOWN) & ~np.isin(label, raised) & (height > config.step_min)
+    hit = up | down | lower
+    label[hit] = raised_under[hit]
 
 
 def release_feet(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray,
                  config: TransferConfig) -> np.ndarray:
-    """Ground points more than ``step_min`` above the local ground with a point between
-    ``foot_height`` and 1 m above the ground within about ``foot_radius`` (2D): the
-    bottom of something standing there. Returns their mask (the caller unlabels them)."""
+    """Points over mapped ground more than ``step_min`` (and less than ``foot_height``)
+    above the local ground with a point between ``foot_height`` and 1 m above the ground
+    within about ``foot_radius`` (2D): the bottom of something standing there. Returns
+    their mask (the caller unlabels them and keeps them off the kerbs)."""
     cell = config.foot_radius
     standing = np.isfinite(hloc) & (hloc > config.foot_height) & (hloc < 1.0)
-    cand = (label != UNKNOWN) & np.isfinite(hloc) & (hloc > config.step_min)
+    cand = np.isfinite(hloc) & (hloc > config.step_min) & (hloc <= config.foot_height)
     out = np.zeros(len(label), bool)
     if not standing.any() or not cand.any():
         return out
@@ -73,13 +82,13 @@ def release_feet(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray,
 
 
 def step_faces(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray, raised: np.ndarray,
-               config: TransferConfig) -> None:
-    """Ground points of a lower class more than ``step_min`` above the local ground and
-    within about ``step_band`` (2D) of a raised lane's points: the step's face, which
-    belongs to the raised lane (in place)."""
+               config: TransferConfig, feet: np.ndarray) -> None:
+    """Points of a lower ground class, or unlabelled, more than ``step_min`` and at most
+    ``step_depth`` above the local ground and within about ``step_band`` (2D) of a raised
+    lane's points: the step's face, which belongs to the raised lane (in place). ``feet``
+    (:func:`release_feet`) are left alone."""
     is_raised = np.isin(label, raised)
-    cand = (label != UNKNOWN) & ~is_raised & np.isfinite(hloc) & (hloc > config.step_min) \
-        & (hloc <= config.step_depth)
+    cand = ~is_raised & ~feet & np.isfinite(hloc) & (hloc > config.step_min) & (hloc <= config.step_depth)
     if not is_raised.any() or not cand.any():
         return
     cell = config.step_band
