@@ -191,18 +191,23 @@ def _kerb_scan(rng, top: float, noise: float = 0.01):
     return xyz + rng.normal(0, noise, xyz.shape)
 
 
-@pytest.mark.parametrize("mapped_z", [0.12, 0.0])
-def test_the_kerb_face_belongs_to_the_raised_lane(mapped_z):
+@pytest.mark.parametrize("mapped_z, edge_line", [(0.12, False), (0.0, False), (0.0, True)])
+def test_the_kerb_face_belongs_to_the_raised_lane(mapped_z, edge_line):
     """The step's face, half of it in the road's polygon, is the kerb's; a sidewalk that the
-    map draws level with the road (mapped_z 0) is still the sidewalk 12 cm up."""
+    map draws level with the road (mapped_z 0) is still the sidewalk 12 cm up, also where
+    the edge line's polygon, centred on the kerb line, reaches under it."""
     rng = np.random.default_rng(5)
     xyz = _kerb_scan(rng, 0.12)
-    label = transfer_labels(PointCloud(xyz), None, _kerb_map(mapped_z)).dims["class_id"]
+    layers = _kerb_map(mapped_z)
+    if edge_line:
+        layers["RoadMark"] = gpd.GeoDataFrame({"RoadID": ["1"], "LaneID": [-1], "Type": ["solid"]},
+                                              geometry=[_square(0, 3.9, 10, 4.1)])
+    label = transfer_labels(PointCloud(xyz), None, layers).dims["class_id"]
     road, face, kerb = label[:3000], label[3000:3600], label[3600:]
-    assert (road == 11).mean() > 0.99
+    assert np.isin(road, (11, 0)).mean() > 0.99
     assert np.isin(face[xyz[3000:3600, 2] > 0.06], (22, 12)).mean() > 0.9   # curb or sidewalk, not road
     assert np.isin(kerb, (22, 12)).mean() > 0.99
-    plain = transfer_labels(PointCloud(xyz), None, _kerb_map(mapped_z),
+    plain = transfer_labels(PointCloud(xyz), None, layers,
                             TransferConfig(step_min=1.0, raised_margin=0.0)).dims["class_id"]
     assert np.isin(plain[3000:3600][xyz[3000:3600, 2] > 0.06], (22, 12)).mean() < 0.7  # without the relief rules
 

@@ -151,7 +151,8 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
         if len(mark_classes):
             _mark_edges_by_intensity(pts, label, np.asarray(intensity), mark_classes, config)
     # 1b. relief: the bottoms of standing things leave the ground, kerb faces join the kerb
-    hloc = relief.local_height(pts[:, :2], height, label, config.relief_cell, tol + config.raised_margin)
+    hloc = relief.local_height(pts[:, :2], height, label, raised, config.relief_cell,
+                               tol + config.raised_margin)
     feet = relief.release_feet(pts[:, :2], label, hloc, config)
     label[feet] = UNKNOWN
     relief.step_faces(pts[:, :2], label, hloc, raised, config, feet)

@@ -11,8 +11,8 @@ above that triangle's plane. Two kinds of points break that rule on real scans:
   tolerance of the surface it stands on. A ground point a little above the local ground
   with something standing right above it is the bottom of that thing, not the ground.
 
-Heights are measured against the *local* ground: the mean height of the ground points of
-the same class in a ``relief_cell`` square, so that the map's own height error (drift of
+Heights are measured against the *local* ground: the mean height of the ground points on
+the same side of the kerb in a ``relief_cell`` square, so that the map's own height error (drift of
 centimetres over tens of metres) does not look like a step. Everything here works on
 hashed grid cells (sorted integer keys), not per-point Python.
 """
@@ -25,17 +25,21 @@ from hdgis.catalog import UNKNOWN
 from hdgis.transfer.config import TransferConfig
 
 
-def local_height(xy: np.ndarray, height: np.ndarray, label: np.ndarray, cell: float,
-                 tolerance: float) -> np.ndarray:
-    """``height`` minus the mean height of the ground points of the same class and cell
-    (NaN where ``height`` is)."""
+def local_height(xy: np.ndarray, height: np.ndarray, label: np.ndarray, raised: np.ndarray,
+                 cell: float, tolerance: float) -> np.ndarray:
+    """``height`` minus the mean height, in the same cell, of the ground points on the same
+    side of the kerb (raised lanes, or lanes and marks together; NaN where ``height`` is).
+
+    Not per class: where a narrow class (an edge line) runs along a kerb, the kerb face's
+    points outnumber the paint's in its polygon and would lift its mean."""
     out = height.copy()
     labelled = np.flatnonzero(label != UNKNOWN)
     h = height[labelled]
     ground = np.isfinite(h) & (np.abs(h) <= tolerance)
     if not ground.any():
         return out
-    inverse, bins = _cell_class_bins(xy[labelled], label[labelled], cell)
+    side = np.isin(label[labelled], raised).astype(np.int16)
+    inverse, bins = _cell_class_bins(xy[labelled], side, cell)
     sums = np.bincount(inverse[ground], weights=h[ground], minlength=bins)
     counts = np.bincount(inverse[ground], minlength=bins)
     offset = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
