@@ -128,3 +128,60 @@ def test_cache_blocks_do_not_change_the_points(monkeypatch):
     np.testing.assert_array_equal(whole[1], blocked[1])
     np.testing.assert_array_equal(covered, index.covers(whole[0], 0.3))
     assert covered.any()
+
+
+def _gaussian_plain(tris, counts, rng, sigma):
+    """The gaussian method as its definition reads: whole-array draws, no blocks, no shortcuts."""
+    n = int(counts.sum())
+    edges = np.roll(tris, -1, axis=1) - tris
+    length = np.linalg.norm(edges, axis=2)
+    eu = edges / length[:, :, None]
+    w = np.roll(tris, -2, axis=1) - tris
+    cu = np.einsum("mkj,mkj->mk", w, eu)
+    vvec = w - cu[:, :, None] * eu
+    height = np.linalg.norm(vvec, axis=2)
+    ev = vvec / height[:, :, None]
+    cumulative = np.cumsum(length, axis=1)
+    pick, u, delta = rng.random(n), rng.random(n), rng.standard_normal(n)
+    tri = np.repeat(np.arange(len(tris)), counts)
+    pick = pick * cumulative[tri, 2]
+    k = (pick > cumulative[tri, 0]).astype(int) + (pick > cumulative[tri, 1])
+    base_len, c, h = length[tri, k], cu[tri, k], height[tri, k]
+    u = u * base_len
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        left = np.where(c > 0, h * u / c, np.inf)
+        right = np.where(base_len - c > 0, (base_len - u) * h / (base_len - c), np.inf)
+    depth = np.clip(np.minimum(left, right), 0.0, h)
+    delta = np.abs(delta) * sigma
+    period = depth * 2.0
+    no_room = ~(period > 0)
+    r = np.fmod(delta, np.where(no_room, 1.0, period))
+    r[no_room] = 0.0
+    r = np.where(r > depth, period - r, r)
+    points = tris[tri, k] + u[:, None] * eu[tri, k] + r[:, None] * ev[tri, k]
+    return points, tri
+
+
+@pytest.mark.parametrize("sigma", [0.05, 0.4, 50.0])
+def test_gaussian_chunk_is_its_plain_definition(sigma, monkeypatch):
+    # Random triangles, right triangles (an apex over an end of the base) and slivers,
+    # in small cache blocks: the fast path's points are the definition's, bit for bit.
+    rng = np.random.default_rng(11)
+    right = np.array([[[0, 0, 0], [2, 0, 0], [0, 1, 0]], [[0, 0, 0], [10, 0, 0], [5, 0.01, 0]],
+                      [[0, 0, 0], [3, 0, 0], [-1, 1, 0.5]]], float)
+    tris = np.concatenate([_random_triangles(rng, 150), np.tile(right, (20, 1, 1))])
+    ok, area = surface.valid_mask(tris)
+    tris = tris[ok]
+    counts = np.random.default_rng(3).multinomial(30000, area[ok] / area[ok].sum())
+    monkeypatch.setattr(surface, "_BLOCK", 4096)
+    fast_rng, plain_rng = np.random.default_rng(5), np.random.default_rng(5)
+    fast = surface._gaussian_chunk(tris, counts, 0, len(tris), fast_rng, sigma)
+    plain = _gaussian_plain(tris, counts, plain_rng, sigma)
+    np.testing.assert_array_equal(fast[0], plain[0])
+    np.testing.assert_array_equal(fast[1], plain[1])
+    # The generator ends where the whole-array draws leave it.
+    assert fast_rng.random() == plain_rng.random()
+    # A bit generator that cannot be advanced takes the whole-array path: the same points.
+    mt = surface._gaussian_chunk(tris, counts, 0, len(tris), np.random.Generator(np.random.MT19937(5)), sigma)
+    np.testing.assert_array_equal(mt[0], _gaussian_plain(tris, counts, np.random.Generator(np.random.MT19937(5)),
+                                                         sigma)[0])

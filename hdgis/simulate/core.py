@@ -92,7 +92,6 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
     t0 = time.perf_counter()
     returns = scan(world, local, config)
     timings["scan"] = time.perf_counter() - t0
-    xyz_true = returns.xyz + origin
     pivot = np.round(np.concatenate([p.xyz for p in local]).mean(axis=0) + origin, 2)
     metres, degrees = config.misregistration
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, 0x6E0]))
@@ -103,7 +102,8 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
     info["seed"] = config.seed
     info["misregistration"] = {"metres": metres, "degrees": degrees}
     matrix = np.asarray(info["matrix"])
-    xyz = georef.apply(matrix, xyz_true) if metres > 0 or degrees > 0 else xyz_true
+    # The true positions are returns.xyz + origin; the offset is added on the way.
+    xyz = georef.apply(matrix, returns.xyz, origin) if metres > 0 or degrees > 0 else returns.xyz + origin
     dims = {
         "intensity": returns.intensity,
         "return_number": returns.return_number,

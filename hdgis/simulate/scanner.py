@@ -307,7 +307,7 @@ def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[
     # firing time of the first echoes followed by the second ones. Batches follow
     # each other in time, so the whole scan is ordered without a global sort.
     n_out = len(first) + n_second
-    pos_f = np.arange(len(first))
+    pos_f = slice(0, len(first))
     if n_second:
         times = t_start + t[np.concatenate([first, sel2]) // beams]
         where = np.empty(n_out, np.intp)
@@ -327,19 +327,25 @@ def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[
     class_of = world.class_id
 
     def record(pos, sel, prim_sel, dist_sel, cos_sel, rho_sel, rn, nr, gain):
+        # ``pos``: a slice where the echoes keep their order (no second returns in the
+        # batch), else each echo's place in time order.
         measured = (dist_sel + normal[2][sel] * config.range_noise).astype(np.float32)
         column = sel // beams
         beam = sel - column * beams
         # The nominal beam of these echoes, in the world frame, one world axis at a time;
         # offsets from the sensor in float32 (tens of metres: micrometres), positions in float64.
         x, y, z = nominal_x[sel], nominal_y[sel], sin_el[beam]
+        # (Per-column gathers without bounds checks: ``column`` is in range by construction.)
+        xyz = np.empty((3, len(sel)))
+        term = np.empty(len(sel), np.float32)
         for j in range(3):
-            offset = x * frame_rows[0, j][column]
-            offset += y * frame_rows[1, j][column]
-            offset += z * frame_rows[2, j][column]
+            offset = np.multiply(x, np.take(frame_rows[0, j], column, mode="clip"))
+            offset += np.multiply(y, np.take(frame_rows[1, j], column, mode="clip", out=term), out=term)
+            offset += np.multiply(z, np.take(frame_rows[2, j], column, mode="clip", out=term), out=term)
             offset *= measured
-            offset += drift_rows[j][column]
-            out["xyz"][pos, j] = origin_rows[j][column] + offset
+            offset += np.take(drift_rows[j], column, mode="clip", out=term)
+            np.add(np.take(origin_rows[j], column, mode="clip", out=xyz[j]), offset, out=xyz[j])
+        out["xyz"][pos] = xyz.T
         speckle = np.exp(0.15 * (speckle_draw[sel] - 0.5) * 3.464)  # unit-variance uniform, cheap speckle
         inten = rho_sel * (0.25 + 0.75 * cos_sel) * np.exp(dist_sel * (-1 / 250.0)) * speckle * (40000 * gain)
         out["class_id"][pos] = np.where(prim_sel >= 0, class_of[np.maximum(prim_sel, 0)], -1)

@@ -83,13 +83,16 @@ class World:
     def scene(self):
         """The Embree scene of the whole world (built once)."""
         if self._scene is None:
-            self._scene = embree_scene(self.triangles)
+            scene = embree_scene(self.triangles)
+            # Embree builds the BVH on the first cast: build it now.
+            scene.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, -1.0]], np.float32), output=1)
+            self._scene = scene
         return self._scene
 
     def normals(self) -> np.ndarray:
         """Unit normals of the triangles, float32 (computed once)."""
         if self._normals is None:
-            self._normals = shapes.normals(self.triangles).astype(np.float32)
+            self._normals = shapes.normals(self.triangles, np.float32)
         return self._normals
 
     def select(self, mask: np.ndarray) -> World:
@@ -98,6 +101,7 @@ class World:
 
 
 def embree_scene(tri: np.ndarray):
+    """An Embree scene of the triangle soup ``tri`` (M, 3, 3): one geometry, triangle i is primitive i."""
     from embreex import mesh_construction, rtcore_scene
 
     scene = rtcore_scene.EmbreeScene()
@@ -246,6 +250,56 @@ def _boundary_edges(tri: np.ndarray) -> np.ndarray:
     return edges[counts[inverse.reshape(-1)] == 1]
 
 
+#: Queries of at least this many points run on the CPUs available (same answers, less wait).
+_PARALLEL_QUERY = 20_000
+
+
+def _query(tree: cKDTree, points: np.ndarray, **options):
+    """``tree.query(points, **options)``, in parallel threads for large queries."""
+    if len(points) >= _PARALLEL_QUERY:
+        from hdgis.simulate.scanner import _threads
+
+        options["workers"] = _threads(None)
+    return tree.query(points, **options)
+
+
+def _within(tree: cKDTree, points: np.ndarray, radius: float) -> np.ndarray:
+    """``np.isfinite(tree.query(points, distance_upper_bound=radius)[0])``, mostly without the tree.
+
+    A raster of cells of side ``s`` marks the cells holding a tree point; its
+    distance transform D (cell centre to the nearest marked centre) bounds the
+    distance from a query point to the nearest tree point within
+    ``D s +- s sqrt(2)``. Points clear of ``radius`` by that bound (and a
+    margin far above rounding) are decided by it; the others, a thin band, by
+    the tree itself, so the answer is the tree's.
+    """
+    from scipy.ndimage import distance_transform_edt
+
+    points = np.asarray(points, float)
+    data = tree.data
+    if len(points) < _PARALLEL_QUERY or not len(data) or not np.isfinite(points).all():
+        d, _ = _query(tree, points, distance_upper_bound=radius)
+        return np.isfinite(d)
+    lo = np.minimum(data.min(axis=0), points.min(axis=0))
+    hi = np.maximum(data.max(axis=0), points.max(axis=0))
+    side = max(radius / 8.0, float(np.max(hi - lo)) / 1024.0, 1e-3)
+    shape = tuple(int(v) + 1 for v in np.floor((hi - lo) / side))
+    occupied = np.zeros(shape, bool)
+    cell = np.floor((data - lo) / side).astype(np.int64)
+    occupied[cell[:, 0], cell[:, 1]] = True
+    gap = distance_transform_edt(~occupied) * side  # centre to the nearest occupied centre
+    cell = np.floor((points - lo) / side).astype(np.int64)
+    np.clip(cell, 0, np.array(shape) - 1, out=cell)
+    at = gap[cell[:, 0], cell[:, 1]]
+    slack = side * np.sqrt(2.0) + 1e-6 * (1.0 + radius + float(np.max(np.abs(hi - lo))))
+    inside = at + slack < radius
+    unsure = np.flatnonzero(~inside & ~(at - slack > radius))
+    if len(unsure):
+        d, _ = _query(tree, points[unsure], distance_upper_bound=radius)
+        inside[unsure] = np.isfinite(d)
+    return inside
+
+
 class WorldBuilder:
     """Builds a :class:`World` from the map layers around the given passes."""
 
@@ -286,8 +340,7 @@ class WorldBuilder:
     def _near(self, xy: np.ndarray, reach: float | None = None) -> np.ndarray:
         if not len(xy):
             return np.zeros(0, bool)
-        d, _ = self.track_tree.query(xy, distance_upper_bound=self.reach if reach is None else reach)
-        return np.isfinite(d)
+        return _within(self.track_tree, xy, self.reach if reach is None else reach)
 
     def _surface(self, xy: np.ndarray) -> np.ndarray:
         return self.roughness(xy) + self.drift(xy)
@@ -405,8 +458,9 @@ class WorldBuilder:
         gx, gy = np.meshgrid(lo[0] + cell * np.arange(nx), lo[1] + cell * np.arange(ny), indexing="ij")
         grid = np.column_stack([gx.ravel(), gy.ravel()])
         lane_tree = self.lane_tree
-        dist, _ = lane_tree.query(grid, distance_upper_bound=cfg.terrain_margin + cell)
-        near_road = np.isfinite(dist) & self._near(grid)
+        near_road = _within(lane_tree, grid, cfg.terrain_margin + cell)
+        within = np.flatnonzero(near_road)  # the trajectory test only where the road test passed
+        near_road[within] = self._near(grid[within])
         z = np.full(len(grid), np.nan)
         road_z = np.full(len(grid), np.nan)
         idx = np.flatnonzero(near_road)
@@ -414,14 +468,7 @@ class WorldBuilder:
         on_road = np.isfinite(road_z)
         off = idx[~on_road[idx]]
         if len(off):
-            k = min(8, len(lane_v))
-            d, j = lane_tree.query(grid[off], k=k)
-            d, j = d.reshape(len(off), k), j.reshape(len(off), k)
-            w = 1.0 / np.maximum(d, 0.3) ** 2
-            zi = (w * lane_v[j, 2]).sum(axis=1) / w.sum(axis=1)
-            fade = np.clip((d[:, 0] - 1.0) / 10.0, 0.0, 1.0)
-            z[off] = (zi - 0.02 + self.undulation(grid[off]) * fade + self.drift(grid[off])
-                      + 3 * self.roughness(grid[off]))
+            z[off] = self._off_road_height(grid[off], lane_v)
         on = idx[on_road[idx]]
         z[on] = road_z[on] - 0.05
         z = z.reshape(nx, ny)
@@ -434,6 +481,16 @@ class WorldBuilder:
         t1 = np.stack([a[keep], b[keep], c[keep]], 1)
         t2 = np.stack([a[keep], c[keep], d[keep]], 1)
         return np.concatenate([t1, t2])
+
+    def _off_road_height(self, xy: np.ndarray, lane_v: np.ndarray) -> np.ndarray:
+        """Terrain height beside the road: the nearby road heights, undulating away from it."""
+        k = min(8, len(lane_v))
+        d, j = _query(self.lane_tree, xy, k=k)
+        d, j = d.reshape(len(xy), k), j.reshape(len(xy), k)
+        w = 1.0 / np.maximum(d, 0.3) ** 2
+        zi = (w * lane_v[j, 2]).sum(axis=1) / w.sum(axis=1)
+        fade = np.clip((d[:, 0] - 1.0) / 10.0, 0.0, 1.0)
+        return zi - 0.02 + self.undulation(xy) * fade + self.drift(xy) + 3 * self.roughness(xy)
 
     # -- mapped objects --------------------------------------------------------------------------
     def build_objects(self) -> None:
@@ -634,8 +691,9 @@ class WorldBuilder:
 
         u0, u1, v0, v1 = us[iu], us[iu + 1], vs[iv], vs[iv + 1]
         depth = np.where(window, recess, 0.0)
-        p00, p10 = corner(u0, v0, depth), corner(u1, v0, depth)
-        p11, p01 = corner(u1, v1, depth), corner(u0, v1, depth)
+        # The four corners of every cell in one call (the same values as four calls).
+        p00, p10, p11, p01 = corner(np.stack([u0, u1, u1, u0]), np.stack([v0, v0, v1, v1]),
+                                    np.broadcast_to(depth, (4,) + depth.shape))
         quads_w = np.concatenate([np.stack([p00, p10, p11], -2)[~window], np.stack([p00, p11, p01], -2)[~window]])
         self.out.add(quads_w, cid, "facade", "building")
         if window.any():
@@ -643,11 +701,17 @@ class WorldBuilder:
             self.out.add(glass, cid, "glass", "building")
             w0 = np.zeros(window.sum())
             wu0, wu1, wv0, wv1 = u0[window], u1[window], v0[window], v1[window]
+            sides = (((wu0, wv0), (wu1, wv0)), ((wu1, wv0), (wu1, wv1)),
+                     ((wu1, wv1), (wu0, wv1)), ((wu0, wv1), (wu0, wv0)))
+            # Per side: its two ends on the wall and at the back of the recess, all in one call.
+            ends = [end for side in sides for end in side]
+            flush = corner(np.stack([uu for uu, _ in ends]), np.stack([vv for _, vv in ends]),
+                           np.broadcast_to(w0, (len(ends),) + w0.shape))
+            back = corner(np.stack([uu for uu, _ in ends]), np.stack([vv for _, vv in ends]),
+                          np.broadcast_to(w0 + recess, (len(ends),) + w0.shape))
             reveals = []
-            for (ua, va), (ub, vb) in (((wu0, wv0), (wu1, wv0)), ((wu1, wv0), (wu1, wv1)),
-                                       ((wu1, wv1), (wu0, wv1)), ((wu0, wv1), (wu0, wv0))):
-                o1, o2 = corner(ua, va, w0), corner(ub, vb, w0)
-                i1, i2 = corner(ua, va, w0 + recess), corner(ub, vb, w0 + recess)
+            for s in range(len(sides)):
+                o1, o2, i1, i2 = flush[2 * s], flush[2 * s + 1], back[2 * s], back[2 * s + 1]
                 reveals += [np.stack([o1, i1, i2], 1), np.stack([o1, i2, o2], 1)]
             self.out.add(np.concatenate(reveals), cid, "facade", "building")
 

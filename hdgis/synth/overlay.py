@@ -18,6 +18,9 @@ MIN_PLAN_AREA = 1e-10
 _CHUNK = 1 << 22
 #: Grids of up to this many cells get a bitmap prefilter (a 64 MB bitmap at most).
 _DENSE_CELLS = 1 << 26
+#: Grids of up to this many cells also get a dense table of each cell's slot (32 MB at most),
+#: which replaces the binary search of the cell keys.
+_SLOT_CELLS = 1 << 23
 #: Points queried per block: the temporaries of a block stay in the CPU cache (2x faster than 2**19).
 _POINTS = 1 << 16
 
@@ -84,6 +87,12 @@ class TriangleIndex:
             occupied = np.zeros((self.x_cells + 2, self.y_cells + 2), bool)
             occupied[1 + self.keys // self.y_cells, 1 + self.keys % self.y_cells] = True
             self.occupied = occupied.reshape(-1)
+        self.slot_of = None
+        if self.occupied is not None and len(self.occupied) <= _SLOT_CELLS:
+            slot_of = np.full(len(self.occupied), -1, np.int32)
+            slot_of[(1 + self.keys // self.y_cells) * (self.y_cells + 2) + 1 + self.keys % self.y_cells] = \
+                np.arange(len(self.keys), dtype=np.int32)
+            self.slot_of = slot_of
         self.empty = False
 
     def covers(self, points: np.ndarray, z_tolerance: float) -> np.ndarray:
@@ -107,8 +116,7 @@ class TriangleIndex:
         for lo in range(0, len(points), _POINTS):
             chunk = points[lo:lo + _POINTS]
             pt, tri, px, py = self._pairs(chunk, strict=True)
-            c = self.coef
-            z = c[11, tri] + c[12, tri] * (px - c[9, tri]) + c[13, tri] * (py - c[10, tri])
+            z = self._plane_z(tri, px, py)
             count[lo:lo + _POINTS] = np.bincount(pt[z > chunk[pt, 2]], minlength=len(chunk))
         return count
 
@@ -128,8 +136,7 @@ class TriangleIndex:
             chunk = np.zeros((len(xy[lo:lo + step]), 3))
             chunk[:, :2] = xy[lo:lo + step]
             pt, tri, px, py = self._pairs(chunk, strict=True)
-            c = self.coef
-            z = c[11, tri] + c[12, tri] * (px - c[9, tri]) + c[13, tri] * (py - c[10, tri])
+            z = self._plane_z(tri, px, py)
             # A crossing at z is above the levels below it: levels[:below].
             below = np.searchsorted(levels, z, side="left")
             below[np.isnan(z)] = 0
@@ -142,13 +149,21 @@ class TriangleIndex:
     def _covers(self, points: np.ndarray, z_tolerance: float) -> np.ndarray:
         hit = np.zeros(len(points), bool)
         pt, tri, px, py = self._pairs(points, strict=False)
-        c = self.coef
-        z = c[11, tri] + c[12, tri] * (px - c[9, tri]) + c[13, tri] * (py - c[10, tri])
-        hit[pt[np.abs(points[pt, 2] - z) <= z_tolerance]] = True
+        z = self._plane_z(tri, px, py)
+        hit[pt[np.abs(np.take(points[:, 2], pt, mode="clip") - z) <= z_tolerance]] = True
         return hit
 
-    def _occupied_cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Points whose cell holds a triangle, and that cell's key (bitmap prefilter).
+    def _row(self, row: int, tri: np.ndarray) -> np.ndarray:
+        """Coefficient ``row`` of triangles ``tri`` (valid by construction: no bounds checks)."""
+        return np.take(self.coef[row], tri, mode="clip")
+
+    def _plane_z(self, tri: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+        """Height of the plane of each triangle ``tri`` at (px, py)."""
+        row = self._row
+        return row(11, tri) + row(12, tri) * (px - row(9, tri)) + row(13, tri) * (py - row(10, tri))
+
+    def _occupied_cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Points whose cell holds a triangle, that cell's key, and its slot if the slot table exists.
 
         Cell coordinates are clamped to a one-cell frame around the grid (a
         point outside, or not finite, falls in the frame, which is empty), so
@@ -164,8 +179,12 @@ class TriangleIndex:
         key *= self.y_cells + 2
         key += iy
         key += 1
-        candidates = np.flatnonzero(self.occupied[key])
-        return candidates, ix[candidates] * self.y_cells + iy[candidates]
+        if self.slot_of is not None:
+            slot = np.take(self.slot_of, key, mode="clip")
+            candidates = np.flatnonzero(slot >= 0)
+            return candidates, None, slot[candidates]
+        candidates = np.flatnonzero(np.take(self.occupied, key, mode="clip"))
+        return candidates, ix[candidates] * self.y_cells + iy[candidates], None
 
     def _pairs(self, points: np.ndarray, strict: bool):
         """(point, triangle) pairs whose plan-view test passes, with the point's x, y.
@@ -175,26 +194,30 @@ class TriangleIndex:
         """
         x = points[:, 0] - self.origin[0]
         y = points[:, 1] - self.origin[1]
+        slot = None
         if self.occupied is not None:
-            candidates, cell_key = self._occupied_cells(x, y)
+            candidates, cell_key, slot = self._occupied_cells(x, y)
         else:
             with np.errstate(invalid="ignore"):  # NaN and huge coordinates fail the range tests below
                 ix = np.floor(x / self.cell).astype(np.int64)
                 iy = np.floor(y / self.cell).astype(np.int64)
             candidates = np.flatnonzero((ix >= 0) & (ix < self.x_cells) & (iy >= 0) & (iy < self.y_cells))
             cell_key = ix[candidates] * self.y_cells + iy[candidates]
-        slot = np.clip(np.searchsorted(self.keys, cell_key), 0, len(self.keys) - 1)
-        found = self.keys[slot] == cell_key
-        candidates, slot = candidates[found], slot[found]
+        if slot is None:
+            slot = np.clip(np.searchsorted(self.keys, cell_key), 0, len(self.keys) - 1)
+            found = self.keys[slot] == cell_key
+            candidates, slot = candidates[found], slot[found]
         n = self.count[slot]
         pt = np.repeat(candidates, n)
         within = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
         tri = self.members[np.repeat(self.first[slot], n) + within]
-        px, py = x[pt], y[pt]
+        px, py = np.take(x, pt, mode="clip"), np.take(y, pt, mode="clip")
         # One edge at a time on the surviving pairs: most fail the first or second.
-        c = self.coef
+        row = self._row
         for k in range(3):
-            edge = c[3 * k, tri] * px + c[3 * k + 1, tri] * py + c[3 * k + 2, tri]
+            edge = row(3 * k, tri) * px
+            edge += row(3 * k + 1, tri) * py
+            edge += row(3 * k + 2, tri)
             keep = edge > 0 if strict else edge >= -1e-9
             pt, tri, px, py = pt[keep], tri[keep], px[keep], py[keep]
         return pt, tri, px, py

@@ -375,7 +375,9 @@ def _label(points: np.ndarray, which: np.ndarray, tri_class: np.ndarray, tri_asp
         if removed:
             keep = np.logical_not(covered, out=covered)
             points, which = points[keep], which[keep]
-    return points, tri_class[which], tri_asprs[which], tri_row[which], removed
+    # ``which`` indexes the layer's triangles by construction: no bounds checks.
+    return (points, *(np.take(table, which, mode="clip") for table in (tri_class, tri_asprs, tri_row)),
+            removed)
 
 
 def _then_label(job, label):

@@ -202,54 +202,117 @@ def _gaussian_chunk(tris, counts, lo, hi, rng, sigma):
     height = np.linalg.norm(vvec, axis=2)
     ev = vvec / height[:, :, None]
     cumulative = np.cumsum(length, axis=1)
+    # Where the apex does not project beyond an end of the base, that end's side
+    # does not bound the depth: a floor of +inf (else -inf) for np.fmax, per edge.
+    floors = [np.where(a.ravel() > 0, -np.inf, np.inf) for a in (cu, length - cu)]
     # Per-edge tables (3 per triangle), gathered per point with np.take.
     tables = [np.ascontiguousarray(a) for a in (
         cumulative[:, 0], cumulative[:, 1], cumulative[:, 2], length.ravel(), cu.ravel(), height.ravel(),
-        *t.reshape(-1, 3).T, *eu.reshape(-1, 3).T, *ev.reshape(-1, 3).T)]
-    pick, u, delta = rng.random(n), rng.random(n), rng.standard_normal(n)
+        *floors, *t.reshape(-1, 3).T, *eu.reshape(-1, 3).T, *ev.reshape(-1, 3).T)]
+    # The draws are n uniforms (edge pick), n uniforms (position along the edge)
+    # and n normals (distance), in this order. They are drawn block by block into
+    # buffers that stay in the CPU cache: two copies of the generator, advanced
+    # to the first and second stream, serve the uniforms (one 64-bit step each),
+    # and ``rng`` itself, advanced past them, the normals; so ``rng`` ends where
+    # drawing the three arrays whole would leave it, and the points are the same.
+    streams = _uniform_streams(rng, n, 2)
+    if streams is None:
+        draws = (rng.random(n), rng.random(n), rng.standard_normal(n))
+    else:
+        buffers = [np.empty(min(n, _BLOCK)) for _ in range(3)]
     triangle = np.repeat(np.arange(hi - lo), c)
     points = np.empty((n, 3))
     # Block by block: the dozen temporaries of a block stay in the CPU cache.
     for b0 in range(0, n, _BLOCK):
         b1 = min(b0 + _BLOCK, n)
-        _gaussian_block(tables, triangle[b0:b1], pick[b0:b1], u[b0:b1], delta[b0:b1], sigma, points[b0:b1])
-    return points, triangle + lo
+        if streams is None:
+            pick, u, delta = (a[b0:b1] for a in draws)
+        else:
+            pick, u, delta = (a[:b1 - b0] for a in buffers)
+            streams[0].random(out=pick)
+            streams[1].random(out=u)
+            rng.standard_normal(out=delta)
+        _gaussian_block(tables, triangle[b0:b1], pick, u, delta, sigma, points[b0:b1])
+    triangle += lo  # the layer's triangle numbers (the blocks are done with the local ones)
+    return points, triangle
+
+
+def _uniform_streams(rng: np.random.Generator, n: int, count: int) -> list[np.random.Generator] | None:
+    """``count`` generators drawing what ``rng.random(n)`` would, ``count`` times in a row.
+
+    Each is a copy of ``rng`` advanced to its stream (a float64 uniform is one
+    64-bit step of the bit generator); ``rng`` is advanced past all of them.
+    None where the bit generator cannot be advanced (draw the arrays whole then).
+    """
+    bit = rng.bit_generator
+    if not hasattr(bit, "advance"):
+        return None
+    streams = []
+    for _ in range(count):
+        copy = type(bit)(0)
+        copy.state = bit.state
+        streams.append(np.random.Generator(copy))
+        bit.advance(n)
+    return streams
 
 
 def _gaussian_block(tables, triangle, pick, u, delta, sigma, out):
-    """Points of one block of :func:`_gaussian_chunk` into ``out`` (``pick``, ``u``, ``delta`` consumed)."""
-    first, second, perimeter, length, cu, height = tables[:6]
-    corner, base, normal = tables[6:9], tables[9:12], tables[12:15]
-    pick *= np.take(perimeter, triangle)
+    """Points of one block of :func:`_gaussian_chunk` into ``out`` (``pick``, ``u``, ``delta`` consumed).
+
+    Every operation is the plain definition's, in the same order (the points
+    are bit for bit those of the definition); what changed is only how: the
+    indices are valid by construction (``mode="clip"`` skips numpy's bounds
+    checks), per-edge floors replace two selections, and the ``fmod`` of the
+    fold runs on the few draws deeper than twice the triangle's depth.
+    """
+    first, second, perimeter, length, cu, height, left_floor, right_floor = tables[:8]
+    corner, base, normal = tables[8:11], tables[11:14], tables[14:17]
+    term = np.empty(len(triangle))
+
+    def gather(table, index, out=None):
+        return np.take(table, index, out=out, mode="clip")
+
+    pick *= gather(perimeter, triangle, term)
     flat = triangle * 3
-    flat += pick > np.take(first, triangle)
-    flat += pick > np.take(second, triangle)
-    base_len, cu_k, height_k = (np.take(a, flat) for a in (length, cu, height))
+    flat += pick > gather(first, triangle, term)
+    flat += pick > gather(second, triangle, term)
+    base_len, cu_k, height_k = (gather(a, flat) for a in (length, cu, height))
     u *= base_len
-    depth = _inward_depth(u, base_len, cu_k, height_k)
+    depth = _inward_depth(u, base_len, cu_k, height_k, gather(left_floor, flat, term),
+                          gather(right_floor, flat, pick))
     np.abs(delta, out=delta)
     delta *= sigma
     # Fold the distance into [0, depth]: a triangle wave of period 2 * depth.
-    period = np.multiply(depth, 2.0)
-    no_room = ~(period > 0)
-    r = np.fmod(delta, np.where(no_room, 1.0, period), out=delta)
-    r[no_room] = 0.0
-    np.copyto(r, period - r, where=r > depth)
+    # fmod(x, p) is x itself for 0 <= x < p: only the other draws need it (and
+    # where there is no room, p <= 0 or NaN, the distance is 0).
+    period = np.multiply(depth, 2.0, out=cu_k)
+    deep = np.flatnonzero(~(delta < period))
+    if len(deep):
+        p, d = period[deep], delta[deep]
+        room = p > 0
+        d = np.fmod(d, np.where(room, p, 1.0), out=d)
+        d[~room] = 0.0
+        delta[deep] = d
+    r = delta
+    fold = np.flatnonzero(r > depth)
+    if len(fold):
+        r[fold] = period[fold] - r[fold]
     v = r
-    term = np.empty(len(flat))
+    column = period  # free again: the buffer of each coordinate before its last sum
     for j in range(3):
-        column = np.take(corner[j], flat)
-        column += np.multiply(u, np.take(base[j], flat, out=term), out=term)
-        column += np.multiply(v, np.take(normal[j], flat, out=term), out=term)
-        out[:, j] = column
+        gather(corner[j], flat, column)
+        column += np.multiply(u, gather(base[j], flat, term), out=term)
+        np.add(column, np.multiply(v, gather(normal[j], flat, term), out=term), out=out[:, j])
 
 
-def _inward_depth(u, base_len, cu, height):
+def _inward_depth(u, base_len, cu, height, left_floor, right_floor):
     """How far the triangle reaches perpendicular to its base at abscissa ``u``.
 
     The base runs from (0, 0) to (L, 0) and the apex is (cu, H); the vertical
     through (u, 0) leaves the triangle through side A-apex (if cu > 0) or
-    side B-apex (if cu < L), whichever comes first.
+    side B-apex (if cu < L), whichever comes first. ``left_floor`` and
+    ``right_floor`` are -inf where that side bounds the depth, else +inf
+    (``np.fmax`` then keeps the side's reach, or makes it unbounded).
     """
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         left = np.multiply(height, u)
@@ -258,8 +321,8 @@ def _inward_depth(u, base_len, cu, height):
         right *= height
         span = np.subtract(base_len, cu)
         right /= span
-    left = np.where(cu > 0, left, np.inf)
-    right = np.where(span > 0, right, np.inf)
+    np.fmax(left, left_floor, out=left)
+    np.fmax(right, right_floor, out=right)
     np.minimum(left, right, out=left)
     return np.clip(left, 0.0, height, out=left)
 
