@@ -90,3 +90,28 @@ def triangles(layer: gpd.GeoDataFrame | gpd.GeoSeries) -> tuple[np.ndarray, np.n
     coords = shapely.get_coordinates(rings[is_triangle], include_z=True)
     tri = coords.reshape(-1, 4, 3)[:, :3, :]
     return np.ascontiguousarray(tri), feature[is_triangle]
+
+
+def is_draped_surface(tri: np.ndarray, min_normal_z: float = 0.9, max_layers: float = 1.2) -> bool:
+    """Whether an object's mesh (M, 3, 3) is one sheet lying on the road (a decal, a
+    painted area draped over a slope) rather than a body: every face near horizontal
+    (|n_z| >= ``min_normal_z``) and the faces' plan areas adding up to no more than
+    ``max_layers`` times the area they cover (a box's top and bottom cover it twice).
+
+    >>> flat = np.array([[[0, 0, 0], [4, 0, 0.2], [4, 2, 0.2]], [[0, 0, 0], [4, 2, 0.2], [0, 2, 0]]], float)
+    >>> is_draped_surface(flat), is_draped_surface(np.concatenate([flat, flat + [0, 0, 1]]))
+    (True, False)
+    """
+    import shapely
+
+    tri = np.asarray(tri, dtype=np.float64)
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    length = np.linalg.norm(normal, axis=1)
+    faces = length > 1e-12
+    if not faces.any():
+        return False
+    if (np.abs(normal[faces, 2]) < min_normal_z * length[faces]).any():
+        return False
+    plan = np.abs(normal[faces, 2]).sum() / 2
+    covered = shapely.union_all(shapely.make_valid(shapely.polygons(tri[faces][:, :, :2]))).area
+    return bool(covered > 0 and plan <= max_layers * covered)

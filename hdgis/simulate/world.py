@@ -22,6 +22,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from hdgis.catalog import UNKNOWN, UNMAPPED, Catalog
+from hdgis.layers import is_draped_surface
 from hdgis.layers import triangles as layer_triangles
 from hdgis.simulate import shapes
 from hdgis.simulate.config import SimulationConfig
@@ -518,6 +519,9 @@ class WorldBuilder:
             if name in _FLAT_CLASSES or zmax - zmin < 0.05:
                 self._flat_object(t, cid, name, zmin)
                 continue
+            if is_draped_surface(t):  # a decal or painted area on a slope: all of it
+                self._flat_object(t, cid, name, zmin, sheet=True)
+                continue
             if name != "building" and self.rng.random() < self.config.removed_objects:
                 continue
             centre, length, width, heading = _obb(pts[:, :2])
@@ -535,9 +539,9 @@ class WorldBuilder:
                 self._rigid_copy(t, cid, "metal" if name in ("barrier", "gantry") else "generic")
         self.pole_xy = np.array(poles).reshape(-1, 2)
 
-    def _flat_object(self, t: np.ndarray, cid: int, name: str, zmin: float) -> None:
+    def _flat_object(self, t: np.ndarray, cid: int, name: str, zmin: float, sheet: bool = False) -> None:
         n = shapes.normals(t)
-        bottom = (np.abs(n[:, 2]) > 0.7) & (t[..., 2].max(axis=1) <= zmin + 0.05)
+        bottom = (np.abs(n[:, 2]) > 0.7) & (sheet | (t[..., 2].max(axis=1) <= zmin + 0.05))
         t = t[bottom].copy()
         if not len(t):
             return

@@ -51,8 +51,11 @@ class TransferConfig:
         signal's lowest point are the post. They go to a mapped pole (or other object)
         that reaches them; only where the map has none do they stay the signal's (a
         traffic light's mast).
-    flat_height : float
-        RoadObjects whose mesh is at most this tall (m) are ground (parking spaces...).
+    flat_height, flat_classes
+        RoadObjects whose mesh is at most ``flat_height`` tall (m), or is one sheet draped
+        over the road (:func:`hdgis.layers.is_draped_surface`), are ground (parking spaces,
+        painted areas); so are objects of ``flat_classes`` (road mark, parking, crosswalk)
+        that a map gives a body: their bottom faces.
     mark_intensity, mark_edge_band, mark_background_cell
         Road-mark edges decided by the scan's intensity (when it has one): a ground point
         within ``mark_edge_band`` (m, 2D) of the other side of a mark's edge is a mark
@@ -118,6 +121,7 @@ class TransferConfig:
     signal_penalty: float = 0.0
     signal_bottom_margin: float = 0.05
     flat_height: float = 0.05
+    flat_classes: tuple[int, ...] = (0, 1, 16)
     mark_intensity: bool = True
     mark_edge_band: float = 0.2
     mark_background_cell: float = 1.0

@@ -71,7 +71,7 @@ class MapIndex:
 
     def __init__(self, layers: dict[str, gpd.GeoDataFrame], catalog: Catalog,
                  config: TransferConfig, origin: np.ndarray) -> None:
-        from hdgis.layers import triangles
+        from hdgis.layers import is_draped_surface, triangles
 
         self.origin = np.asarray(origin, dtype=np.float64)
         self.config = config
@@ -99,7 +99,13 @@ class MapIndex:
                     continue
                 t = tri[bounds[f]:bounds[f + 1]]
                 zmin, zmax = float(t[..., 2].min()), float(t[..., 2].max())
-                if name == "RoadObject" and zmax - zmin <= config.flat_height:
+                if name == "RoadObject" and (zmax - zmin <= config.flat_height or cls[f] in config.flat_classes
+                                             or is_draped_surface(t)):
+                    # a flat object (parking space, painted area, decal draped over a
+                    # slope) is ground; a box given to one (esmini's 4 m parking spaces):
+                    # its bottom is
+                    if zmax - zmin > config.flat_height and not is_draped_surface(t):
+                        t = _bottom_faces(t, zmin + config.flat_height)
                     ground_tris.append(t)
                     ground_cls.append(np.full(len(t), cls[f]))
                     ground_pri.append(np.full(len(t), PRIORITY_FLAT))
@@ -225,6 +231,13 @@ def _best_per_point(point: np.ndarray, *keys: np.ndarray) -> np.ndarray:
         first = np.r_[True, point[order][1:] != point[order][:-1]]
         best[several] = order[first]
     return best
+
+
+def _bottom_faces(tri: np.ndarray, top: float) -> np.ndarray:
+    """The near-horizontal faces of a mesh lying wholly below ``top``."""
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    level = np.abs(normal[:, 2]) >= 0.7 * np.linalg.norm(normal, axis=1)
+    return tri[level & (tri[..., 2].max(axis=1) <= top)]
 
 
 def _classify(catalog: Catalog, layer: str, df: gpd.GeoDataFrame) -> np.ndarray:
