@@ -45,13 +45,13 @@ def _layers(ctx: click.Context, param: click.Parameter, value: str | None) -> li
 def _crs(ctx: click.Context, param: click.Parameter, value: str | None):
     if value is None:
         return None
-    import pyproj
+    from hdgis.crs import parse_crs
+    from hdgis.errors import InputError
 
     try:
-        return pyproj.CRS.from_user_input(value)
-    except pyproj.exceptions.CRSError as error:
-        raise click.BadParameter(f"{value!r} is not a CRS that PROJ understands "
-                                 f"(try EPSG:25832 or a PROJ string): {error}") from None
+        return parse_crs(value, "")
+    except InputError as error:
+        raise click.BadParameter(str(error).lstrip()) from None
 
 
 @click.command(epilog=EPILOG)

@@ -16,7 +16,7 @@ import numpy as np
 import pyproj
 import shapely
 
-from hdgis.errors import PipelineError
+from hdgis.errors import InputError, PipelineError
 
 
 class OptionValueError(ValueError):
@@ -122,10 +122,12 @@ def as_matrix(value: Any) -> np.ndarray:
 
 
 def as_srs(value: Any) -> pyproj.CRS:
+    from hdgis.crs import parse_crs
+
     try:
-        return pyproj.CRS.from_user_input(as_str(value))
-    except pyproj.exceptions.CRSError as error:
-        raise OptionValueError(f"not a spatial reference pyproj understands: {value!r} ({error})") from None
+        return parse_crs(as_str(value), "spatial reference")
+    except InputError as error:
+        raise OptionValueError(str(error)) from None
 
 
 def as_point(value: Any) -> np.ndarray:

@@ -7,6 +7,7 @@ import warnings
 import numpy as np
 import pyproj
 
+from hdgis.crs import parse_crs
 from hdgis.errors import HdgisWarning, InputError
 from hdgis.lasio import PointCloud
 
@@ -44,7 +45,4 @@ def harmonise_crs(source: PointCloud, target: PointCloud,
 
 
 def _parse_crs(value: str | pyproj.CRS) -> pyproj.CRS:
-    try:
-        return pyproj.CRS.from_user_input(value)
-    except pyproj.exceptions.CRSError as error:
-        raise InputError(f"CRS {value!r} is not understood: {error}") from None
+    return parse_crs(value, "--assume-crs")

@@ -52,12 +52,9 @@ def map_crs(odr: OpenDriveMap, override: pyproj.CRS | str | None = None) -> pypr
     import pyproj
 
     if override is not None:
-        try:
-            return pyproj.CRS.from_user_input(override)
-        except pyproj.exceptions.CRSError as error:
-            from hdgis.errors import InputError
+        from hdgis.crs import parse_crs
 
-            raise InputError(f"invalid CRS {override!r}: {error}") from None
+        return parse_crs(override, "crs")
     try:
         if text.lower().startswith("epsg:"):
             return pyproj.CRS.from_user_input(text.upper())

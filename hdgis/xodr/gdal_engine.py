@@ -123,10 +123,9 @@ def read_with_gdal(path: str | Path, *, epsilon: float = 0.1, layers: Iterable[s
 
 
 def _crs(value: str | pyproj.CRS) -> pyproj.CRS:
-    try:
-        return pyproj.CRS.from_user_input(value)
-    except pyproj.exceptions.CRSError as error:
-        raise InputError(f"--crs {value!r} is not a CRS pyproj understands: {error}") from None
+    from hdgis.crs import parse_crs
+
+    return parse_crs(value, "--crs")
 
 
 def _read_layer(layer: Any, ogr: Any, override: pyproj.CRS | None) -> gpd.GeoDataFrame:
