@@ -39,14 +39,16 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     edge = np.zeros(len(ground), bool)
     edge[lane_near[np.isfinite(d_to_mark)]] = True
     edge[mark_near[np.isfinite(d_to_lane)]] = True
-    # brightness relative to the local ground: the median intensity per grid cell, for
-    # the cells that hold a mark or an edge point
+    # brightness relative to the local road: the median intensity of the cell's lane
+    # points (not its marks: where paint fills a cell, its median is paint), for the
+    # cells that hold a mark or an edge point
     near = edge | is_mark
     cell = _cell_key(xy, config.mark_background_cell)
     in_cells = np.isin(cell, np.unique(cell[near]))
     ratio = np.full(len(ground), np.nan)
     sub = np.flatnonzero(in_cells)
-    ratio[sub] = _ratio_to_cell_median(intensity[ground[sub]].astype(np.float64), cell[sub])
+    ratio[sub] = _ratio_to_road_median(intensity[ground[sub]].astype(np.float64), cell[sub],
+                                       ~is_mark[sub], label[ground[sub]])
     # Two populations near the marks (paint, road): Otsu's threshold on the log ratio.
     # Marks are often narrower than the band, so there may be no "deep" mark points.
     if near.sum() < 40:
@@ -70,15 +72,31 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
         label[ground[to_mark]] = label[ground[mark_idx[j]]]
 
 
-def _ratio_to_cell_median(intensity: np.ndarray, cell: np.ndarray) -> np.ndarray:
-    """Each intensity over the median intensity of its cell (the upper median)."""
-    order = np.lexsort((intensity, cell))
-    sorted_cell = cell[order]
-    start = np.searchsorted(sorted_cell, sorted_cell, side="left")
-    stop = np.searchsorted(sorted_cell, sorted_cell, side="right")
+def _ratio_to_road_median(intensity: np.ndarray, cell: np.ndarray, road: np.ndarray,
+                          label: np.ndarray) -> np.ndarray:
+    """Each intensity over a median intensity (the upper median) of the road around it:
+    a lane point's, of its own class in its cell (a concrete kerb beside asphalt is
+    brighter, not paint); a mark point's, of all lane points in its cell. Where a cell has
+    none, the median of all lane points."""
+    if not road.any():
+        return np.full(len(cell), np.nan)
+    fallback = float(np.median(intensity[road]))
+    own = cell * 256 + (label.astype(np.int64) + 1)  # class ids are small catalog ids
     median = np.empty(len(cell))
-    median[order] = intensity[order[(start + stop - 1) // 2]]
+    median[road] = _group_median(intensity[road], own[road], own[road], fallback)
+    median[~road] = _group_median(intensity[road], cell[road], cell[~road], fallback)
     return intensity / np.maximum(median, 1e-9)
+
+
+def _group_median(values: np.ndarray, groups: np.ndarray, query: np.ndarray, fallback: float) -> np.ndarray:
+    """The upper median of ``values`` per group, looked up for each of ``query``."""
+    order = np.lexsort((values, groups))
+    sorted_groups, sorted_values = groups[order], values[order]
+    keys, start = np.unique(sorted_groups, return_index=True)
+    stop = np.r_[start[1:], len(sorted_groups)]
+    per_group = sorted_values[(start + stop - 1) // 2]
+    pos = np.minimum(np.searchsorted(keys, query), len(keys) - 1)
+    return np.where(keys[pos] == query, per_group[pos], fallback)
 
 
 def _otsu(values: np.ndarray, bins: int = 256) -> tuple[float, float, float]:
