@@ -55,6 +55,10 @@ SCENES = {
                    settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
     "parking": Scene("parking", SHARED / "esmini__parking_demo.xodr",
                      settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
+    "fourway": Scene("fourway", SHARED / "commonroad-scenario-designer__FourWaySignal.xodr",
+                     settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
+    "town03": Scene("town03", SHARED / "opendrive-test-files__Town03.xodr",
+                    settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
 }
 
 

@@ -51,8 +51,14 @@ def test_recovers_a_metre_and_degree_misregistration_with_noise_and_clutter():
     assert 0.015 < result.plane_rmse < 1.2 * 0.02
     # Open3D's inlier RMSE mixes in the sampling spacing: larger, but below the gate
     assert result.plane_rmse < result.inlier_rmse < 0.1
-    assert len(result.stages) == len(FAST) + 1  # the ICP stages, then the road-mark check
-    assert result.stages[-1]["kind"].startswith("road marks")
+    # small_gicp's stages, the road-mark search, then the robust refinement as the final stage
+    assert len(result.stages) == len(FAST) + 1
+    assert result.stages[-2]["kind"].startswith("road-mark search")
+    assert result.stages[-1]["kind"].startswith("robust refinement")
+    assert result.stages[-1]["max_distance"] == FAST[-1].max_distance
+    # most synthetic points in the scan's footprint are inliers (0.80 here; the rest are
+    # roofs and back faces inside scanned cubes), far more than over the whole map
+    assert result.overlap_fitness > 0.7 and result.overlap_fitness > 1.5 * result.fitness
     assert result.composed.split()[3] == f"{result.transform[0, 3]:.17g}"
 
 
@@ -107,7 +113,7 @@ def test_no_overlap_is_refused_with_the_figures():
 
 def test_low_fitness_and_non_convergence_are_refused():
     scene, synthetic, scan, _ = _scene()
-    with pytest.raises(RegistrationError, match=r"fitness 0\.\d+ is below the minimum 0\.99"):
+    with pytest.raises(RegistrationError, match=r"footprint 0\.\d+ is below the minimum 0\.99"):
         register(synthetic, scan, RegistrationConfig(schedule=FAST, min_fitness=0.99))
     with pytest.raises(RegistrationError, match="did not converge"):
         register(synthetic, scan, RegistrationConfig(schedule=(Stage(1.0, 3.0, 1),)))
@@ -244,5 +250,111 @@ def test_object_cap_gives_each_map_object_an_equal_say():
     capped = register(PointCloud(synthetic.xyz, dims, synthetic.crs), scan,
                       RegistrationConfig(schedule=FAST, object_cap=100))
     plain = _registered()
-    assert capped.stages[-2]["source_points"] < plain.stages[-2]["source_points"]
+    last_icp = len(FAST) - 2  # the last small_gicp stage (the final one is the refinement)
+    assert capped.stages[last_icp]["source_points"] < plain.stages[last_icp]["source_points"]
     assert _max_error(scene, capped.transform, truth) < 0.02
+
+
+# ---------------------------------------------------------------- a flat map: an open car park
+
+def _in_marks(xy: np.ndarray, rects: np.ndarray) -> np.ndarray:
+    """Points inside any axis-aligned rectangle (x0, y0, x1, y1)."""
+    inside = np.zeros(len(xy), bool)
+    for x0, y0, x1, y1 in rects:
+        inside |= (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+    return inside
+
+
+@lru_cache(maxsize=1)
+def _flat_scene():
+    """A car park with no structure: asphalt, paint, 4 m tall parking-space boxes (as
+    esmini's maps give them) that exist only in the map, parked cars only in the scan."""
+    rng = np.random.default_rng(5)
+    origin = np.array([600000.0, 5800000.0, 50.0])
+    dashes = [(x, -0.075, x + 3.0, 0.075) for x in np.arange(2.0, 98.0, 9.0)]
+    edges = [(0.0, y - 0.075, 100.0, y + 0.075) for y in (-7.0, 7.0)]
+    stripes = [(60.0 + i, -6.0, 60.5 + i, -2.0) for i in range(0, 8, 1)]
+    bays = [(x, 7.2, x + 0.12, 12.2) for x in np.arange(10.0, 40.0, 2.5)]
+    stop = [(25.0, -7.0, 25.3, 0.0)]
+    rects = np.array(dashes + edges + stripes + bays + stop)
+    cls_of = np.r_[np.zeros(len(dashes) + len(edges), int), np.full(len(stripes), 16), np.zeros(len(bays) + 1, int)]
+
+    def ground(n: int) -> np.ndarray:
+        xy = rng.uniform([0, -12], [100, 14], (n, 2))
+        return np.column_stack([xy, 0.002 * xy[:, 0]])  # a 0.2 % slope
+
+    # map: lane samples (none under paint, as the synthesiser does), paint samples, boxes
+    lane = ground(120_000)
+    lane = lane[~_in_marks(lane[:, :2], rects)]
+    paint_parts = []
+    for (x0, y0, x1, y1), c in zip(rects, cls_of):
+        n = max(20, int((x1 - x0) * (y1 - y0) * 400))
+        xy = rng.uniform([x0, y0], [x1, y1], (n, 2))
+        paint_parts.append((np.column_stack([xy, 0.002 * xy[:, 0]]), c))
+    paint = np.vstack([p for p, _ in paint_parts])
+    paint_cls = np.concatenate([np.full(len(p), c) for p, c in paint_parts])
+    boxes = []
+    for x in np.arange(10.0, 40.0, 2.5):  # 2.5 x 5 m spaces, 4 m high: walls and lid
+        u = rng.uniform(0, 1, (1500, 2))
+        face = rng.integers(0, 5, 1500)
+        p = np.where(face[:, None] == 0, np.column_stack([x + 2.5 * u[:, 0], 7.2 + 5 * u[:, 1], np.full(1500, 4.0)]),
+             np.where(face[:, None] == 1, np.column_stack([np.full(1500, x), 7.2 + 5 * u[:, 0], 4 * u[:, 1]]),
+             np.where(face[:, None] == 2, np.column_stack([np.full(1500, x + 2.5), 7.2 + 5 * u[:, 0], 4 * u[:, 1]]),
+             np.where(face[:, None] == 3, np.column_stack([x + 2.5 * u[:, 0], np.full(1500, 7.2), 4 * u[:, 1]]),
+                      np.column_stack([x + 2.5 * u[:, 0], np.full(1500, 12.2), 4 * u[:, 1]])))))
+        p[:, 2] += 0.002 * p[:, 0]
+        boxes.append(p)
+    boxes = np.vstack(boxes)
+    synth_xyz = np.vstack([lane, paint, boxes]) + origin
+    synth_cls = np.r_[np.full(len(lane), 11), paint_cls, np.full(len(boxes), 1)].astype(np.int16)
+    utm = pyproj.CRS.from_epsg(25832)
+    synthetic = PointCloud(synth_xyz, {"class_id": synth_cls}, utm)
+
+    # scan: denser ground, bright paint, cars (unmapped), 2 cm noise, misregistered
+    real = ground(400_000)
+    on_paint = _in_marks(real[:, :2], rects)
+    cars = []
+    for x in (11.0, 16.0, 23.5, 31.0):
+        u = rng.uniform(0, 1, (3000, 3))
+        cars.append(np.column_stack([x + 0.2 + 2.0 * u[:, 0], 7.8 + 4.2 * u[:, 1], 0.3 + 1.2 * u[:, 2]]))
+    cars = np.vstack(cars)
+    xyz = np.vstack([real, cars])
+    xyz += rng.normal(0, 0.02, xyz.shape)
+    intensity = np.r_[np.where(on_paint, 12000.0, 2200.0), np.full(len(cars), 9000.0)]
+    intensity = np.clip(rng.normal(intensity, 500.0), 0, 65535).astype(np.uint16)
+    truth = rigid_transform(1.5, (1.8, -1.2, 0.2), centre=origin + [50, 0, 0])
+    scan = PointCloud(apply_transform(xyz + origin, truth), {"intensity": intensity}, utm)
+    return origin, synthetic, scan, truth
+
+
+def test_a_flat_map_is_registered_on_its_road_marks():
+    origin, synthetic, scan, truth = _flat_scene()
+    result = register(synthetic, scan, RegistrationConfig(schedule=FAST))
+    corners = origin + np.array([[x, y, 0.0] for x in (0, 100) for y in (-12, 14)])
+    error = np.linalg.inv(truth) @ result.transform
+    assert np.abs(apply_transform(corners, error) - corners).max() < 0.02
+    assert rotation_angle_deg(error) < 0.01
+    search = next(s for s in result.stages if s.get("kind", "").startswith("road-mark search"))
+    assert search["search_best_score"] > search["search_start_score"]
+    # the boxes' walls and lids (no scanner sees them) stay out: the height is right
+    assert np.abs(apply_transform(corners, error) - corners)[:, 2].max() < 0.01
+
+
+def test_a_flat_map_without_paint_in_the_scan_is_refused():
+    origin, synthetic, scan, truth = _flat_scene()
+    dark = PointCloud(scan.xyz, {"intensity": np.full(len(scan), 2000, np.uint16)}, scan.crs)
+    with pytest.raises(RegistrationError, match="not constrained horizontally") as caught:
+        register(synthetic, dark, RegistrationConfig(schedule=FAST))
+    assert caught.value.result.stages[-1]["mark_pairs"] == 0  # the figures travel with the error
+
+
+def test_fitness_is_checked_within_the_scan_footprint():
+    """A survey of one street of a large map: Open3D's fitness is low by construction."""
+    scene, synthetic, scan, truth = _scene()
+    result = _registered()
+    # the same map with a second, unscanned copy of the street 500 m away
+    far = PointCloud(np.vstack([synthetic.xyz, synthetic.xyz + [500.0, 0, 0]]),
+                     {k: np.r_[v, v] for k, v in synthetic.dims.items()}, synthetic.crs)
+    bigger = register(far, scan, RegistrationConfig(schedule=FAST, min_fitness=0.6))
+    assert bigger.fitness < 0.6 * result.fitness + 0.01  # halved: every far point is an outlier
+    assert bigger.overlap_fitness == pytest.approx(result.overlap_fitness, abs=0.02)

@@ -18,20 +18,34 @@ What this module adds around the backend, and why:
   fall out of the correspondence set.
 - **Reliable classes only.** When the source carries ``class_id``, trees and vegetation are
   left out of the registration (:attr:`RegistrationConfig.exclude_classes`): the map models
-  them as boxes or cylinders, the scan sees bigger, hollow crowns. Ground and façades carry
-  the alignment.
+  them as boxes or cylinders, the scan sees bigger, hollow crowns. Of the flat classes
+  painted on the road (marks, crosswalks, parking spaces) only the points at road level
+  take part: some maps give parking spaces a height (esmini's are 4 m boxes), and their
+  walls and lids, which no scanner sees, pulled the parking demo's map 1.6 m upwards.
 - **Normal-space sampling** of the source in the coarse stages: the ground no longer
   outweighs the few façade, pole and sign points, and the coarse stages converge in a
   few iterations instead of sliding along the street.
-- **Road marks** (when the scan has ``intensity``): geometry cannot see marks, yet on a
-  straight street their dashes fix the along-street position that objects (each off
-  the map by its own error) fix poorly. After ICP, the scan's bright ground points are
-  fitted to the map's mark points in 2D (x, y, heading); the fit is kept only when it
-  concentrates the bright points on the marks. On a simulated survey of a real map
-  (hdgis.simulate, objects off the map by up to 0.2 m and turned by ~0.3 deg) this
-  halved the horizontal error (0.20 -> 0.09 m RMS); ICP alone, started at the true
-  transform, converges to the same 0.2 m-off optimum, so the limit there is the map's
-  agreement with reality, not convergence.
+- **A road-mark search** (when the scan has ``intensity``): geometry cannot see paint,
+  and on a flat map (an open junction, a car park) it barely constrains x, y and
+  heading; small_gicp's ICP ended 2.8 m / 2 deg off on esmini's parking demo, and slid
+  2 m from a start at the true transform. After the ICP stages, the scan's bright
+  ground points are scored against the map's marks over every shift within 4 m and
+  heading within 2.5 deg (:func:`hdgis.register.refine._search_on_marks`, a distance
+  transform of the rasterised marks); a clearly better candidate replaces the ICP result.
+- **A robust final stage** (:mod:`hdgis.register.robust`): the schedule's last stage is a
+  vectorised Geman-McClure IRLS point-to-plane fit on the *map's* normals (a road point
+  then pulls on height, roll and pitch only, whatever clutter it meets), with the paint's
+  plan-view residuals in the same normal equations. The kernel lets the objects that
+  are off the map by their own error (façades, poles) count little.
+- **Fitness within the scan's footprint.** Open3D's fitness divides by all synthetic
+  points: a map much larger than the part surveyed scores low however well it is
+  registered (0.07-0.09 on esmini's junction grid). ``min_fitness`` is checked on the
+  synthetic points inside 1 m cubes that hold scan points (``overlap_fitness``); Open3D's
+  figure is still reported as ``fitness``.
+- **Refusing what cannot be registered**: besides no overlap, no convergence and low
+  fitness, a map that gives the final stage fewer than 100 vertical-structure inliers
+  and fewer than 100 road-mark pairs is refused: the ground fixes height, roll and
+  pitch, but x, y and heading would be guesses.
 - **Figures as Open3D defines them**, recomputed with a float64 KD-tree after the last
   stage: ``fitness`` = inlier correspondences / source points, ``inlier_rmse`` = RMS of the
   inliers' point-to-point distances, both at the final maximum correspondence distance.
@@ -43,8 +57,11 @@ What this module adds around the backend, and why:
   on mapped ground does not count as noise. On a correctly registered scan it equals the
   sensor noise.
 
-A registration that did not converge, whose fitness is below ``min_fitness``, or whose
-clouds do not overlap raises :class:`hdgis.errors.RegistrationError` with the figures.
+A registration that did not converge, whose fitness is below ``min_fitness``, that is
+not constrained horizontally, or whose clouds do not overlap raises
+:class:`hdgis.errors.RegistrationError` with the figures (once the final figures exist,
+the error carries the whole :class:`RegistrationResult` as ``error.result``, stage log
+included, for diagnosis).
 
 >>> import numpy as np
 >>> g = np.stack(np.meshgrid(np.arange(0, 20, 0.2), np.arange(0, 20, 0.2)), -1).reshape(-1, 2)

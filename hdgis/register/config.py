@@ -62,11 +62,20 @@ class RegistrationConfig:
         target normals from the ``normal_max_nn`` nearest voxels of each stage; the radius
         bounds the neighbourhood of the synthetic normals behind ``plane_rmse``.
     min_fitness : float
-        Below this final fitness the registration is refused. The map holds surfaces no
-        mobile scanner sees (roofs, back faces, far sides of blocks), so a correct
-        registration has a fitness well below 1 (0.34 on :func:`hdgis.annotate.scene.street_scene`).
+        Below this fitness *within the scan's footprint* the registration is refused:
+        inliers at the final gate over the synthetic points that lie in ``overlap_voxel``
+        cubes holding scan points. Open3D's fitness (inliers over all synthetic points,
+        reported as ``fitness``) falls with every street of the map the survey did not
+        drive (0.07 on esmini's junction grid, correctly registered), so it cannot
+        tell a failure from a small survey of a large map.
+    overlap_voxel : float
+        Cube size (m) of the scan's footprint for ``min_fitness``.
     exclude_classes : tuple of int
         Source ``class_id`` values kept out of the registration (unknown, vegetation, tree).
+    flat_classes : tuple of int
+        Map classes painted on the road (roadmark, parking, crosswalk): only their points
+        at road level take part (see :func:`hdgis.register.geometry._lowest_layer`); maps
+        that give parking spaces a height would otherwise add walls and lids no scanner sees.
     rotation_epsilon_deg, translation_epsilon : float
         Convergence thresholds of each ICP stage (the aim is 0.01 deg / 2 cm).
     planar_classes : tuple of int
@@ -84,16 +93,37 @@ class RegistrationConfig:
         unbalanced, one long wall or barrier outweighs dozens of poles and signs and its
         error becomes the registration's, while balanced objects' errors average out.
         Ground (lanes, marks) is left whole: it carries height, roll and pitch.
-    mark_refinement, mark_classes, mark_min_overlap, mark_max_shift
-        After ICP, refine x, y and heading on the road marks when the target has an
-        ``intensity`` dimension (see :func:`_refine_on_marks`): kept only if at least
-        ``mark_min_overlap`` of the bright ground points then lie on marks and the shift
-        is below ``mark_max_shift`` m.
-    mark_min_gain : float
-        The refined fit must raise the share of bright points on marks by at least this
-        (0: it must not lower it). After ICP the scan is already on the marks'
-        plateau (0.78 of the bright points on marks on a survey 9.6 cm off): requiring a
-        further gain of 0.01 rejected a fit that took the error to 6.4 cm.
+    mark_refinement, mark_classes
+        Use the road marks (map classes ``mark_classes``: roadmark, crosswalk) when the
+        target has an ``intensity`` dimension: the scan's paint (bright points at ground
+        level) enters the road-mark search and the robust refinement.
+    mark_min_overlap, mark_max_shift, mark_min_gain
+        Acceptance of the older 2D mark ICP :func:`hdgis.register.refine._refine_on_marks`
+        (kept as a library function; the pipeline uses the search and the refinement).
+    mark_search_radius, mark_search_yaw_deg, mark_search_margin
+        The road-mark search after the ICP stages (:func:`hdgis.register.refine._search_on_marks`):
+        every x, y shift within ``mark_search_radius`` m and heading within
+        +-``mark_search_yaw_deg`` of the ICP result (and of the initial guess, when ICP
+        moved away from it) is scored by how well the scan's paint lies on the map's
+        marks (0..1); the best candidate replaces the ICP result when its score beats
+        the ICP result's by ``mark_search_margin``. On a flat
+        map (an open junction, a car park) ICP's x, y and heading are unreliable: it
+        ended 2.8 m and 2 deg off on esmini's parking demo, 4.4 m and 1.2 deg on its
+        junction grid, where the search brought both within 0.2 m.
+    robust_refinement : bool
+        Run the schedule's last stage as the robust refinement
+        (:func:`hdgis.register.robust._robust_refine`): Geman-McClure IRLS
+        point-to-plane on the synthetic cloud's normals, the road marks in the same
+        solve, gates from 0.5 m down to the stage's ``max_distance``, its voxel and
+        iteration cap. False runs every stage with small_gicp.
+    robust_max_points : int
+        Synthetic points of the refinement (half ground, half structures, at random).
+    mark_weight : float
+        Total weight of the road-mark pairs relative to the vertical structures'
+        (façades, poles, signs; each off the map by its own error) in the refinement;
+        never less than one per pair.
+    robust_translation_epsilon, robust_rotation_epsilon_deg : float
+        Convergence thresholds of the refinement's last gate.
     num_threads : int
         Backend threads; 0 = all cores.
     """
@@ -106,14 +136,24 @@ class RegistrationConfig:
     normal_radius: float = 0.2
     normal_max_nn: int = 30
     min_fitness: float = 0.15
+    overlap_voxel: float = 1.0
     exclude_classes: tuple[int, ...] = (-1, 3, 4)
+    flat_classes: tuple[int, ...] = (0, 1, 16)
     rotation_epsilon_deg: float = 1e-4
     translation_epsilon: float = 1e-4
     planar_classes: tuple[int, ...] = (0, 1, 6, 8, 11, 12, 13, 14, 15, 16, 18, 19, 20, 21, 22)
     normal_space_bins: int = 8
     object_cap: int = 0
     mark_refinement: bool = True
-    mark_classes: tuple[int, ...] = (0,)
+    mark_classes: tuple[int, ...] = (0, 16)
+    mark_search_radius: float = 4.0
+    mark_search_yaw_deg: float = 2.5
+    mark_search_margin: float = 0.05
+    robust_refinement: bool = True
+    robust_max_points: int = 50_000
+    mark_weight: float = 1.0
+    robust_translation_epsilon: float = 3e-4
+    robust_rotation_epsilon_deg: float = 3e-4
     mark_min_overlap: float = 0.5
     mark_max_shift: float = 1.0
     mark_min_gain: float = 0.0

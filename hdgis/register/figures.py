@@ -21,6 +21,9 @@ class RegistrationResult:
     """Outcome of :func:`register`.
 
     ``transform`` maps source (synthetic/map) coordinates onto the target (scan).
+    ``fitness`` is Open3D's (inliers / all source points of the final stage);
+    ``overlap_fitness`` the same over the ``overlap_points`` source points inside the
+    scan's footprint (1 m voxels holding scan points), which ``min_fitness`` checks.
     ``source_index`` are the rows of the source cloud used in the final stage and
     ``source_distances`` their point-to-point distances to the target after alignment
     (what :func:`per_class_rmse` aggregates).
@@ -35,6 +38,8 @@ class RegistrationResult:
     max_distance: float
     method: str
     stages: list[dict] = field(default_factory=list)
+    overlap_fitness: float = float("nan")
+    overlap_points: int = 0
     source_points: int = 0
     target_points: int = 0
     source_index: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64), repr=False)
@@ -62,6 +67,8 @@ class RegistrationResult:
             "direction": "source (synthetic/map) -> target (scan)",
             "method": self.method,
             "fitness": self.fitness,
+            "overlap_fitness": self.overlap_fitness,
+            "overlap_points": self.overlap_points,
             "inlier_rmse": self.inlier_rmse,
             "plane_rmse": self.plane_rmse,
             "max_distance": self.max_distance,
@@ -77,7 +84,7 @@ class RegistrationResult:
 
     def summary(self) -> str:
         t = self.translation
-        return (f"fitness {self.fitness:.4f}  inlier RMSE {self.inlier_rmse:.4f} m  "
+        return (f"fitness {self.fitness:.4f} (in the scan's footprint {self.overlap_fitness:.4f})  inlier RMSE {self.inlier_rmse:.4f} m  "
                 f"point-to-plane RMSE {self.plane_rmse:.4f} m  (max distance {self.max_distance:g} m, "
                 f"{self.iterations} iterations, converged: {'yes' if self.converged else 'no'})\n"
                 f"translation {t[0]:+.4f} {t[1]:+.4f} {t[2]:+.4f} m, rotation {self.rotation_deg:.4f} deg")

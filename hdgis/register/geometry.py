@@ -104,13 +104,14 @@ def _estimate_normals(points: np.ndarray, radius: float, max_nn: int,
     return normals, planarity
 
 
-def _lowest_layer(xyz: np.ndarray, cell: float = 1.0, tolerance: float = 0.1) -> np.ndarray:
+def _lowest_layer(xyz: np.ndarray, cell: float = 1.0, tolerance: float = 0.2) -> np.ndarray:
     """Mask of the points within ``tolerance`` (m) above the lowest point of their
     ``cell`` x ``cell`` plan-view column.
 
     Used on the map's flat features (marks, crosswalks, parking spaces): some maps give
     them a height (esmini's parking spaces are 4 m boxes), and the synthetic cloud then
     samples walls and a lid that no scanner sees; only their bottom lies on the road.
+    The tolerance leaves a road of up to 20 % slope whole.
 
     >>> _lowest_layer(np.array([[0.2, 0.2, 0.0], [0.5, 0.5, 4.0], [0.7, 0.1, 0.05]])).tolist()
     [True, False, True]

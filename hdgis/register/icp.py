@@ -15,9 +15,10 @@ from hdgis.lasio import PointCloud
 from hdgis.register.config import METHODS, RegistrationConfig
 from hdgis.register.crs import harmonise_crs
 from hdgis.register.figures import RegistrationResult, alignment_figures, rotation_angle_deg
-from hdgis.register.geometry import (_bbox_text, _estimate_normals, _translation, apply_transform,
-                                     voxel_decimate)
-from hdgis.register.refine import _refine_on_marks
+from hdgis.register.geometry import (_bbox_text, _estimate_normals, _lowest_layer, _translation,
+                                     apply_transform, voxel_decimate)
+from hdgis.register.refine import _bright_ground, _search_on_marks
+from hdgis.register.robust import _balanced_sample, _robust_levels, _robust_refine
 
 
 def register(source: PointCloud, target: PointCloud,
@@ -52,8 +53,11 @@ def register(source: PointCloud, target: PointCloud,
     init = np.eye(4) if config.init is None else np.asarray(config.init, dtype=np.float64)
 
     use = np.arange(len(source))
-    if "class_id" in source.dims and config.exclude_classes:
-        keep = ~np.isin(source.dims["class_id"], config.exclude_classes)
+    if "class_id" in source.dims:
+        classes = np.asarray(source.dims["class_id"])
+        keep = ~np.isin(classes, config.exclude_classes)
+        flat = np.flatnonzero(np.isin(classes, config.flat_classes))
+        keep[flat[~_lowest_layer(source.xyz[flat])]] = False
         if keep.sum() >= 3:
             use = np.flatnonzero(keep)
 
@@ -63,6 +67,7 @@ def register(source: PointCloud, target: PointCloud,
     src = source.xyz[use] - origin
     tgt = target.xyz - origin
     transform_c = to_centre @ init @ from_centre  # centred frame
+    initial_c = transform_c.copy()
 
     moved = apply_transform(src, transform_c)
     lo = np.maximum(moved.min(axis=0), tgt.min(axis=0))
@@ -84,7 +89,8 @@ def register(source: PointCloud, target: PointCloud,
     log: list[dict] = []
     total_iterations = 0
     converged = False
-    for number, stage in enumerate(config.stages, 1):
+    icp_stages = config.stages[:-1] if config.robust_refinement else config.stages
+    for number, stage in enumerate(icp_stages, 1):
         started = time.perf_counter()
         s_idx = voxel_decimate(src, stage.voxel)
         t_idx = voxel_decimate(tgt, stage.voxel)
@@ -144,16 +150,75 @@ def register(source: PointCloud, target: PointCloud,
         if progress is not None:
             progress(entry)
 
+    bright = mark_xyz = None
     if config.mark_refinement and "intensity" in target.dims and "class_id" in source.dims:
         started = time.perf_counter()
-        refined = _refine_on_marks(source.xyz - origin, np.asarray(source.dims["class_id"]), tgt,
-                                   np.asarray(target.dims["intensity"], dtype=np.float64),
-                                   transform_c, config)
-        entry = {"stage": len(log) + 1, "kind": "road marks (2D, intensity)", **refined[1],
-                 "seconds": round(time.perf_counter() - started, 3)}
-        if refined[0] is not None:
-            transform_c = refined[0]
+        used_classes = np.asarray(source.dims["class_id"])[use]
+        is_mark = np.isin(used_classes, config.mark_classes)
+        entry = {"stage": len(log) + 1, "kind": "road-mark search (2D, intensity)", "applied": False}
+        if is_mark.sum() >= 50:
+            ground_classes = np.isin(used_classes, config.planar_classes) & ~np.isin(used_classes, (6, 8))
+            share = float(is_mark.sum() / max(ground_classes.sum(), 1))
+            paint = _bright_ground(tgt, np.asarray(target.dims["intensity"], dtype=np.float64), share)
+            if paint.sum() >= 50:
+                bright, mark_xyz = tgt[paint], src[is_mark]
+                # around the ICP result and around the initial guess: on a flat map ICP
+                # can leave the start farther off than it found it
+                searched, found = _search_on_marks(bright, mark_xyz[:, :2], transform_c,
+                                                   config.mark_search_radius, config.mark_search_yaw_deg)
+                entry.update(found)
+                if rotation_angle_deg(np.linalg.inv(initial_c) @ transform_c) > 0.1 or \
+                        np.linalg.norm(initial_c[:3, 3] - transform_c[:3, 3]) > 0.1:
+                    again, other = _search_on_marks(bright, mark_xyz[:, :2], initial_c,
+                                                    config.mark_search_radius, config.mark_search_yaw_deg)
+                    entry["search_from_initial_score"] = other["search_best_score"]
+                    if other["search_best_score"] > found["search_best_score"]:
+                        searched = again if again is not None else initial_c
+                        entry.update({k: v for k, v in other.items() if k != "search_start_score"})
+                        entry["search_around"] = "initial guess"
+                if searched is not None and entry["search_best_score"] >= \
+                        entry["search_start_score"] + config.mark_search_margin:
+                    transform_c = searched
+                    entry["applied"] = True
+            else:
+                entry["reason"] = "no paint-bright ground points in the scan"
+        else:
+            entry["reason"] = "the map has no road marks here"
+        entry["seconds"] = round(time.perf_counter() - started, 3)
+        log.append(entry)  # not a schedule stage: no progress step
+
+    if config.robust_refinement:
+        # The final stage: robust point-to-plane on the map's normals, with the marks.
+        started = time.perf_counter()
+        final = config.stages[-1]
+        r_idx = voxel_decimate(src, final.voxel)
+        rt_idx = voxel_decimate(tgt, final.voxel)
+        r_tgt = tgt[rt_idx]
+        r_tree = cKDTree(r_tgt)
+        reach = max(final.max_distance, max(level[0] for level in _robust_levels(final.max_distance)))
+        near, _ = r_tree.query(apply_transform(src[r_idx], transform_c), k=1,
+                               distance_upper_bound=2.0 * reach, workers=-1)
+        r_idx = r_idx[np.isfinite(near)]
+        if len(r_idx) < 6:
+            raise RegistrationError(
+                f"final stage: no source point lies within {2 * reach:g} m of the target: the "
+                f"clouds do not overlap (source {_bbox_text(moved + origin)}, target {_bbox_text(tgt + origin)})")
+        r_pc = small_gicp.PointCloud(src[r_idx])
+        small_gicp.estimate_normals(r_pc, num_neighbors=min(20, config.normal_max_nn), num_threads=threads)
+        r_normals = np.asarray(r_pc.normals()[:, :3])
+        pick = _balanced_sample(r_normals, config.robust_max_points)
+        transform_c, entry = _robust_refine(
+            src[r_idx][pick], r_normals[pick], r_tgt, r_tree, transform_c, bright, mark_xyz,
+            mark_weight=config.mark_weight, levels=_robust_levels(final.max_distance),
+            max_iterations=final.max_iterations, translation_epsilon=config.robust_translation_epsilon,
+            rotation_epsilon_deg=config.robust_rotation_epsilon_deg)
+        converged = entry["converged"]
+        total_iterations += entry["iterations"]
+        entry = {"stage": len(log) + 1, **entry, "voxel": final.voxel, "max_distance": final.max_distance,
+                 "target_points": int(len(rt_idx)), "seconds": round(time.perf_counter() - started, 3)}
         log.append(entry)
+        if progress is not None:
+            progress(entry)
 
     final = config.stages[-1]
     # Open3D's figures at the final gate, on the final stage's clouds, in float64.
@@ -162,7 +227,9 @@ def register(source: PointCloud, target: PointCloud,
     src_f = apply_transform(src[s_idx], transform_c)
     tgt_f = tgt[t_idx]
     t_tree = cKDTree(tgt_f)
-    fitness, inlier_rmse, _ = alignment_figures(src_f, tgt_f, np.eye(4), final.max_distance, t_tree)
+    fitness, inlier_rmse, s_dist = alignment_figures(src_f, tgt_f, np.eye(4), final.max_distance, t_tree)
+    inside = _in_footprint(src_f, tgt_f, config.overlap_voxel)
+    overlap_fitness = float(np.isfinite(s_dist[inside]).mean()) if inside.any() else 0.0
 
     plane_rmse = _plane_rmse(source, use, s_idx, src_f, tgt_f, final.max_distance, config)
 
@@ -174,19 +241,60 @@ def register(source: PointCloud, target: PointCloud,
     transform = from_centre @ transform_c @ to_centre
     result = RegistrationResult(
         transform=transform, fitness=fitness, inlier_rmse=inlier_rmse, plane_rmse=plane_rmse,
+        overlap_fitness=overlap_fitness, overlap_points=int(inside.sum()),
         converged=converged, iterations=total_iterations, max_distance=final.max_distance,
         method=config.method, stages=log, source_points=int(len(s_idx)),
         target_points=int(len(t_idx)), source_index=all_idx,
         source_distances=all_dist.astype(np.float32), crs=target.crs)
-    figures = (f"fitness {fitness:.4f}, inlier RMSE {inlier_rmse:.4f} m at max distance "
-               f"{final.max_distance:g} m, {total_iterations} iterations")
-    if not converged:
-        raise RegistrationError(f"registration did not converge within {final.max_iterations} "
-                                f"iterations of its final stage ({figures}); labels not written")
-    if not fitness >= config.min_fitness:
-        raise RegistrationError(f"registration fitness {fitness:.4f} is below the minimum "
-                                f"{config.min_fitness:g} ({figures}); labels not written")
+    figures = (f"fitness {fitness:.4f} (within the scan's footprint {overlap_fitness:.4f}), "
+               f"inlier RMSE {inlier_rmse:.4f} m at max distance {final.max_distance:g} m, "
+               f"{total_iterations} iterations")
+    error = None
+    refinement = log[-1] if log and log[-1].get("kind", "").startswith("robust") else None
+    if refinement is not None and refinement["structure_inliers"] < _MIN_HORIZONTAL \
+            and refinement["mark_pairs"] < _MIN_HORIZONTAL:
+        error = RegistrationError(
+            f"registration is not constrained horizontally: the scan meets only "
+            f"{refinement['structure_inliers']} points of vertical map structure and "
+            f"{refinement['mark_pairs']} of road marks (intensity), fewer than {_MIN_HORIZONTAL} "
+            f"each; the ground fixes height, roll and pitch, but x, y and heading are guesses "
+            f"({figures}); labels not written")
+    elif not converged:
+        error = RegistrationError(f"registration did not converge within {final.max_iterations} "
+                                  f"iterations of its final stage ({figures}); labels not written")
+    elif not overlap_fitness >= config.min_fitness:
+        error = RegistrationError(f"registration fitness within the scan's footprint "
+                                  f"{overlap_fitness:.4f} is below the minimum {config.min_fitness:g} "
+                                  f"({figures}); labels not written")
+    if error is not None:
+        error.result = result  # the figures and stage log, for diagnosis
+        raise error
     return result
+
+
+def _in_footprint(source: np.ndarray, target: np.ndarray, voxel: float) -> np.ndarray:
+    """Mask of the ``source`` points whose ``voxel`` (m) cube holds a ``target`` point.
+
+    Open3D's fitness divides by *all* source points: a map much larger than the
+    scanned streets (esmini's junction grid: 600 x 400 m of lanes, a 400 m drive) has a
+    low fitness however well it is registered. Counting only the map points inside
+    space the scan occupies measures the agreement where there is something to agree on.
+
+    >>> _in_footprint(np.array([[0.2, 0.2, 0.2], [5.0, 0, 0]]), np.array([[0.9, 0.1, 0.5]]), 1.0).tolist()
+    [True, False]
+    """
+    lo = np.minimum(source.min(axis=0), target.min(axis=0))
+    def keys(points: np.ndarray) -> np.ndarray:
+        cells = np.floor((points - lo) / voxel).astype(np.int64)
+        return (cells[:, 0] * (1 << 21) + cells[:, 1]) * (1 << 21) + cells[:, 2]
+    occupied = np.unique(keys(target))
+    k = keys(source)
+    at = np.minimum(np.searchsorted(occupied, k), len(occupied) - 1)
+    return occupied[at] == k
+
+
+#: Fewest vertical-structure inliers or road-mark pairs that pin x, y and heading.
+_MIN_HORIZONTAL = 100
 
 
 #: ``layer_id`` codes (:data:`hdgis.layers.LAYER_ORDER`) of RoadObject and RoadSignal.

@@ -1,4 +1,6 @@
-"""Road-mark refinement: x, y and heading fitted from the scan's bright ground points."""
+"""Road marks: the scan's paint (bright ground points), an exhaustive 2D search of it on the
+map's marks (the pipeline's step after ICP), and the older trimmed 2D ICP refinement
+(:func:`_refine_on_marks`, a library function the pipeline no longer calls)."""
 
 from __future__ import annotations
 
@@ -100,3 +102,91 @@ def _refine_on_marks(source: np.ndarray, classes: np.ndarray, target: np.ndarray
     c4[:2, 3] = correction[:2, 2]
     info["applied"] = True
     return transform_c @ np.linalg.inv(c4), info
+
+
+def _bright_ground(target: np.ndarray, intensity: np.ndarray, mark_share: float) -> np.ndarray:
+    """Mask of the scan points that are probably paint: at ground level (within 0.15 m of
+    the lowest scan point of their 1 m column, so car bodies and signs are out) and
+    brighter than the ``1 - mark_share`` quantile of the ground and than 3 x its median
+    (paint returns about five times what asphalt does).
+    """
+    from hdgis.register.geometry import _lowest_layer
+
+    ground = _lowest_layer(target, cell=1.0, tolerance=0.15)
+    if ground.sum() < 1000:
+        return np.zeros(len(target), bool)
+    level = intensity[ground]
+    threshold = max(float(np.quantile(level, 1.0 - min(max(mark_share, 0.002), 0.2))),
+                    3.0 * float(np.median(level)))
+    return ground & (intensity >= threshold)
+
+
+def _search_on_marks(bright: np.ndarray, mark_xy: np.ndarray, transform_c: np.ndarray,
+                     radius: float, yaw_deg: float, cell: float = 0.25,
+                     max_points: int = 1500) -> tuple[np.ndarray | None, dict]:
+    """Exhaustive 2D search (x, y, heading) of the scan's paint on the map's marks.
+
+    ICP needs a start within its gate, and on a flat map geometry barely constrains
+    x, y and heading (ICP started at the true transform slid 2 m on esmini's parking
+    demo). This search does not: the bright scan points (``bright``, scan frame) are
+    taken into the map frame with ``transform_c``, turned about their centroid in
+    steps that move the farthest of them by one ``cell`` over +-``yaw_deg``, shifted
+    over +-``radius`` m on a ``cell`` grid, and each candidate is scored by the mean
+    of exp(-(d / 1.5 cell)^2), d the distance to the nearest mark (a distance
+    transform of the rasterised marks). Returns the corrected transform (or None when
+    the best candidate is the start) and the scores.
+    """
+    from scipy.ndimage import distance_transform_edt
+
+    info: dict = {}
+    rng = np.random.default_rng(0)
+    q = apply_transform(bright, np.linalg.inv(transform_c))[:, :2]
+    if len(q) > max_points:
+        q = q[rng.choice(len(q), max_points, replace=False)]
+    centre = q.mean(axis=0)
+    spread = np.linalg.norm(q - centre, axis=1)
+    reach = float(np.quantile(spread, 0.95))
+    pad = radius + 2.0 + float(spread.max()) * math.radians(yaw_deg)  # room for every candidate
+    lo = np.minimum(q.min(axis=0), mark_xy.min(axis=0)) - pad
+    hi = np.maximum(q.max(axis=0), mark_xy.max(axis=0)) + pad
+    shape = np.ceil((hi - lo) / cell).astype(np.int64) + 1
+    if np.prod(shape) > 3e7:  # very large scenes: a coarser grid
+        cell *= math.sqrt(np.prod(shape) / 3e7)
+        shape = np.ceil((hi - lo) / cell).astype(np.int64) + 1
+    occupied = np.zeros(shape, bool)
+    cells = np.floor((mark_xy - lo) / cell).astype(np.int64)
+    occupied[cells[:, 0], cells[:, 1]] = True
+    distance = distance_transform_edt(~occupied) * cell
+    score_image = np.exp(-(distance / (1.5 * cell)) ** 2).astype(np.float32).ravel()
+    del distance, occupied
+    steps = int(math.ceil(radius / cell))
+    offsets = np.arange(-steps, steps + 1)
+    shift_flat = (offsets[:, None] * shape[1] + offsets[None, :]).ravel()
+    yaw_step = math.degrees(cell / max(reach, 1.0))
+    yaws = np.arange(-math.floor(yaw_deg / yaw_step), math.floor(yaw_deg / yaw_step) + 1) * yaw_step
+    best = (-1.0, 0.0, 0)
+    start = 0.0
+    for yaw in yaws:
+        c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+        turned = (q - centre) @ np.array([[c, s], [-s, c]]) + centre
+        ij = np.floor((turned - lo) / cell).astype(np.int64)
+        flat = ij[:, 0] * shape[1] + ij[:, 1]
+        scores = score_image[flat[None, :] + shift_flat[:, None]].mean(axis=1)
+        k = int(np.argmax(scores))
+        if scores[k] > best[0]:
+            best = (float(scores[k]), float(yaw), k)
+        if yaw == 0.0:
+            start = float(scores[len(shift_flat) // 2])
+    score, yaw, k = best
+    dx, dy = offsets[k // len(offsets)] * cell, offsets[k % len(offsets)] * cell
+    info.update({"search_start_score": start, "search_best_score": score,
+                 "search_shift_m": float(math.hypot(dx, dy)), "search_heading_deg": yaw,
+                 "search_candidates": int(len(yaws) * len(shift_flat))})
+    if score <= start:
+        return None, info
+    c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+    rot = np.array([[c, -s], [s, c]])
+    correction = np.eye(4)
+    correction[:2, :2] = rot
+    correction[:2, 3] = centre - rot @ centre + [dx, dy]
+    return transform_c @ np.linalg.inv(correction), info

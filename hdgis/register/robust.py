@@ -1,0 +1,232 @@
+"""The final estimator: robust point-to-plane on the map's normals, joined with the road marks.
+
+Why not one more small_gicp stage:
+
+- **Map normals.** The residual of a synthetic point is measured along *its own*
+  (noise-free) normal. A road point then pulls only on height, roll and pitch, whatever
+  scan point it meets (a curb the map lacks, a parked car's flank, a bush): on a flat
+  map the scan-side normals of such clutter pushed small_gicp's point-to-plane ICP 2 m
+  sideways from the true transform.
+- **A robust kernel** (Geman-McClure, iteratively reweighted least squares, scale a
+  third of the gate): each map object is off the real world by its own error (a façade
+  0.2 m out); a plain least squares fit averages those errors in, the kernel gives the
+  disagreeing object little weight and lets the agreeing ones decide. The ground gets a
+  wider kernel (``_GROUND_SCALE``): its departures from the map are long waves, which a
+  rigid fit should average, not select.
+- **Road marks in the same solve.** The scan's bright ground points (paint) are
+  matched in plan view to the map's mark points; their x, y residuals enter the normal
+  equations beside the geometry's. Marks are surveyed with the lanes; they fix x, y and
+  heading where façades and poles fix them poorly (a straight street) or not at all
+  (an open junction or car park). The mark group's total weight is
+  ``mark_weight`` x that of the vertical structures (at least one per pair). The marks
+  are re-paired ten times per outer iteration against the geometry's quadratic model,
+  so their slow, ICP-like sliding along the lines costs no extra KD-tree queries of the
+  (large) geometric sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+#: Least kernel scale (m) of ground points. The real road departs from the mapped one
+#: by a few centimetres over long waves: a tight kernel keeps the agreeing stretches
+#: and tilts the fit towards them (0.017 deg on the KA survey), a wide one averages the
+#: waves out (0.0055 deg); clutter on the road still lies beyond the gate.
+_GROUND_SCALE = 0.1
+#: Radius (m) of the mark samples averaged into the local mark centroid.
+_MARK_RADIUS = 0.3
+#: Mark re-associations per outer iteration.
+_MARK_INNER = 10
+#: Iteration cap of the levels before the last.
+_WARMUP_ITERATIONS = 5
+
+
+def _geman_mcclure(residual: np.ndarray, scale: float) -> np.ndarray:
+    """IRLS weights of the Geman-McClure kernel: 1 / (1 + (r / scale)^2)^2."""
+    return 1.0 / (1.0 + (residual / scale) ** 2) ** 2
+
+
+def _exp_se3(xi: np.ndarray) -> np.ndarray:
+    """4x4 rigid transform of the twist ``xi`` = (rotation vector, translation)."""
+    omega, t = xi[:3], xi[3:]
+    angle = float(np.linalg.norm(omega))
+    k = np.array([[0, -omega[2], omega[1]], [omega[2], 0, -omega[0]], [-omega[1], omega[0], 0]])
+    if angle < 1e-12:
+        r = np.eye(3) + k
+    else:
+        r = np.eye(3) + math.sin(angle) / angle * k + (1 - math.cos(angle)) / angle ** 2 * (k @ k)
+    out = np.eye(4)
+    out[:3, :3] = r
+    out[:3, 3] = t
+    return out
+
+
+def _robust_levels(final_gate: float) -> tuple[tuple[float, float, float, float], ...]:
+    """(geometry gate, geometry kernel scale, mark gate, mark kernel scale) per level, m.
+
+    The gates shrink from 0.5 m (what the road-mark search leaves) to ``final_gate``;
+    the kernel scale is a third of the gate, and the mark gate never drops below 0.15 m
+    (the marks' sampling and the scan's paint edges are a few centimetres ragged).
+
+    >>> [level[0] for level in _robust_levels(0.1)]
+    [0.5, 0.25, 0.15, 0.1]
+    """
+    gates = [g for g in (0.5, 0.25, 0.15) if g > final_gate] + [final_gate]
+    return tuple((g, g / 3.0, max(g, 0.15), max(g, 0.15) / 3.0) for g in gates)
+
+
+def _balanced_sample(normals: np.ndarray, budget: int, seed: int = 0) -> np.ndarray:
+    """Rows kept for the refinement: at most ``budget`` / 2 ground points (near-vertical
+    normals) and the rest structures, chosen at random (seeded), sorted.
+
+    The ground fixes height, roll and pitch with a few thousand points; without the
+    split, a street of asphalt would leave the façades and poles a few per cent of the
+    sample.
+    """
+    rng = np.random.default_rng(seed)
+    ground = np.flatnonzero(np.abs(normals[:, 2]) > 0.9)
+    structure = np.flatnonzero(np.abs(normals[:, 2]) <= 0.9)
+    half = budget // 2
+    if len(ground) > half and len(structure) < half:
+        half = budget - len(structure)
+    if len(ground) > half:
+        ground = rng.choice(ground, half, replace=False)
+    if len(structure) > budget - len(ground):
+        structure = rng.choice(structure, budget - len(ground), replace=False)
+    return np.sort(np.concatenate([ground, structure]))
+
+
+def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, target_tree: cKDTree,
+                   transform_c: np.ndarray, bright: np.ndarray | None = None,
+                   mark_xyz: np.ndarray | None = None, mark_weight: float = 1.0,
+                   levels=None, max_iterations: int = 10,
+                   translation_epsilon: float = 1e-4, rotation_epsilon_deg: float = 1e-4
+                   ) -> tuple[np.ndarray, dict]:
+    """Refine ``transform_c`` (source -> target) by robust point-to-plane IRLS plus marks.
+
+    Parameters
+    ----------
+    source, normals : (N, 3) arrays
+        Synthetic points and their unit normals (map frame).
+    target, target_tree
+        Scan points and their KD-tree.
+    bright : (B, 3) array, optional
+        Scan points on paint (scan frame).
+    mark_xyz : (M, 3) array, optional
+        Map mark points (map frame).
+
+    Returns the transform and a log entry (iterations, convergence, inliers per group).
+    """
+    transform = np.asarray(transform_c, dtype=np.float64).copy()
+    levels = levels or _robust_levels(0.1)
+    ground = np.abs(normals[:, 2]) > 0.9
+    use_marks = bright is not None and mark_xyz is not None and len(bright) >= 50 and len(mark_xyz) >= 50
+    mark_tree = cKDTree(mark_xyz[:, :2]) if use_marks else None
+    info: dict = {"kind": "robust refinement (IRLS point-to-plane + road marks)",
+                  "source_points": int(len(source)), "ground_points": int(ground.sum()),
+                  "structure_points": int((~ground).sum()),
+                  "bright_points": int(len(bright)) if use_marks else 0}
+    iterations = 0
+    converged = False
+    for number, (gate, scale, mark_gate, mark_scale) in enumerate(levels, 1):
+        converged = False
+        # the wide gates only bring the fit near: a few iterations each
+        cap = max_iterations if number == len(levels) else min(max_iterations, _WARMUP_ITERATIONS)
+        for _ in range(cap):
+            iterations += 1
+            rot, shift = transform[:3, :3], transform[:3, 3]
+            moved = source @ rot.T + shift
+            normal = normals @ rot.T
+            dist, idx = target_tree.query(moved, k=1, distance_upper_bound=gate, workers=-1)
+            hit = np.flatnonzero(np.isfinite(dist))
+            if len(hit) < 6:
+                break
+            p, n = moved[hit], normal[hit]
+            residual = np.einsum("ij,ij->i", p - target[idx[hit]], n)
+            is_ground = ground[hit]
+            weight = _geman_mcclure(residual, np.where(is_ground, max(scale, _GROUND_SCALE), scale))
+            jac = np.hstack([np.cross(p, n), n])
+            # the ground and the structures each keep their natural (per-point) weight
+            h = (jac * weight[:, None]).T @ jac
+            g = (jac * weight[:, None]).T @ residual
+            structure_weight = float(weight[~is_ground].sum())
+            # Marks: re-associated in an inner loop against the geometry's quadratic
+            # model (g + H xi). Geometry barely changes its pairs under a centimetre
+            # of sliding, the marks do, and ICP on marks alone moves slowly along the
+            # lines: the inner loop takes those steps for the price of 2,000 queries.
+            total = np.zeros(6)
+            current = transform
+            mark_pairs = 0
+            for _inner in range(_MARK_INNER if use_marks else 1):
+                h_all, g_all = h.copy(), g + h @ total
+                if use_marks:
+                    pairs = _mark_system(bright, mark_xyz, mark_tree, current, mark_gate, mark_scale,
+                                         mark_weight, structure_weight)
+                    if pairs is not None:
+                        h_all += pairs[0]
+                        g_all += pairs[1]
+                        mark_pairs = pairs[2]
+                damping = 1e-9 * np.trace(h_all) / 6.0
+                delta = -np.linalg.solve(h_all + damping * np.eye(6), g_all)
+                total += delta
+                current = _exp_se3(delta) @ current
+                if np.linalg.norm(delta[3:]) < 0.1 * translation_epsilon and \
+                        math.degrees(np.linalg.norm(delta[:3])) < 0.1 * rotation_epsilon_deg:
+                    break
+            xi = total
+            transform = current
+            if np.linalg.norm(xi[3:]) < translation_epsilon and \
+                    math.degrees(np.linalg.norm(xi[:3])) < rotation_epsilon_deg:
+                converged = True
+                break
+        info[f"gate_{gate:g}"] = {"inliers": int(len(hit)), "mark_pairs": mark_pairs,
+                                  "structure_inliers": int((~is_ground).sum()),
+                                  "structure_weight": round(structure_weight, 1)}
+    info.update({"iterations": iterations, "converged": converged, "inliers": int(len(hit)),
+                 "structure_inliers": int((~is_ground).sum()), "mark_pairs": mark_pairs,
+                 "inlier_fraction": float(len(hit)) / max(len(source), 1)})
+    return transform, info
+
+
+def _mark_system(bright: np.ndarray, mark_xyz: np.ndarray, mark_tree: cKDTree, transform: np.ndarray,
+                 gate: float, scale: float, mark_weight: float, structure_weight: float):
+    """Normal equations (H, g, pairs) of the paint's plan-view residuals at ``transform``.
+
+    Each paint point (scan frame) is paired with the centroid of the map's mark samples
+    within ``_MARK_RADIUS`` of it (in the map frame): across a line that is the line's
+    axis, so the residual is the paint's offset from the axis; at a dash's end it pulls
+    the paint inside the dash. (Pairing with the raw nearest sample only sees the
+    samples' spacing, and converges a millimetre an iteration. Keeping only the
+    across-line part, which is immune to paint hidden by parked cars, lost the dash
+    ends: 1.1-1.6 cm worse on four of the five simulated surveys.) The group's total
+    weight is at least one per pair and ``mark_weight`` x ``structure_weight``.
+    None when fewer than 30 pairs.
+    """
+    inv = np.linalg.inv(transform)
+    b_map = bright @ inv[:3, :3].T + inv[:3, 3]
+    d2, j2 = mark_tree.query(b_map[:, :2], k=16, distance_upper_bound=gate, workers=-1)
+    ok = np.flatnonzero(np.isfinite(d2[:, 0]))
+    if len(ok) < 30:
+        return None
+    near = np.isfinite(d2[ok]) & (d2[ok] <= _MARK_RADIUS)
+    near[:, 0] = True
+    rows = np.where(near, j2[ok], 0)
+    centroid = (mark_xyz[rows] * near[..., None]).sum(axis=1) / near.sum(axis=1)[:, None]
+    m = centroid @ transform[:3, :3].T + transform[:3, 3]
+    r2 = (m - bright[ok])[:, :2]
+    w2 = _geman_mcclure(np.linalg.norm(r2, axis=1), scale)
+    natural = float(w2.sum())
+    w2 = w2 * max(natural, mark_weight * structure_weight) / max(natural, 1e-12)
+    # Paint constrains x, y and heading only: roll and pitch are the ground's (paint's
+    # lever arm on them is its height above the frame's origin, a few metres, so it
+    # would only trade its own plan-view residuals for a tilt).
+    zero = np.zeros(len(ok))
+    jx = np.column_stack([zero, zero, -m[:, 1], np.ones(len(ok)), zero, zero])
+    jy = np.column_stack([zero, zero, m[:, 0], zero, np.ones(len(ok)), zero])
+    h = (jx * w2[:, None]).T @ jx + (jy * w2[:, None]).T @ jy
+    g = (jx * w2[:, None]).T @ r2[:, 0] + (jy * w2[:, None]).T @ r2[:, 1]
+    return h, g, len(ok)
