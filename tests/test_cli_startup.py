@@ -12,7 +12,8 @@ import sys
 import pytest
 
 HEAVY = ("geopandas", "pandas", "pyogrio", "scipy", "trimesh", "matplotlib", "laspy")
-LIGHT_COMMANDS = ("main", "info", "synth", "simulate", "render", "pipeline", "xodr")
+LIGHT_COMMANDS = ("main", "info", "synth", "simulate", "render", "pipeline", "xodr", "register",
+                  "annotate", "transfer", "evaluate")
 
 
 @pytest.mark.parametrize("module", LIGHT_COMMANDS)

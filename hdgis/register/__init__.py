@@ -71,6 +71,7 @@ included, for diagnosis).
 >>> scene = np.vstack([floor, wall_x, wall_y])
 >>> shifted = scene + [0.3, -0.2, 0.1]
 >>> import pyproj; from hdgis.lasio import PointCloud
+>>> from hdgis.register import RegistrationConfig, Stage, register
 >>> utm = pyproj.CRS.from_epsg(25832)
 >>> result = register(PointCloud(shifted, crs=utm), PointCloud(scene, crs=utm),
 ...                   RegistrationConfig(schedule=(Stage(0.5, 1.0), Stage(0.2, 0.3))))
@@ -80,13 +81,34 @@ included, for diagnosis).
 
 from __future__ import annotations
 
-from hdgis.register.config import DEFAULT_SCHEDULE, METHODS, RegistrationConfig, Stage  # noqa: F401
-from hdgis.register.crs import harmonise_crs
-from hdgis.register.figures import (RegistrationResult, alignment_figures, composed, format_class_table,
-                                    per_class_rmse, read_transform, rotation_angle_deg, write_transform)
-from hdgis.register.geometry import _bbox_text, apply_transform, voxel_decimate  # noqa: F401
-from hdgis.register.icp import _cap_per_object, register  # noqa: F401
-from hdgis.register.refine import _refine_on_marks  # noqa: F401
+import importlib
+
+#: Public names and the module each lives in: imported on first use (PEP 562), so that
+#: ``hdgis register --help`` does not pay for scipy, small_gicp and matplotlib.
+_EXPORTS = {
+    "Stage": "config", "DEFAULT_SCHEDULE": "config", "METHODS": "config", "RegistrationConfig": "config",
+    "harmonise_crs": "crs",
+    "RegistrationResult": "figures", "alignment_figures": "figures", "composed": "figures",
+    "format_class_table": "figures", "per_class_rmse": "figures", "read_transform": "figures",
+    "rotation_angle_deg": "figures", "write_transform": "figures",
+    "apply_transform": "geometry", "voxel_decimate": "geometry", "_bbox_text": "geometry",
+    "register": "icp", "_cap_per_object": "icp",
+    "_refine_on_marks": "refine",
+}
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hdgis.register' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"hdgis.register.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
 
 __all__ = [
     "Stage", "DEFAULT_SCHEDULE", "RegistrationConfig", "RegistrationResult", "register",
