@@ -155,7 +155,8 @@ def register(source: PointCloud, target: PointCloud,
         started = time.perf_counter()
         used_classes = np.asarray(source.dims["class_id"])[use]
         is_mark = np.isin(used_classes, config.mark_classes)
-        entry = {"stage": len(log) + 1, "kind": "road-mark search (2D, intensity)", "applied": False}
+        # between two schedule stages: numbered after the one before it
+        entry = {"stage": f"{len(log)}+", "kind": "road-mark search (2D, intensity)", "applied": False}
         if is_mark.sum() >= 50:
             ground_classes = np.isin(used_classes, config.planar_classes) & ~np.isin(used_classes, (6, 8))
             share = float(is_mark.sum() / max(ground_classes.sum(), 1))
@@ -214,7 +215,8 @@ def register(source: PointCloud, target: PointCloud,
             rotation_epsilon_deg=config.robust_rotation_epsilon_deg)
         converged = entry["converged"]
         total_iterations += entry["iterations"]
-        entry = {"stage": len(log) + 1, **entry, "voxel": final.voxel, "max_distance": final.max_distance,
+        # it takes the place of the schedule's final stage: that stage's number
+        entry = {"stage": len(config.stages), **entry, "voxel": final.voxel, "max_distance": final.max_distance,
                  "target_points": int(len(rt_idx)), "seconds": round(time.perf_counter() - started, 3)}
         log.append(entry)
         if progress is not None:
