@@ -358,3 +358,47 @@ def test_fitness_is_checked_within_the_scan_footprint():
     bigger = register(far, scan, RegistrationConfig(schedule=FAST, min_fitness=0.6))
     assert bigger.fitness < 0.6 * result.fitness + 0.01  # halved: every far point is an outlier
     assert bigger.overlap_fitness == pytest.approx(result.overlap_fitness, abs=0.02)
+
+
+
+def _marks_only_fit(bright: np.ndarray, marks: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """x, y and heading of the paint on the marks alone (Gauss-Newton on the kernel pairing)."""
+    from scipy.spatial import cKDTree
+
+    from hdgis.register.robust import _exp_se3, _mark_system_kernel
+
+    tree = cKDTree(marks[:, :2])
+    transform = start.copy()
+    for _ in range(100):
+        h, g, _pairs = _mark_system_kernel(bright, marks, tree, transform, 0.15, 0.05, 0.0, 0.0)
+        h = h + np.diag([1.0, 1.0, 0.0, 0.0, 0.0, 1.0])  # roll, pitch, height: the ground's
+        step = -np.linalg.solve(h, g)
+        transform = _exp_se3(step) @ transform
+        if np.linalg.norm(step) < 1e-9:
+            break
+    return transform
+
+
+def test_kernel_mark_pairing_has_no_bias_and_pulls_back():
+    # A sparsely sampled perfect map (about 80 samples / m², as a decimated synthetic
+    # cloud has): lane lines along x, dashes, stop lines. Paint that samples exactly the
+    # mapped marks must stay where it is (the kernel pairing is unbiased by construction;
+    # the centroid pairing drifts 0.6 mm, 0.003 deg here), and come back from 5 cm along
+    # the street, where only the dash ends and stop lines can tell.
+    rng = np.random.default_rng(5)
+    boxes = [(-30, 30, -3.56, -3.44), (-30, 30, 3.44, 3.56)]  # edge lines
+    boxes += [(x0, x0 + 3.0, -0.06, 0.06) for x0 in range(-29, 28, 9)]  # dashes
+    boxes += [(x0, x0 + 0.12, -3.4, -0.2) for x0 in (-24.0, -12.0, 6.0, 18.0)]  # stop lines
+    parts = []
+    for x0, x1, y0, y1 in boxes:
+        n = rng.poisson(80.0 * (x1 - x0) * (y1 - y0))
+        parts.append(np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n), np.zeros(n)]))
+    marks = np.concatenate(parts)
+    for shift in (0.0, 0.05):
+        start = np.eye(4)
+        start[0, 3] = shift
+        fitted = _marks_only_fit(marks, marks, start)
+        assert np.abs(fitted[:2, 3]).max() < 1e-4
+        assert rotation_angle_deg(fitted) < 1e-4
+    with pytest.raises(InputError, match="mark pairing"):
+        RegistrationConfig(mark_pairing="nearest")

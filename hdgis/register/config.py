@@ -122,6 +122,16 @@ class RegistrationConfig:
         Total weight of the road-mark pairs relative to the vertical structures'
         (façades, poles, signs; each off the map by its own error) in the refinement;
         never less than one per pair.
+    mark_pairing : {"centroid", "kernel"}
+        Paint-to-mark residuals of the refinement: "centroid" pairs each paint point
+        with the centroid of the mark samples near it
+        (:func:`hdgis.register.robust._mark_system`); "kernel" pairs it with every
+        sample near it, weighted by a Gaussian over the two samplings' local densities
+        (:func:`hdgis.register.robust._mark_system_kernel`, unbiased when paint and
+        marks sample the same area). The default: against "centroid" it gave 2.64 vs
+        3.08 cm on the sample town, 6.75 vs 7.36 on MarcelBruckner, 1.92 vs 1.99 on KA,
+        3.00 vs 3.38 on multi_intersections and 19 vs 21 mm on the bench street, but 1.91
+        vs 1.29 cm on the parking_demo car park.
     robust_translation_epsilon, robust_rotation_epsilon_deg : float
         Convergence thresholds of the refinement's last gate.
     num_threads : int
@@ -152,6 +162,7 @@ class RegistrationConfig:
     robust_refinement: bool = True
     robust_max_points: int = 50_000
     mark_weight: float = 1.0
+    mark_pairing: str = "kernel"
     robust_translation_epsilon: float = 3e-4
     robust_rotation_epsilon_deg: float = 3e-4
     mark_min_overlap: float = 0.5
@@ -162,6 +173,8 @@ class RegistrationConfig:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise InputError(f"registration method {self.method!r}: expected one of {', '.join(METHODS)}")
+        if self.mark_pairing not in ("centroid", "kernel"):
+            raise InputError(f"mark pairing {self.mark_pairing!r}: expected 'centroid' or 'kernel'")
         if not self.schedule:
             raise InputError("registration schedule is empty")
         for stage in self.schedule:

@@ -210,7 +210,8 @@ def register(source: PointCloud, target: PointCloud,
         pick = _balanced_sample(r_normals, config.robust_max_points)
         transform_c, entry = _robust_refine(
             src[r_idx][pick], r_normals[pick], r_tgt, r_tree, transform_c, bright, mark_xyz,
-            mark_weight=config.mark_weight, levels=_robust_levels(final.max_distance),
+            mark_weight=config.mark_weight, mark_pairing=config.mark_pairing,
+            levels=_robust_levels(final.max_distance),
             max_iterations=final.max_iterations, translation_epsilon=config.robust_translation_epsilon,
             rotation_epsilon_deg=config.robust_rotation_epsilon_deg)
         converged = entry["converged"]

@@ -39,6 +39,11 @@ from scipy.spatial import cKDTree
 _GROUND_SCALE = 0.1
 #: Radius (m) of the mark samples averaged into the local mark centroid.
 _MARK_RADIUS = 0.3
+#: Mark samples paired with each paint point by the kernel pairing (the nearest, within
+#: three kernel widths).
+_MARK_NEIGHBOURS = 16
+#: Least radius (m) of the sample densities that weight the kernel pairing's pairs.
+_DENSITY_RADIUS = 0.3
 #: Mark re-associations per outer iteration.
 _MARK_INNER = 10
 #: Iteration cap of the levels before the last.
@@ -103,7 +108,7 @@ def _balanced_sample(normals: np.ndarray, budget: int, seed: int = 0) -> np.ndar
 def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, target_tree: cKDTree,
                    transform_c: np.ndarray, bright: np.ndarray | None = None,
                    mark_xyz: np.ndarray | None = None, mark_weight: float = 1.0,
-                   levels=None, max_iterations: int = 10,
+                   mark_pairing: str = "centroid", levels=None, max_iterations: int = 10,
                    translation_epsilon: float = 1e-4, rotation_epsilon_deg: float = 1e-4
                    ) -> tuple[np.ndarray, dict]:
     """Refine ``transform_c`` (source -> target) by robust point-to-plane IRLS plus marks.
@@ -118,6 +123,8 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
         Scan points on paint (scan frame).
     mark_xyz : (M, 3) array, optional
         Map mark points (map frame).
+    mark_pairing : {"centroid", "kernel"}
+        Paint-to-mark residuals: :func:`_mark_system` or :func:`_mark_system_kernel`.
 
     Returns the transform and a log entry (iterations, convergence, inliers per group).
     """
@@ -126,6 +133,18 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
     ground = np.abs(normals[:, 2]) > 0.9
     use_marks = bright is not None and mark_xyz is not None and len(bright) >= 50 and len(mark_xyz) >= 50
     mark_tree = cKDTree(mark_xyz[:, :2]) if use_marks else None
+    if use_marks and mark_pairing == "kernel":
+        # the marks are fixed in the map frame and the paint in the scan frame: once
+        spacing = _mark_spacing(mark_xyz, mark_tree)
+        densities = _sample_densities(bright, mark_xyz, mark_tree, spacing)
+
+        def marks_at(current, gate, scale, structure_weight):
+            return _mark_system_kernel(bright, mark_xyz, mark_tree, current, gate, scale, mark_weight,
+                                       structure_weight, spacing, densities)
+    else:
+        def marks_at(current, gate, scale, structure_weight):
+            return _mark_system(bright, mark_xyz, mark_tree, current, gate, scale, mark_weight,
+                                structure_weight)
     info: dict = {"kind": "robust refinement (IRLS point-to-plane + road marks)",
                   "source_points": int(len(source)), "ground_points": int(ground.sum()),
                   "structure_points": int((~ground).sum()),
@@ -164,8 +183,7 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
             for _inner in range(_MARK_INNER if use_marks else 1):
                 h_all, g_all = h.copy(), g + h @ total
                 if use_marks:
-                    pairs = _mark_system(bright, mark_xyz, mark_tree, current, mark_gate, mark_scale,
-                                         mark_weight, structure_weight)
+                    pairs = marks_at(current, mark_gate, mark_scale, structure_weight)
                     if pairs is not None:
                         h_all += pairs[0]
                         g_all += pairs[1]
@@ -229,4 +247,80 @@ def _mark_system(bright: np.ndarray, mark_xyz: np.ndarray, mark_tree: cKDTree, t
     jy = np.column_stack([zero, zero, m[:, 0], zero, np.ones(len(ok)), zero])
     h = (jx * w2[:, None]).T @ jx + (jy * w2[:, None]).T @ jy
     g = (jx * w2[:, None]).T @ r2[:, 0] + (jy * w2[:, None]).T @ r2[:, 1]
+    return h, g, len(ok)
+
+
+def _mark_spacing(mark_xyz: np.ndarray, mark_tree: cKDTree) -> float:
+    """Median distance (m) between neighbouring mark samples (a sample of 5,000)."""
+    step = max(1, len(mark_xyz) // 5000)
+    return float(np.median(mark_tree.query(mark_xyz[::step, :2], k=2, workers=-1)[0][:, 1]))
+
+
+def _sample_densities(bright: np.ndarray, mark_xyz: np.ndarray, mark_tree: cKDTree,
+                      spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Plan-view neighbour counts of each paint point among the paint and of each mark
+    sample among the marks, within ``_DENSITY_RADIUS`` (at least three spacings)."""
+    radius = max(_DENSITY_RADIUS, 3.0 * spacing)
+    paint = cKDTree(bright[:, :2]).query_ball_point(bright[:, :2], radius, return_length=True, workers=-1)
+    marks = mark_tree.query_ball_point(mark_xyz[:, :2], radius, return_length=True, workers=-1)
+    return np.maximum(paint, 1).astype(np.float64), np.maximum(marks, 1).astype(np.float64)
+
+
+def _mark_system_kernel(bright: np.ndarray, mark_xyz: np.ndarray, mark_tree: cKDTree,
+                        transform: np.ndarray, gate: float, scale: float, mark_weight: float,
+                        structure_weight: float, spacing: float | None = None,
+                        densities: tuple[np.ndarray, np.ndarray] | None = None):
+    """Like :func:`_mark_system`, by kernel correlation of the paint and the marks.
+
+    Every paint point (scan frame) within ``gate`` of a mark is paired with *each* map
+    mark sample within three kernel widths (``scale``); a pair weighs a Gaussian of its
+    plan-view length over the local densities of its two samples (``densities``), its
+    residual is its offset. Two samples of the same painted area then pair
+    symmetrically: the offsets sum to zero at the true transform whatever the shapes
+    (lines, dash ends, blocks) and the two samplings' densities, and a shift is pulled
+    back by the dash ends and line edges in proportion to it.
+
+    The centroid residual breaks that symmetry by normalising each paint point's pull
+    by its own neighbour count: paint that samples exactly the mapped marks drifts
+    (0.6 mm, 0.003 deg on the test's sparse street). Measured with this pairing
+    (issue of the final stage's bias): marcel 6.75 cm (centroid 7.36), town 2.64 (3.08),
+    ka 1.92 (1.99), multi 3.00 (3.38), the bench street 19 mm (20), but parking 1.91
+    (1.29): not the default. The group's total weight is set as in :func:`_mark_system`.
+    None when fewer than 30 paint points pair.
+    """
+    if spacing is None:
+        spacing = _mark_spacing(mark_xyz, mark_tree)
+    if densities is None:
+        densities = _sample_densities(bright, mark_xyz, mark_tree, spacing)
+    paint_density, mark_density = densities
+    width = scale
+    reach = 3.0 * width
+    inv = np.linalg.inv(transform)
+    b_map = bright @ inv[:3, :3].T + inv[:3, 3]
+    d2, j2 = mark_tree.query(b_map[:, :2], k=_MARK_NEIGHBOURS, distance_upper_bound=max(gate, reach),
+                             workers=-1)
+    ok = np.flatnonzero(d2[:, 0] <= gate)
+    if len(ok) < 30:
+        return None
+    d2, j2 = d2[ok], j2[ok]
+    near = np.isfinite(d2) & (d2 <= reach)
+    pair_b, pair_k = np.nonzero(near)
+    rows = j2[pair_b, pair_k]
+    # each sample stands for its share of the painted area: a Gaussian of the pair's
+    # length over the local densities of both samples (overlapping mark polygons sample
+    # their overlap twice; the scan's paint thins out with range)
+    weight = np.exp(-0.5 * (d2[pair_b, pair_k] / width) ** 2) / (mark_density[rows] * paint_density[ok][pair_b])
+    m = mark_xyz[rows] @ transform[:3, :3].T + transform[:3, 3]
+    r2 = (m - bright[ok][pair_b])[:, :2]
+    # the group's weight, as one robust pair per paint point would have it
+    natural = float(_geman_mcclure(d2[:, 0], scale).sum())
+    weight *= max(natural, mark_weight * structure_weight) / max(float(weight.sum()), 1e-12)
+    # Paint constrains x, y and heading only: roll and pitch are the ground's (paint's
+    # lever arm on them is its height above the frame's origin, a few metres, so it
+    # would only trade its own plan-view residuals for a tilt).
+    zero = np.zeros(len(m))
+    jx = np.column_stack([zero, zero, -m[:, 1], np.ones(len(m)), zero, zero])
+    jy = np.column_stack([zero, zero, m[:, 0], zero, np.ones(len(m)), zero])
+    h = (jx * weight[:, None]).T @ jx + (jy * weight[:, None]).T @ jy
+    g = (jx * weight[:, None]).T @ r2[:, 0] + (jy * weight[:, None]).T @ r2[:, 1]
     return h, g, len(ok)
