@@ -234,10 +234,27 @@ def test_threads_do_not_change_the_cloud(method, monkeypatch):
     monkeypatch.setattr(surface, "CHUNK", 500)  # many chunks even on a small map
     layers = small_map()
     config = SynthConfig(sampling=method, density=40.0, seed=5)
-    one = sample(layers, config, workers=1).cloud
-    many = sample(layers, config, workers=3).cloud
-    np.testing.assert_array_equal(one.xyz, many.xyz)
-    np.testing.assert_array_equal(one.dims["class_id"], many.dims["class_id"])
+    one = sample(layers, config, workers=1)
+    for workers in (2, 3):
+        many = sample(layers, config, workers=workers)
+        np.testing.assert_array_equal(one.cloud.xyz, many.cloud.xyz)
+        for name, values in one.cloud.dims.items():
+            assert many.cloud.dims[name].dtype == values.dtype
+            np.testing.assert_array_equal(values, many.cloud.dims[name])
+        assert many.summary == one.summary
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_summary_counts_are_those_of_the_cloud(workers, monkeypatch):
+    # The counts are summed chunk by chunk in the workers: they must be the cloud's own.
+    monkeypatch.setattr(surface, "CHUNK", 500)
+    result = sample(small_map(), SynthConfig(sampling="gaussian", density=40.0), workers=workers)
+    cloud, summary = result.cloud, result.summary
+    ids, counts = np.unique(cloud.dims["class_id"], return_counts=True)
+    assert {c.class_id: c.points for c in summary.classes if c.points} == dict(zip(ids.tolist(), counts.tolist()))
+    for name, st in summary.layers.items():
+        assert st.points == int((cloud.dims["layer_id"] == LAYER_CODES[name]).sum())
+    assert summary.points == len(cloud) and summary.layers["Lane"].overlay_removed > 0
 
 
 def test_unpainted_marks_are_left_out():

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -189,28 +189,34 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
         if config.volume_density > 0 and is_volumetric.any():
             fills.append((name, tris, row, tri_class, is_volumetric))
 
-    # Pass 2: stream the points chunk by chunk into preallocated arrays. The
-    # volumes (trimesh welding, ray parity) are filled meanwhile in a thread of
-    # their own: their points come last, and their draws from their own generators.
+    # Pass 2: stream the points chunk by chunk into preallocated arrays. One
+    # pool of ``workers`` threads does all the work, so no more threads than
+    # workers compete for the cores and the GIL (a volume thread of its own
+    # beside the sampling threads made gaussian no faster on 2 threads than on
+    # one): first the overlay index and the volumes (trimesh welding, ray
+    # parity; their points come last, their draws are from generators of their
+    # own), then every layer's chunks, in order (no pipeline bubble between
+    # layers). The overlay test, the labels and the class counts of a chunk are
+    # computed in its worker (the Lane chunks wait there for the index while
+    # the other workers sample); this thread only copies the chunks into place.
     workers = _workers(workers)
 
     def fill_volumes() -> list[tuple[list[dict[str, np.ndarray]], float, int]]:
         return [_fill(tris, row, tri_class, is_volumetric, config,
-                      np.random.default_rng([config.seed, 100 + LAYER_CODES[name]]), name, class_volume)
+                      np.random.default_rng([config.seed, 100 + LAYER_CODES[name]]), name, class_volume, catalog)
                 for name, tris, row, tri_class, is_volumetric in fills]
 
-    background = ThreadPoolExecutor(1) if fills and workers > 1 else None
+    def overlay_index() -> overlay.TriangleIndex | None:
+        flat = np.concatenate(overlay_tris) if overlay_tris else np.zeros((0, 3, 3))
+        return overlay.TriangleIndex(flat) if len(flat) else None
+
+    pool = ThreadPoolExecutor(workers) if workers > 1 else None
     try:
-        filling = background.submit(fill_volumes) if background else None
+        index = pool.submit(overlay_index) if pool else overlay_index()
+        filling = pool.submit(fill_volumes) if pool and fills else None
         capacity = sum(p.total for p in plans) + sum(_volume_bound(job, config.volume_density) for job in fills)
         out = _Output(capacity)
-        index = None
-        if overlay_tris:
-            flat = np.concatenate(overlay_tris)
-            index = overlay.TriangleIndex(flat) if len(flat) else None
-        # Every layer's chunks go through one pool, in order: no pipeline bubble
-        # between layers. The labels (and the overlay test) are computed in the
-        # sampling threads; this thread only copies the chunks into place.
+        class_points: dict[int, int] = {}
         jobs, job_layer = [], []
         for plan in plans:
             rng = np.random.default_rng([config.seed, LAYER_CODES[plan.layer]])
@@ -223,14 +229,18 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
                                           config.gaussian_sigma):
                 jobs.append(partial(_then_label, job, label))
                 job_layer.append(plan.layer)
-        for layer, (points, class_id, classification, feature, removed) in zip(
-                job_layer, surface.run_in_order(jobs, workers)):
+        for layer, (points, class_id, classification, feature, removed, counts) in zip(
+                job_layer, surface.run_in_order(jobs, workers, pool)):
             out.append(points, class_id, classification, feature, LAYER_CODES[layer])
-            stats[layer].overlay_removed += removed
+            st = stats[layer]
+            st.overlay_removed += removed
+            st.points += len(points)
+            for key, count in counts:
+                class_points[key] = class_points.get(key, 0) + count
         filled = filling.result() if filling else fill_volumes()
     finally:
-        if background:
-            background.shutdown(cancel_futures=True)
+        if pool:
+            pool.shutdown(cancel_futures=True)
     for (name, *_), (parts, volume_total, open_count) in zip(fills, filled):
         st = stats[name]
         st.volume, st.open_volumes = volume_total, open_count
@@ -238,13 +248,14 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
             warnings.warn(f"layer {name}: {open_count} bodies of volumetric objects are not closed "
                           f"meshes; only their surfaces are sampled", HdgisWarning, stacklevel=2)
         for part in parts:
-            out.append(part["xyz"], part["class_id"], catalog.asprs(part["class_id"]),
+            out.append(part["xyz"], part["class_id"], part["classification"],
                        part["feature_id"], part["layer_id"])
+            st.points += len(part["xyz"])
+            if len(part["xyz"]):
+                cid = int(part["class_id"][0])  # one class per body
+                class_points[cid] = class_points.get(cid, 0) + len(part["xyz"])
     cloud = out.cloud(crs)
-    layer_codes = cloud.dims["layer_id"]
-    for name, st in stats.items():
-        st.points = int((layer_codes == LAYER_CODES[name]).sum())
-    return SynthResult(cloud, SynthSummary(stats, _class_stats(cloud, catalog, class_area, class_volume)))
+    return SynthResult(cloud, SynthSummary(stats, _class_stats(class_points, catalog, class_area, class_volume)))
 
 
 @dataclass
@@ -363,11 +374,14 @@ def _add(table: dict[int, float], keys: np.ndarray, values: np.ndarray) -> None:
 
 
 def _label(points: np.ndarray, which: np.ndarray, tri_class: np.ndarray, tri_asprs: np.ndarray,
-           tri_row: np.ndarray, index: overlay.TriangleIndex | None, tolerance: float):
-    """(points, class_id, classification, feature_id, removed) of a chunk.
+           tri_row: np.ndarray, index: overlay.TriangleIndex | Future | None, tolerance: float):
+    """(points, class_id, classification, feature_id, removed, class counts) of a chunk.
 
-    With an ``index`` of overlays, the points lying on them are removed first.
+    With an ``index`` of overlays (or the future of one), the points lying on
+    them are removed first. The class counts are ``(class id, points)`` pairs.
     """
+    if isinstance(index, Future):
+        index = index.result()
     removed = 0
     if index is not None:
         covered = index.covers(points, tolerance)
@@ -376,8 +390,14 @@ def _label(points: np.ndarray, which: np.ndarray, tri_class: np.ndarray, tri_asp
             keep = np.logical_not(covered, out=covered)
             points, which = points[keep], which[keep]
     # ``which`` indexes the layer's triangles by construction: no bounds checks.
-    return (points, *(np.take(table, which, mode="clip") for table in (tri_class, tri_asprs, tri_row)),
-            removed)
+    labels = tuple(np.take(table, which, mode="clip") for table in (tri_class, tri_asprs, tri_row))
+    # Points per class, here in the worker: per triangle, then summed per class.
+    per_triangle = np.bincount(which, minlength=len(tri_class))
+    present = np.flatnonzero(per_triangle)
+    classes, inverse = np.unique(tri_class[present], return_inverse=True)
+    totals = np.bincount(inverse, weights=per_triangle[present], minlength=len(classes))
+    counts = list(zip(classes.tolist(), totals.astype(np.int64).tolist()))
+    return (points, *labels, removed, counts)
 
 
 def _then_label(job, label):
@@ -399,7 +419,7 @@ def _volume_bound(job: tuple, density: float) -> int:
     return int(np.ceil(density * np.prod(high - low, axis=1)).sum()) + len(chosen)
 
 
-def _fill(tris, row, tri_class, is_volumetric, config, rng, layer, class_volume):
+def _fill(tris, row, tri_class, is_volumetric, config, rng, layer, class_volume, catalog):
     """Fill each closed volumetric feature; returns (parts, volume, open count).
 
     Emits no warning: it may run in a thread of its own; the caller warns.
@@ -416,15 +436,15 @@ def _fill(tris, row, tri_class, is_volumetric, config, rng, layer, class_volume)
         for body in bodies:
             vol = volume.mesh_volume(body, rng)
             points = volume.fill(body, vol, config.volume_density, config.sampling, rng)
-            parts.append(_dims(points, np.full(len(points), cls), np.full(len(points), feature), layer))
+            part = _dims(points, np.full(len(points), cls), np.full(len(points), feature), layer)
+            part["classification"] = catalog.asprs(part["class_id"])
+            parts.append(part)
             class_volume[cls] = class_volume.get(cls, 0.0) + vol
             total += vol
     return parts, total, open_count
 
 
-def _class_stats(cloud: PointCloud, catalog: Catalog, area: dict, vol: dict) -> list[ClassStats]:
-    ids, counts = np.unique(cloud.dims["class_id"], return_counts=True)
-    points = dict(zip(ids.tolist(), counts.tolist()))
+def _class_stats(points: dict[int, int], catalog: Catalog, area: dict, vol: dict) -> list[ClassStats]:
     out = []
     for cid in sorted(set(points) | set(area) | set(vol)):
         cls = catalog.by_id.get(cid)

@@ -51,8 +51,11 @@ MIN_AREA = 1e-9
 SAMPLING = ("uniform", "random", "gaussian")
 #: Points generated per chunk.
 CHUNK = 1 << 19
-#: Points computed at once inside a chunk (temporaries that fit the CPU cache).
-_BLOCK = 1 << 15
+#: Points computed at once inside a chunk: the temporaries stay near the CPU
+#: cache, and few enough numpy calls per point that the sampling threads seldom
+#: queue for the GIL (2**16 measured 10-15% faster on 2 threads than 2**15,
+#: as fast on one).
+_BLOCK = 1 << 16
 
 
 def areas(tris: np.ndarray) -> np.ndarray:
@@ -129,28 +132,34 @@ def chunk_jobs(tris: np.ndarray, area: np.ndarray, method: str, density: float,
     return [partial(run, job) for job in range(len(bounds))]
 
 
-def run_in_order(jobs: list[Callable[[], object]], workers: int = 1) -> Iterator:
+def run_in_order(jobs: list[Callable[[], object]], workers: int = 1,
+                 pool: ThreadPoolExecutor | None = None) -> Iterator:
     """The results of ``jobs``, in order, computed by ``workers`` threads.
 
     At most two jobs per worker are in flight (or done and waiting to be
-    consumed), so memory stays bounded whatever the number of jobs.
+    consumed), so memory stays bounded whatever the number of jobs. ``pool``,
+    if given, runs them (it may hold other tasks too: one pool for all the
+    work keeps the threads to the cores); else a pool of ``workers`` threads.
     """
-    if workers <= 1 or len(jobs) <= 1:
+    if pool is None and (workers <= 1 or len(jobs) <= 1):
         for job in jobs:
             yield job()
         return
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        pending = deque()
-        try:
-            for job in jobs:
-                pending.append(pool.submit(job))
-                if len(pending) >= 2 * workers:
-                    yield pending.popleft().result()
-            while pending:
+    own = pool is None
+    pool = pool or ThreadPoolExecutor(max_workers=workers)
+    pending = deque()
+    try:
+        for job in jobs:
+            pending.append(pool.submit(job))
+            if len(pending) >= 2 * workers:
                 yield pending.popleft().result()
-        finally:
-            for future in pending:
-                future.cancel()
+        while pending:
+            yield pending.popleft().result()
+    finally:
+        for future in pending:
+            future.cancel()
+        if own:
+            pool.shutdown()
 
 
 def _then(job: Callable, post: Callable):
