@@ -222,43 +222,36 @@ def build_tables(odr: OpenDriveMap, *, eps: float, compat: bool, layers: Iterabl
                      signal_points, dissolve_tin, transform, crs_obj)
 
 
+def _add_row(columns: dict[str, list], **values) -> None:
+    """Append one feature's attributes to a layer's column lists (a KeyError names a field
+    the layer does not have)."""
+    for name, value in values.items():
+        columns[name].append(value)
+
+
 def _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, border_lines, marks, objects,
                    lanes_mesh, signals, signal_points) -> None:
     """Append one road's features to the per-layer collectors."""
     geo = RoadGeometry(road, eps, compat)
     if "ReferenceLine" in need:
         ref_lines.append(geo.reference_line())
-        r = rows["ReferenceLine"]
-        r["ID"].append(road.id)
-        r["Length"].append(road.length)
-        r["Junction"].append(road.junction)
+        _add_row(rows["ReferenceLine"], ID=road.id, Length=road.length, Junction=road.junction)
     # features are planned first, then all their surface points evaluated in one pass
     pending_borders, pending_lanes, pending_marks = [], [], []
     for index, sec in enumerate(road.sections):
         for lane in sec.lanes.values():
             if "LaneBorder" in need:
                 pending_borders.append(geo.lane_border(index, lane))
-                r = rows["LaneBorder"]
-                r["ID"].append(lane.id)
-                r["RoadID"].append(road.id)
-                r["Type"].append(lane.type)
-                r["Predecessor"].append(lane.predecessor)
-                r["Successor"].append(lane.successor)
+                _add_row(rows["LaneBorder"], ID=lane.id, RoadID=road.id, Type=lane.type,
+                         Predecessor=lane.predecessor, Successor=lane.successor)
             if "Lane" in need and lane.id != 0:
                 pending_lanes.append(geo.lane_mesh(index, lane))
-                r = rows["Lane"]
-                r["LaneID"].append(lane.id)
-                r["RoadID"].append(road.id)
-                r["Type"].append(lane.type)
-                r["Predecessor"].append(lane.predecessor)
-                r["Successor"].append(lane.successor)
+                _add_row(rows["Lane"], LaneID=lane.id, RoadID=road.id, Type=lane.type,
+                         Predecessor=lane.predecessor, Successor=lane.successor)
             if "RoadMark" in need:
                 for piece in geo.mark_pieces(index, lane):
                     pending_marks.append(geo.mark_mesh(index, lane, piece))
-                    r = rows["RoadMark"]
-                    r["RoadID"].append(road.id)
-                    r["LaneID"].append(lane.id)
-                    r["Type"].append(piece.type)
+                    _add_row(rows["RoadMark"], RoadID=road.id, LaneID=lane.id, Type=piece.type)
     pts = geo.resolve()
     border_lines.extend(f(pts) for f in pending_borders)
     for f in pending_lanes:
@@ -269,28 +262,16 @@ def _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, borde
     if "RoadObject" in need:
         for obj in road.objects:
             pending_objects.append(geo.object_mesh(obj))
-            r = rows["RoadObject"]
-            r["ObjectID"].append(obj.id)
-            r["RoadID"].append(road.id)
-            r["Type"].append(obj.type)
-            r["Name"].append(obj.name)
+            _add_row(rows["RoadObject"], ObjectID=obj.id, RoadID=road.id, Type=obj.type, Name=obj.name)
     if "RoadSignal" in need:
         for sig in road.signals:
             if dissolve_tin:
                 signal_points.append(geo.signal_point(sig))
             else:
                 pending_signals.append(geo.signal_mesh(sig))
-            r = rows["RoadSignal"]
-            r["SignalID"].append(sig.id)
-            r["RoadID"].append(road.id)
-            r["Type"].append(sig.type)
-            r["SubType"].append(sig.subtype)
-            r["HOffset"].append(sig.h_offset)
-            r["Pitch"].append(sig.pitch)
-            r["Roll"].append(sig.roll)
-            r["Orientation"].append(sig.orientation)
-            r["Name"].append(sig.name)
-            r["Dynamic"].append(sig.dynamic)
+            _add_row(rows["RoadSignal"], SignalID=sig.id, RoadID=road.id, Type=sig.type, SubType=sig.subtype,
+                     HOffset=sig.h_offset, Pitch=sig.pitch, Roll=sig.roll, Orientation=sig.orientation,
+                     Name=sig.name, Dynamic=sig.dynamic)
     placed = geo.resolve_placements()
     for f in pending_objects:
         objects.add(f(placed))
