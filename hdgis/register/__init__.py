@@ -81,33 +81,21 @@ included, for diagnosis).
 
 from __future__ import annotations
 
-import importlib
+from hdgis._lazy import lazy_exports
 
-#: Public names and the module each lives in: imported on first use (PEP 562), so that
+#: Public names and the module each lives in: imported on first use, so that
 #: ``hdgis register --help`` does not pay for scipy, small_gicp and matplotlib.
-_EXPORTS = {
-    "Stage": "config", "DEFAULT_SCHEDULE": "config", "METHODS": "config", "RegistrationConfig": "config",
-    "harmonise_crs": "crs",
-    "RegistrationResult": "figures", "alignment_figures": "figures", "composed": "figures",
-    "format_class_table": "figures", "per_class_rmse": "figures", "read_transform": "figures",
-    "rotation_angle_deg": "figures", "write_transform": "figures",
-    "apply_transform": "geometry", "voxel_decimate": "geometry", "_bbox_text": "geometry",
-    "register": "icp", "_cap_per_object": "icp",
-    "_refine_on_marks": "refine",
-}
+_EXPORTS = {name: f"hdgis.register.{module}" for module, names in {
+    "config": ("Stage", "DEFAULT_SCHEDULE", "METHODS", "RegistrationConfig"),
+    "crs": ("harmonise_crs",),
+    "figures": ("RegistrationResult", "alignment_figures", "composed", "format_class_table", "per_class_rmse",
+                "read_transform", "rotation_angle_deg", "write_transform"),
+    "geometry": ("apply_transform", "voxel_decimate", "_bbox_text"),
+    "icp": ("register", "_cap_per_object"),
+    "refine": ("_refine_on_marks",),
+}.items() for name in names}
 
-
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'hdgis.register' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"hdgis.register.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 
 __all__ = [
