@@ -100,20 +100,8 @@ def step_faces(xy: np.ndarray, label: np.ndarray, hloc: np.ndarray, raised: np.n
     order = np.argsort(rkey, kind="stable")
     rkey, rcls = rkey[order], label[is_raised][order]
     idx = np.flatnonzero(cand)
-    found = np.full(len(idx), UNKNOWN, label.dtype)
-    c = np.column_stack([_cells(xy[idx, 0], cell), _cells(xy[idx, 1], cell)])
-    for dx, dy in _RING:  # the own cell first, then its neighbours
-        todo = found == UNKNOWN
-        if not todo.any():
-            break
-        key = _pack(c[todo, 0] + dx, c[todo, 1] + dy)
-        pos = np.searchsorted(rkey, key)
-        pos = np.minimum(pos, len(rkey) - 1)
-        hit = rkey[pos] == key
-        sub = np.flatnonzero(todo)[hit]
-        found[sub] = rcls[pos[hit]]
-    ok = found != UNKNOWN
-    label[idx[ok]] = found[ok]
+    found, where = _ring_lookup(_cell_pairs(xy[idx], cell), rkey)
+    label[idx[found]] = rcls[where[found]]
 
 
 def terrain_floor(x: np.ndarray, y: np.ndarray, z: np.ndarray, cell: float) -> np.ndarray:
@@ -161,15 +149,38 @@ def _cells(values: np.ndarray, cell: float) -> np.ndarray:
     return out
 
 
+def _cell_pairs(xy: np.ndarray, cell: float) -> np.ndarray:
+    """(N, 2) int64 cell indices of ``xy``."""
+    return np.column_stack([_cells(xy[:, 0], cell), _cells(xy[:, 1], cell)])
+
+
 def _cell_key(xy: np.ndarray, cell: float) -> np.ndarray:
-    c = np.column_stack([_cells(xy[:, 0], cell), _cells(xy[:, 1], cell)])
+    c = _cell_pairs(xy, cell)
     return _pack(c[:, 0], c[:, 1])
+
+
+def _ring_lookup(cells: np.ndarray, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each of ``cells`` (N, 2), whether its own cell or, failing that, one of its 8
+    neighbours is among the sorted packed ``keys``, and the position in ``keys`` of the
+    first match (the first of equal keys)."""
+    found = np.zeros(len(cells), bool)
+    where = np.zeros(len(cells), np.int64)
+    for dx, dy in _RING:  # the own cell first, then its neighbours
+        todo = np.flatnonzero(~found)
+        if not len(todo):
+            break
+        key = _pack(cells[todo, 0] + dx, cells[todo, 1] + dy)
+        pos = np.minimum(np.searchsorted(keys, key), len(keys) - 1)
+        hit = keys[pos] == key
+        found[todo[hit]] = True
+        where[todo[hit]] = pos[hit]
+    return found, where
 
 
 def _cell_class_bins(xy: np.ndarray, label: np.ndarray, cell: float) -> tuple[np.ndarray, int]:
     """A bin index per point for its (cell, class) and the number of bins: dense when the
     grid is small enough (a bincount, no sort of every point), else through np.unique."""
-    c = np.column_stack([_cells(xy[:, 0], cell), _cells(xy[:, 1], cell)])
+    c = _cell_pairs(xy, cell)
     c -= c.min(axis=0)
     # class ids are small integers (catalog ids, -1 upwards): a lookup table, not a sort
     shifted = label.astype(np.int64) - int(label.min())
@@ -195,8 +206,8 @@ def near_cells(query_xy: np.ndarray, occupied_xy: np.ndarray, cell: float) -> np
         return out
     # cells aligned on multiples of ``cell`` (the same squares whatever the extent)
     low = np.floor(np.minimum(query_xy.min(axis=0), occupied_xy.min(axis=0)) / cell).astype(np.int64)
-    cq = np.column_stack([_cells(query_xy[:, i], cell) for i in range(2)]) - low + 1
-    co = np.column_stack([_cells(occupied_xy[:, i], cell) for i in range(2)]) - low + 1
+    cq = _cell_pairs(query_xy, cell) - low + 1
+    co = _cell_pairs(occupied_xy, cell) - low + 1
     shape = np.maximum(cq.max(axis=0), co.max(axis=0)) + 2
     if float(shape[0]) * float(shape[1]) <= _MAX_DENSE_CELLS:
         grid = np.zeros(tuple(shape), bool)
@@ -205,12 +216,5 @@ def near_cells(query_xy: np.ndarray, occupied_xy: np.ndarray, cell: float) -> np
         for dx, dy in _RING[1:]:
             dilated[1:-1, 1:-1] |= grid[1 + dx:shape[0] - 1 + dx, 1 + dy:shape[1] - 1 + dy]
         return dilated[cq[:, 0], cq[:, 1]]
-    occupied = np.unique(_pack(co[:, 0], co[:, 1]))
-    for dx, dy in _RING:
-        todo = np.flatnonzero(~out)
-        if not len(todo):
-            break
-        key = _pack(cq[todo, 0] + dx, cq[todo, 1] + dy)
-        pos = np.minimum(np.searchsorted(occupied, key), len(occupied) - 1)
-        out[todo] = occupied[pos] == key
-    return out
+    found, _ = _ring_lookup(cq, np.unique(_pack(co[:, 0], co[:, 1])))
+    return found
