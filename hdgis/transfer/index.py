@@ -99,12 +99,13 @@ class MapIndex:
                     continue
                 t = tri[bounds[f]:bounds[f + 1]]
                 zmin, zmax = float(t[..., 2].min()), float(t[..., 2].max())
-                if name == "RoadObject" and (zmax - zmin <= config.flat_height or cls[f] in config.flat_classes
-                                             or is_draped_surface(t)):
+                thin = zmax - zmin <= config.flat_height
+                sheet = name == "RoadObject" and not thin and is_draped_surface(t)
+                if name == "RoadObject" and (thin or sheet or cls[f] in config.flat_classes):
                     # a flat object (parking space, painted area, decal draped over a
                     # slope) is ground; a box given to one (esmini's 4 m parking spaces):
                     # its bottom is
-                    if zmax - zmin > config.flat_height and not is_draped_surface(t):
+                    if not (thin or sheet):
                         t = _bottom_faces(t, zmin + config.flat_height)
                     ground_tris.append(t)
                     ground_cls.append(np.full(len(t), cls[f]))
