@@ -210,6 +210,19 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
     return transform, info
 
 
+def _plan_view_system(m: np.ndarray, r2: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted normal equations (H, g) of plan-view residuals ``r2`` at the map points
+    ``m`` (scan frame). Paint constrains x, y and heading only: roll and pitch are the
+    ground's (paint's lever arm on them is its height above the frame's origin, a few
+    metres, so it would only trade its own plan-view residuals for a tilt)."""
+    zero = np.zeros(len(m))
+    jx = np.column_stack([zero, zero, -m[:, 1], np.ones(len(m)), zero, zero])
+    jy = np.column_stack([zero, zero, m[:, 0], zero, np.ones(len(m)), zero])
+    h = (jx * weight[:, None]).T @ jx + (jy * weight[:, None]).T @ jy
+    g = (jx * weight[:, None]).T @ r2[:, 0] + (jy * weight[:, None]).T @ r2[:, 1]
+    return h, g
+
+
 def _mark_system(bright: np.ndarray, mark_xyz: np.ndarray, mark_tree: cKDTree, transform: np.ndarray,
                  gate: float, scale: float, mark_weight: float, structure_weight: float):
     """Normal equations (H, g, pairs) of the paint's plan-view residuals at ``transform``.
@@ -239,15 +252,7 @@ def _mark_system(bright: np.ndarray, mark_xyz: np.ndarray, mark_tree: cKDTree, t
     w2 = _geman_mcclure(np.linalg.norm(r2, axis=1), scale)
     natural = float(w2.sum())
     w2 = w2 * max(natural, mark_weight * structure_weight) / max(natural, 1e-12)
-    # Paint constrains x, y and heading only: roll and pitch are the ground's (paint's
-    # lever arm on them is its height above the frame's origin, a few metres, so it
-    # would only trade its own plan-view residuals for a tilt).
-    zero = np.zeros(len(ok))
-    jx = np.column_stack([zero, zero, -m[:, 1], np.ones(len(ok)), zero, zero])
-    jy = np.column_stack([zero, zero, m[:, 0], zero, np.ones(len(ok)), zero])
-    h = (jx * w2[:, None]).T @ jx + (jy * w2[:, None]).T @ jy
-    g = (jx * w2[:, None]).T @ r2[:, 0] + (jy * w2[:, None]).T @ r2[:, 1]
-    return h, g, len(ok)
+    return (*_plan_view_system(m, r2, w2), len(ok))
 
 
 def _mark_spacing(mark_xyz: np.ndarray, mark_tree: cKDTree) -> float:
@@ -315,12 +320,4 @@ def _mark_system_kernel(bright: np.ndarray, mark_xyz: np.ndarray, mark_tree: cKD
     # the group's weight, as one robust pair per paint point would have it
     natural = float(_geman_mcclure(d2[:, 0], scale).sum())
     weight *= max(natural, mark_weight * structure_weight) / max(float(weight.sum()), 1e-12)
-    # Paint constrains x, y and heading only: roll and pitch are the ground's (paint's
-    # lever arm on them is its height above the frame's origin, a few metres, so it
-    # would only trade its own plan-view residuals for a tilt).
-    zero = np.zeros(len(m))
-    jx = np.column_stack([zero, zero, -m[:, 1], np.ones(len(m)), zero, zero])
-    jy = np.column_stack([zero, zero, m[:, 0], zero, np.ones(len(m)), zero])
-    h = (jx * weight[:, None]).T @ jx + (jy * weight[:, None]).T @ jy
-    g = (jx * weight[:, None]).T @ r2[:, 0] + (jy * weight[:, None]).T @ r2[:, 1]
-    return h, g, len(ok)
+    return (*_plan_view_system(m, r2, weight), len(ok))
