@@ -45,20 +45,19 @@ class Scene:
     settings: tuple = ()  # SimulationConfig overrides
 
 
+def _survey(max_length: float = 400.0) -> tuple:
+    """The simulated drive of the shared maps: 16 beams, one direction, ``max_length`` m."""
+    return (("beams", 16), ("lanes", "right"), ("max_length", max_length))
+
+
 SCENES = {
     "town": Scene("town", ROOT / "sample_data" / "town.xodr", ROOT / "sample_data" / "town_scan.laz"),
-    "marcel": Scene("marcel", SHARED / "MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6.xodr",
-                    settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
-    "ka": Scene("ka", SHARED / "commonroad-scenario-designer__KA-Suedtangente-atlatec.xodr",
-                settings=(("beams", 16), ("lanes", "right"), ("max_length", 300.0))),
-    "multi": Scene("multi", SHARED / "esmini__multi_intersections.xodr",
-                   settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
-    "parking": Scene("parking", SHARED / "esmini__parking_demo.xodr",
-                     settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
-    "fourway": Scene("fourway", SHARED / "commonroad-scenario-designer__FourWaySignal.xodr",
-                     settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
-    "town03": Scene("town03", SHARED / "opendrive-test-files__Town03.xodr",
-                    settings=(("beams", 16), ("lanes", "right"), ("max_length", 400.0))),
+    "marcel": Scene("marcel", SHARED / "MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6.xodr", settings=_survey()),
+    "ka": Scene("ka", SHARED / "commonroad-scenario-designer__KA-Suedtangente-atlatec.xodr", settings=_survey(300.0)),
+    "multi": Scene("multi", SHARED / "esmini__multi_intersections.xodr", settings=_survey()),
+    "parking": Scene("parking", SHARED / "esmini__parking_demo.xodr", settings=_survey()),
+    "fourway": Scene("fourway", SHARED / "commonroad-scenario-designer__FourWaySignal.xodr", settings=_survey()),
+    "town03": Scene("town03", SHARED / "opendrive-test-files__Town03.xodr", settings=_survey()),
 }
 
 
