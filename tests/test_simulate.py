@@ -13,7 +13,8 @@ from click.testing import CliRunner
 
 from hdgis.cli.main import cli
 from hdgis.lasio import read_cloud
-from hdgis.simulate import SimulationConfig, read_transform, run_simulation, simulate, transform_path, write_scan
+from hdgis.simulate import SimulationConfig, georef, read_transform, run_simulation, simulate, transform_path, write_scan
+from hdgis.simulate.scanner import trajectory_drift
 from hdgis.simulate.world import CLUTTER_PARTS, PART_ID, PARTS
 
 REFERENCE_XODR = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "xodr"
@@ -178,14 +179,18 @@ def test_noise_sigma_on_a_flat_road(street):
 
 
 def test_misregistration_is_known_and_invertible(street, tmp_path):
+    # Without drift the known error is the drawn misregistration alone.
     config = BASE.replace(misregistration=(1.5, 1.0), clutter_density=0.0, max_length=60.0, drift=0.0,
-                          range_noise=0.005, angular_noise=0.0)
+                          ground_drift=0.0, range_noise=0.005, angular_noise=0.0)
     sim = run_simulation(street, config)
     laz, sidecar = write_scan(tmp_path / "scan.laz", sim)
     assert sidecar == tmp_path / "scan.transform.json" == transform_path(laz)
     info = json.loads(sidecar.read_text())
     matrix = read_transform(sidecar)
     np.testing.assert_allclose(matrix @ np.asarray(info["inverse"]), np.eye(4), atol=1e-8)
+    np.testing.assert_allclose(matrix, info["misregistration"]["matrix"], atol=1e-12)
+    assert np.linalg.norm(info["misregistration"]["translation"]) == pytest.approx(1.5)
+    assert abs(info["misregistration"]["rotation_deg"]["yaw"]) == pytest.approx(1.0)
     assert np.linalg.norm(info["translation"]) == pytest.approx(1.5)
     assert abs(info["rotation_deg"]["yaw"]) == pytest.approx(1.0)
     scan = read_cloud(laz)
@@ -205,6 +210,40 @@ def test_misregistration_is_known_and_invertible(street, tmp_path):
     # The simulate() API returns the same matrix.
     _, again = simulate(street, config)
     np.testing.assert_allclose(again, matrix)
+
+
+def test_rigid_part_recovers_a_rigid_motion_under_zero_mean_noise():
+    rng = np.random.default_rng(3)
+    points = rng.uniform(-100, 100, (5000, 3)) * [1, 1, 0.05] + [604_000, 5_792_000, 70]
+    motion = georef.rigid((0.03, -0.02, 0.01), 0.01, -0.02, 0.05, points.mean(axis=0))
+    moved = points @ motion[:3, :3].T + motion[:3, 3]
+    fitted = georef.rigid_part(points, moved - points + rng.normal(0, 0.01, points.shape))
+    probe = np.c_[points, np.ones(len(points))]
+    assert np.abs(probe @ (fitted - motion).T).max() < 0.002
+    np.testing.assert_allclose(georef.angles_deg(fitted[:3, :3]), (0.01, -0.02, 0.05), atol=2e-3)
+
+
+def test_known_error_holds_the_rigid_part_of_the_trajectory_drift(street):
+    # Trajectory drift alone (no road-height drift): every echo's displacement is known.
+    config = BASE.replace(misregistration=(1.5, 1.0), clutter_density=0.0, max_length=80.0, drift=0.1,
+                          ground_drift=0.0)
+    sim = run_simulation(street, config)
+    info = sim.transform_info
+    drift = np.asarray(info["misregistration"]["matrix"])
+    drift = np.linalg.inv(drift) @ sim.transform
+    mapped = sim.returns.class_id >= 0
+    local = sim.returns.xyz[mapped]
+    displacement = trajectory_drift(sim.passes, config, sim.returns.pass_id[mapped], sim.returns.gps_time[mapped])
+    probe = np.c_[local, np.ones(len(local))]
+    raw = georef.rigid_part(local, displacement)
+    assert np.abs(probe @ (raw - np.eye(4)).T).max() > 0.01  # the drift has a rigid part worth centimetres
+    # What the drift part explains is gone: the rest has little rigid part left
+    world = local + sim.world.origin
+    explained = world @ drift[:3, :3].T + drift[:3, 3] - world
+    rest = georef.rigid_part(local, displacement - explained)
+    # (not exactly none: the fit weighs surfaces by area, this check weighs echoes alike)
+    assert np.abs(probe @ (rest - np.eye(4)).T).max() < 0.15 * np.abs(probe @ (raw - np.eye(4)).T).max()
+    assert np.linalg.norm(info["drift"]["translation"]) > 0.01
 
 
 def test_las_round_trip_is_identical(with_cars, tmp_path):
@@ -277,7 +316,8 @@ def test_cli_writes_scan_and_transform(tmp_path):
     assert out.exists() and transform_path(out).exists()
     assert "points" in result.output
     info = json.loads(transform_path(out).read_text())
-    assert np.linalg.norm(info["translation"]) == pytest.approx(1.0)
+    assert np.linalg.norm(info["misregistration"]["translation"]) == pytest.approx(1.0)
+    assert np.linalg.norm(info["translation"]) == pytest.approx(1.0, abs=0.05)  # with the drift part
     again = runner.invoke(cli, args)
     assert again.exit_code == 1 and "exists" in again.output
     bad = runner.invoke(cli, args + ["--overwrite", "--beams", "0"])

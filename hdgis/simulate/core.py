@@ -11,13 +11,14 @@ import geopandas as gpd
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from hdgis.catalog import Catalog, load_catalog
+from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError
 from hdgis.lasio import PointCloud, write_cloud
 from hdgis.layers import read_layers
 from hdgis.simulate import georef
 from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.scanner import Returns, scan
+from hdgis.simulate.scanner import trajectory_drift as scanner_drift
 from hdgis.simulate.trajectory import Pass, build_passes
 from hdgis.simulate.world import World, WorldBuilder
 
@@ -99,11 +100,12 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
         info = georef.random_misregistration(metres, degrees, pivot, rng)
     else:
         info = georef.describe(np.eye(4), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), pivot)
-    info["seed"] = config.seed
-    info["misregistration"] = {"metres": metres, "degrees": degrees}
-    matrix = np.asarray(info["matrix"])
+    applied = np.asarray(info["matrix"])
     # The true positions are returns.xyz + origin; the offset is added on the way.
-    xyz = georef.apply(matrix, returns.xyz, origin) if metres > 0 or degrees > 0 else returns.xyz + origin
+    xyz = georef.apply(applied, returns.xyz, origin) if metres > 0 or degrees > 0 else returns.xyz + origin
+    drift = _rigid_part_of_drift(returns, local, builder, config, catalog)
+    info = _known_error(applied @ drift, pivot, info, drift, config)
+    matrix = np.asarray(info["matrix"])
     dims = {
         "intensity": returns.intensity,
         "return_number": returns.return_number,
@@ -117,6 +119,53 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
     }
     cloud = PointCloud(xyz, dims, _crs(layers))
     return Simulation(cloud, matrix, info, world, local, returns, timings)
+
+
+#: Points (spatially thinned) over which the rigid part of the drifts is fitted.
+_DRIFT_FIT_POINTS = 200_000
+_DRIFT_FIT_VOXEL = 0.25  # m: one point per voxel weighs surfaces by area, not by scan density
+
+
+def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBuilder,
+                         config: SimulationConfig, catalog: Catalog) -> np.ndarray:
+    """The rigid motion hidden in the survey's slow errors, 4x4 in map coordinates.
+
+    The trajectory drift moves every echo of a pass, the road-height drift moves the
+    ground and what stands on it (not the buildings, set on the map's heights).
+    Their mean offset and tilt over the scanned mapped surfaces are a rigid motion that
+    no registration can tell apart from the georeferencing error, so it belongs to the
+    known error: over a few hundred metres it is centimetres and a hundredth of a degree.
+    """
+    mapped = np.flatnonzero(returns.class_id >= 0)
+    mapped = mapped[:: max(1, len(mapped) // _DRIFT_FIT_POINTS)]
+    xyz = returns.xyz[mapped]
+    _, first = np.unique(np.floor(xyz / _DRIFT_FIT_VOXEL).astype(np.int64), axis=0, return_index=True)
+    pick = mapped[first]
+    xyz = returns.xyz[pick]
+    displacement = scanner_drift(passes, config, returns.pass_id[pick], returns.gps_time[pick])
+    building = catalog.by_name.get("building")
+    on_ground = returns.class_id[pick] != (building.id if building is not None else UNKNOWN)
+    displacement[on_ground, 2] += builder.drift(xyz[on_ground, :2])
+    local = georef.rigid_part(xyz, displacement)
+    to_map = np.eye(4)
+    to_map[:3, 3] = builder.origin
+    return to_map @ local @ np.linalg.inv(to_map)
+
+
+def _known_error(matrix: np.ndarray, pivot: np.ndarray, drawn: dict, drift: np.ndarray,
+                 config: SimulationConfig) -> dict:
+    """The sidecar: the scan's whole rigid error (``matrix``), the drawn misregistration and the drift part."""
+    rot = matrix[:3, :3]
+    info = georef.describe(matrix, matrix[:3, 3] - pivot + rot @ pivot, georef.angles_deg(rot), pivot)
+    metres, degrees = config.misregistration
+    info["misregistration"] = {"metres": metres, "degrees": degrees,
+                               **{k: drawn[k] for k in ("translation", "rotation_deg", "matrix")}}
+    info["drift"] = {"translation": (drift[:3, 3] - pivot + drift[:3, :3] @ pivot).tolist(),
+                     "rotation_deg": dict(zip(("roll", "pitch", "yaw"), georef.angles_deg(drift[:3, :3]))),
+                     "note": "the rigid part of the trajectory and road-height drift, fitted over the mapped "
+                             "surfaces; matrix = misregistration.matrix @ drift"}
+    info["seed"] = config.seed
+    return info
 
 
 def simulate(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
@@ -144,7 +193,8 @@ def simulate(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
         (GPS week seconds) and ``truth`` (the true hdgis class id, -1 for clutter
         and terrain).
     transform : (4, 4) ndarray
-        ``points_scan = transform @ points_true``; identity without misregistration.
+        ``points_scan = transform @ points_true``: the drawn misregistration composed with
+        the rigid part of the trajectory and road-height drift (see ``transform_info``).
     """
     sim = run_simulation(map_path_or_layers, config, catalog)
     return sim.cloud, sim.transform

@@ -58,6 +58,47 @@ def random_misregistration(metres: float, degrees: float, pivot, rng: np.random.
     return describe(rigid(translation, roll, pitch, yaw, pivot), translation, (roll, pitch, yaw), pivot)
 
 
+def angles_deg(rot: np.ndarray) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) in degrees of ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``."""
+    rot = np.asarray(rot, float)
+    pitch = -np.arcsin(np.clip(rot[2, 0], -1.0, 1.0))
+    return (float(np.degrees(np.arctan2(rot[2, 1], rot[2, 2]))), float(np.degrees(pitch)),
+            float(np.degrees(np.arctan2(rot[1, 0], rot[0, 0]))))
+
+
+def rigid_part(points: np.ndarray, displacement: np.ndarray) -> np.ndarray:
+    """The rigid motion nearest, in least squares, to moving each point by its displacement.
+
+    Returns the 4x4 ``M`` with ``M @ p ~ p + d``: the small-angle fit
+    ``d ~ t + w x (p - c)`` about the centroid ``c``, made an exact rotation.
+    """
+    points = np.asarray(points, float)
+    displacement = np.asarray(displacement, float)
+    if len(points) < 6:
+        return np.eye(4)
+    centre = points.mean(axis=0)
+    q = points - centre
+    zero, one = np.zeros(len(q)), np.ones(len(q))
+    # Rows of d_x, d_y, d_z in the unknowns (tx, ty, tz, wx, wy, wz); w x q written out.
+    design = np.concatenate([
+        np.column_stack([one, zero, zero, zero, q[:, 2], -q[:, 1]]),
+        np.column_stack([zero, one, zero, -q[:, 2], zero, q[:, 0]]),
+        np.column_stack([zero, zero, one, q[:, 1], -q[:, 0], zero]),
+    ])
+    solution, *_ = np.linalg.lstsq(design, displacement.T.reshape(-1), rcond=None)
+    shift, w = solution[:3], solution[3:]
+    angle = float(np.linalg.norm(w))
+    rot = np.eye(3)
+    if angle > 0:
+        k = w / angle
+        cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        rot = rot + np.sin(angle) * cross + (1 - np.cos(angle)) * cross @ cross
+    matrix = np.eye(4)
+    matrix[:3, :3] = rot
+    matrix[:3, 3] = centre + shift - rot @ centre
+    return matrix
+
+
 def describe(matrix: np.ndarray, translation, angles, pivot) -> dict:
     roll, pitch, yaw = (float(a) for a in angles)
     return {

@@ -67,6 +67,31 @@ class _Drift:
         return np.sin(arg).sum(axis=2) * self.amplitude / np.sqrt(3)
 
 
+def _pass_rng(seed: int, pass_index: int) -> np.random.Generator:
+    """The pass's own draws: its trajectory error first, then its start azimuth."""
+    return np.random.default_rng(np.random.SeedSequence([seed, 0x5CA2, pass_index]))
+
+
+def _pass_start_times(passes: list[Pass], config: SimulationConfig) -> list[float]:
+    """GPS time at which each pass begins (passes follow each other with a pause)."""
+    starts, t = [], _GPS_START
+    for trajectory in passes:
+        starts.append(t)
+        t += trajectory.length / config.speed + _PASS_GAP
+    return starts
+
+
+def trajectory_drift(passes: list[Pass], config: SimulationConfig, pass_id: np.ndarray,
+                     gps_time: np.ndarray) -> np.ndarray:
+    """The trajectory error :func:`scan` added to echoes of the given passes and times, (N, 3) m."""
+    out = np.zeros((len(gps_time), 3))
+    starts = _pass_start_times(passes, config)
+    for k in np.unique(pass_id):
+        here = pass_id == k
+        out[here] = _Drift(_pass_rng(config.seed, int(k)), config.drift)(gps_time[here] - starts[k])
+    return out
+
+
 def beam_elevations(config: SimulationConfig) -> np.ndarray:
     """Nominal elevation of each channel, degrees, lowest first."""
     return np.linspace(config.fov[0], config.fov[1], config.beams)
@@ -122,20 +147,17 @@ def scan(world: World, passes: list[Pass], config: SimulationConfig, workers: in
     column_rate = config.rotation_rate * columns  # firings per second per beam
     # The batch size is fixed (not tuned to ``workers``): batches seed their own noise.
     chunk_columns = max(1, _BATCH_RAYS // config.beams)
-    drifts, starts, t_starts, headings, pitches, tasks = [], [], [], [], [], []
-    t_start = _GPS_START
+    drifts, starts, headings, pitches, tasks = [], [], [], [], []
+    t_starts = _pass_start_times(passes, config)
     for pass_index, trajectory in enumerate(passes):
-        pass_rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5CA2, pass_index]))
+        pass_rng = _pass_rng(seed, pass_index)
         drifts.append(_Drift(pass_rng, config.drift))
         starts.append(float(pass_rng.uniform(0, 2 * np.pi)))
-        t_starts.append(t_start)
         headings.append(trajectory.heading())
         pitches.append(trajectory.pitch())
-        duration = trajectory.length / config.speed
-        total_columns = int(duration * column_rate)
+        total_columns = int(trajectory.length / config.speed * column_rate)
         tasks += [(pass_index, c0, min(c0 + chunk_columns, total_columns))
                   for c0 in range(0, total_columns, chunk_columns)]
-        t_start += duration + _PASS_GAP
     setup = _Setup(world, passes, config, world.normals(),
                    REFLECTIVITY[world.material], POROUS[world.material], world.material == MATERIAL_ID["glass"],
                    np.cos(elevation).astype(np.float32), np.sin(elevation).astype(np.float32), azimuth_offset,
