@@ -124,6 +124,7 @@ def run_scene(scene: Scene, cache: Path, oracle: bool) -> dict:
     names = {c.id: c.name for c in catalog.classes}
     reg = result.registration
     row = {"scene": scene.name, "points": len(scan), "wall_s": wall, "timings": result.timings,
+           "transform": reg.transform.tolist(), "true_transform": truth_t.tolist(),
            "stages": reg.stages,
            "fitness": reg.fitness, "inlier_rmse": reg.inlier_rmse, "plane_rmse": reg.plane_rmse,
            **registration_errors(reg.transform, truth_t, scan.xyz),

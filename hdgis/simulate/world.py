@@ -63,6 +63,7 @@ _RAISED_LANES = {"sidewalk", "walking", "curb"}
 _LANE_MATERIAL = {"sidewalk": "concrete", "walking": "concrete", "curb": "concrete", "border": "concrete",
                   "median": "grass", "restricted": "asphalt"}
 _FLAT_CLASSES = {"roadmark", "crosswalk", "parking"}
+_PAINTED_CLASSES = {"roadmark", "crosswalk"}
 _PAINT_LIFT = 0.005  # m: road paint is a few millimetres proud of the asphalt
 
 
@@ -550,7 +551,9 @@ class WorldBuilder:
         t = shapes.subdivide(t, 1.0)
         xy = t[..., :2].reshape(-1, 2)
         t[..., 2] = (self._ground_z(xy, zmin) + (0.6 if name == "parking" else 1.0) * _PAINT_LIFT).reshape(-1, 3)
-        self.out.add(t, cid, "asphalt" if name == "parking" else "paint", "flat_object")
+        # Paint only where the map says paint: an untyped decal or patch (RoadRunner's oil
+        # stains, say) is surface treatment, not a bright road mark.
+        self.out.add(t, cid, "paint" if name in _PAINTED_CLASSES else "asphalt", "flat_object")
 
     def _rigid_copy(self, t: np.ndarray, cid: int, material: str) -> None:
         shift, yaw = self._offset(0.5)
