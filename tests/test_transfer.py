@@ -242,3 +242,17 @@ def test_a_kerb_high_barrier_off_the_mapped_ground_is_labelled():
     base_only = (transfer_labels(scan, None, layers, TransferConfig(terrain_window=0.0))
                  .dims["class_id"][1000:] != -1).mean()
     assert claimed < 0.02 and claimed < base_only / 2, (claimed, base_only)
+
+
+def test_paint_wins_over_a_decal_which_wins_over_the_lane():
+    # A decal sheet (an untyped flat object) over the whole lane, a crosswalk painted on it.
+    objects = gpd.GeoDataFrame({"RoadID": ["1", "1"], "Type": ["obstacle", "crosswalk"], "Name": ["OilPath01", "zebra"]},
+                               geometry=[_square(0, 0, 10, 4, 0.002), _square(4, 0, 6, 4, 0.004)])
+    layers = {"Lane": _tiny_map()["Lane"], "RoadObject": objects}
+    rng = np.random.default_rng(1)
+    xy = rng.uniform([0.1, 0.1], [9.9, 3.9], size=(3000, 2))
+    scan = PointCloud(np.column_stack([xy, rng.normal(0, 0.01, len(xy))]))
+    label = transfer_labels(scan, None, layers).dims["class_id"]
+    on_crosswalk = (xy[:, 0] > 4.05) & (xy[:, 0] < 5.95)
+    assert np.all(label[on_crosswalk] == 16)
+    assert np.all(label[(xy[:, 0] < 3.95) | (xy[:, 0] > 6.05)] == 2)  # obstacle, the decal's class

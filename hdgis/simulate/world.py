@@ -550,10 +550,11 @@ class WorldBuilder:
             self.flat_parking.append(t)
         t = shapes.subdivide(t, 1.0)
         xy = t[..., :2].reshape(-1, 2)
-        t[..., 2] = (self._ground_z(xy, zmin) + (0.6 if name == "parking" else 1.0) * _PAINT_LIFT).reshape(-1, 3)
         # Paint only where the map says paint: an untyped decal or patch (RoadRunner's oil
-        # stains, say) is surface treatment, not a bright road mark.
-        self.out.add(t, cid, "paint" if name in _PAINTED_CLASSES else "asphalt", "flat_object")
+        # stains, say) is surface treatment, not a bright road mark, and lies under the paint.
+        painted = name in _PAINTED_CLASSES
+        t[..., 2] = (self._ground_z(xy, zmin) + (1.0 if painted else 0.6) * _PAINT_LIFT).reshape(-1, 3)
+        self.out.add(t, cid, "paint" if painted else "asphalt", "flat_object")
 
     def _rigid_copy(self, t: np.ndarray, cid: int, material: str) -> None:
         shift, yaw = self._offset(0.5)

@@ -59,7 +59,7 @@ from hdgis.errors import InputError
 from hdgis.lasio import PointCloud
 from hdgis.transfer.config import TransferConfig, with_transform  # noqa: F401
 from hdgis.transfer.ground import _mark_edges_by_intensity
-from hdgis.transfer.index import PRIORITY_FLAT, PRIORITY_LANE, PRIORITY_MARK, MapIndex, _Grid2D  # noqa: F401
+from hdgis.transfer.index import PRIORITY_FLAT, PRIORITY_LANE, PRIORITY_MARK, PRIORITY_PAINT, MapIndex, _Grid2D  # noqa: F401
 from hdgis.transfer import relief
 from hdgis.transfer.knn import knn_labels
 from hdgis.transfer.objects import _claim

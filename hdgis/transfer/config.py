@@ -56,6 +56,9 @@ class TransferConfig:
         over the road (:func:`hdgis.layers.is_draped_surface`), are ground (parking spaces,
         painted areas); so are objects of ``flat_classes`` (road mark, parking, crosswalk)
         that a map gives a body: their bottom faces.
+    painted_classes
+        Flat objects that are paint (road mark, crosswalk): where one overlaps another
+        flat object (a decal, a parking space), the paint on top wins.
     mark_intensity, mark_edge_band, mark_background_cell
         Road-mark edges decided by the scan's intensity (when it has one): a ground point
         within ``mark_edge_band`` (m, 2D) of the other side of a mark's edge is a mark
@@ -122,6 +125,7 @@ class TransferConfig:
     signal_bottom_margin: float = 0.05
     flat_height: float = 0.05
     flat_classes: tuple[int, ...] = (0, 1, 16)
+    painted_classes: tuple[int, ...] = (0, 16)
     mark_intensity: bool = True
     mark_edge_band: float = 0.2
     mark_background_cell: float = 1.0

@@ -12,9 +12,9 @@ from hdgis.catalog import UNKNOWN, UNMAPPED, Catalog
 from hdgis.transfer.config import TransferConfig
 
 
-#: Ground overlay priorities: a mark beats a flat object (parking space, crosswalk),
-#: which beats the lane under it.
-PRIORITY_MARK, PRIORITY_FLAT, PRIORITY_LANE = 3, 2, 1
+#: Ground overlay priorities: a mark beats a painted object (crosswalk), which beats
+#: another flat object (parking space, decal), which beats the lane under it.
+PRIORITY_MARK, PRIORITY_PAINT, PRIORITY_FLAT, PRIORITY_LANE = 4, 3, 2, 1
 #: Most (triangle, cell) entries the ground index holds before its cells grow.
 _MAX_CELL_ENTRIES = 20_000_000
 
@@ -109,7 +109,8 @@ class MapIndex:
                         t = _bottom_faces(t, zmin + config.flat_height)
                     ground_tris.append(t)
                     ground_cls.append(np.full(len(t), cls[f]))
-                    ground_pri.append(np.full(len(t), PRIORITY_FLAT))
+                    painted = cls[f] in config.painted_classes
+                    ground_pri.append(np.full(len(t), PRIORITY_PAINT if painted else PRIORITY_FLAT))
                     continue
                 footprint = _footprint(t)
                 if footprint is None:
