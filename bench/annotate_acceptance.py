@@ -58,6 +58,11 @@ SCENES = {
     "parking": Scene("parking", SHARED / "esmini__parking_demo.xodr", settings=_survey()),
     "fourway": Scene("fourway", SHARED / "commonroad-scenario-designer__FourWaySignal.xodr", settings=_survey()),
     "town03": Scene("town03", SHARED / "opendrive-test-files__Town03.xodr", settings=_survey()),
+    # The sample town's survey with a perfect map and a perfect trajectory (no road-height
+    # or trajectory drift, no object offsets, no roughness): the floor set by the sensor.
+    "perfect": Scene("perfect", ROOT / "sample_data" / "town.xodr",
+                     settings=(("lanes", "right"), ("beams", 16), ("ground_drift", 0.0), ("drift", 0.0),
+                               ("map_error", 0.0), ("roughness", 0.0))),
 }
 
 
