@@ -122,7 +122,7 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
 
 
 #: Points (spatially thinned) over which the rigid part of the drifts is fitted.
-_DRIFT_FIT_POINTS = 200_000
+_DRIFT_FIT_POINTS = 50_000
 _DRIFT_FIT_VOXEL = 0.25  # m: one point per voxel weighs surfaces by area, not by scan density
 
 
@@ -138,8 +138,10 @@ def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBui
     """
     mapped = np.flatnonzero(returns.class_id >= 0)
     mapped = mapped[:: max(1, len(mapped) // _DRIFT_FIT_POINTS)]
-    xyz = returns.xyz[mapped]
-    _, first = np.unique(np.floor(xyz / _DRIFT_FIT_VOXEL).astype(np.int64), axis=0, return_index=True)
+    cell = np.floor(returns.xyz[mapped] / _DRIFT_FIT_VOXEL).astype(np.int64)
+    cell -= cell.min(axis=0)
+    span = cell.max(axis=0) + 1
+    _, first = np.unique((cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2], return_index=True)
     pick = mapped[first]
     xyz = returns.xyz[pick]
     displacement = scanner_drift(passes, config, returns.pass_id[pick], returns.gps_time[pick])

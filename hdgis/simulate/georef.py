@@ -78,14 +78,13 @@ def rigid_part(points: np.ndarray, displacement: np.ndarray) -> np.ndarray:
         return np.eye(4)
     centre = points.mean(axis=0)
     q = points - centre
-    zero, one = np.zeros(len(q)), np.ones(len(q))
-    # Rows of d_x, d_y, d_z in the unknowns (tx, ty, tz, wx, wy, wz); w x q written out.
-    design = np.concatenate([
-        np.column_stack([one, zero, zero, zero, q[:, 2], -q[:, 1]]),
-        np.column_stack([zero, one, zero, -q[:, 2], zero, q[:, 0]]),
-        np.column_stack([zero, zero, one, q[:, 1], -q[:, 0], zero]),
-    ])
-    solution, *_ = np.linalg.lstsq(design, displacement.T.reshape(-1), rcond=None)
+    # d = J (t, w) per point with J = [I | -[q]x] (w x q = -q x w): normal equations summed over points.
+    skew = np.zeros((len(q), 3, 3))
+    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -q[:, 2], q[:, 1], -q[:, 0]
+    skew -= skew.transpose(0, 2, 1)
+    jac = np.concatenate([np.broadcast_to(np.eye(3), skew.shape), -skew], axis=2)  # (N, 3, 6)
+    normal = np.einsum("nki,nkj->ij", jac, jac)
+    solution = np.linalg.lstsq(normal, np.einsum("nki,nk->i", jac, displacement), rcond=None)[0]
     shift, w = solution[:3], solution[3:]
     angle = float(np.linalg.norm(w))
     rot = np.eye(3)
