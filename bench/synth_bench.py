@@ -1,6 +1,7 @@
 """Benchmarks of the synthetic-cloud and scan-simulator stages, against the goals of issue 3.
 
     .venv/bin/python bench/synth_bench.py                 # synth points/s + simulate rays/s
+    .venv/bin/python bench/synth_bench.py --no-synth --sensor-resolution 0.1
     .venv/bin/python bench/synth_bench.py --c2c MAP.gpkg  # + thesis Table 5.1 on MAP
 
 Goals (issue 3): synth >= 10 M points/s on 2 cores, simulate >= 2 M rays/s.
@@ -10,7 +11,8 @@ volume filling and labelling; the map already read) for each sampling method,
 best of ``repeat`` runs after one warm-up run: the first run of a process pays
 for page-faulting its output buffers, which on the small shared VMs this
 project runs on costs as much as the work. ``bench_simulate`` times the scan
-stage and the whole simulation the same way.
+stage and the whole simulation the same way, with the default scanner (every 2
+degrees) and, in ``bench_simulate_sensor``, with a survey-grade one (every 0.2 degrees).
 
 Every figure is printed with the load average of the moment: the machines are
 shared, and only figures measured back to back under similar load compare.
@@ -236,6 +238,33 @@ def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repe
             "embree_rays_per_s": embree, "peak_mib": peak, "peak_traced_mib": peak_traced}
 
 
+def bench_simulate_sensor(map_path: Path | None = None, horizontal_resolution: float = 0.2,
+                          max_length: float = 300.0, repeat: int = 1) -> dict[str, float]:
+    """End-to-end rays per second with a survey-grade horizontal resolution.
+
+    The default scanner fires every 2 degrees (light sample data); a real 32-beam
+    mobile-mapping sensor at 10 Hz fires every 0.1-0.2 degrees, so the same drive casts
+    ten times the rays while the world and the Embree scene, built once per drive, cost
+    the same. Best of ``repeat`` runs after a warm-up.
+    """
+    from hdgis.simulate import SimulationConfig, run_simulation
+
+    map_path = map_path or default_map()
+    layers = read_layers(map_path)
+    config = SimulationConfig(max_length=max_length, horizontal_resolution=horizontal_resolution)
+    load = _load()
+    best_total, _, cold, sim = _timed(lambda: run_simulation(layers, config), repeat)
+    t = sim.timings
+    print(f"simulate {map_path.name}, {config.beams} beams every {horizontal_resolution:g} deg at "
+          f"{config.rotation_rate:g} Hz ({sim.rays / (sum(p.length for p in sim.passes) / config.speed) / 1e6:.2f} M "
+          f"beams per second of driving): {sim.rays:,} beams -> {len(sim.cloud):,} points [{load}]")
+    print(f"  end to end (world + scene + scan + georef): best {best_total:.3f} s (cold {cold:.2f} s) "
+          f"-> {_goal(sim.rays / best_total, RAYS_GOAL, 'rays')}")
+    print(f"  stages (last run): world {t['world']:.3f} s, Embree scene {t['scene']:.3f} s, scan {t['scan']:.3f} s; "
+          f"peak memory {_max_rss_mib():.0f} MiB process max RSS")
+    return {"rays_per_s_total": sim.rays / best_total, "rays": sim.rays}
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--map", type=Path, default=None, help="map for the synth timing")
@@ -249,6 +278,9 @@ def main(argv: list[str] | None = None) -> None:
                         help="also print the C2C table (thesis Table 5.1) for MAP")
     parser.add_argument("--no-synth", action="store_true", help="skip the synth timing")
     parser.add_argument("--no-simulate", action="store_true", help="skip the LiDAR simulator timing")
+    parser.add_argument("--sensor-resolution", type=float, default=0.2, metavar="DEG",
+                        help="also time a drive with this horizontal resolution, a survey-grade sensor's "
+                             "(0 to skip; default 0.2)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore", HdgisWarning)
     cpus = len(os.sched_getaffinity(0))
@@ -262,6 +294,8 @@ def main(argv: list[str] | None = None) -> None:
         bench_c2c(args.c2c, args.density)
     if not args.no_simulate:
         bench_simulate(args.map, repeat=args.repeat, threads=args.threads)
+        if args.sensor_resolution > 0:
+            bench_simulate_sensor(args.map, args.sensor_resolution, repeat=1)
 
 
 if __name__ == "__main__":
