@@ -256,3 +256,21 @@ def test_paint_wins_over_a_decal_which_wins_over_the_lane():
     on_crosswalk = (xy[:, 0] > 4.05) & (xy[:, 0] < 5.95)
     assert np.all(label[on_crosswalk] == 16)
     assert np.all(label[(xy[:, 0] < 3.95) | (xy[:, 0] > 6.05)] == 2)  # obstacle, the decal's class
+
+
+def test_a_road_off_its_mapped_height_keeps_its_labels():
+    # The real road rises to 18 cm above the map (long-wave height error); a car stands on it.
+    lanes = gpd.GeoDataFrame({"LaneID": [-1], "RoadID": ["1"], "Type": ["driving"]},
+                             geometry=[_square(0, 0, 40, 4)])
+    rng = np.random.default_rng(3)
+    xy = rng.uniform([0.1, 0.1], [39.9, 3.9], size=(8000, 2))
+    lift = 0.18 * xy[:, 0] / 40.0
+    road = np.column_stack([xy, lift + rng.normal(0, 0.01, len(xy))])
+    car = np.column_stack([rng.uniform(30, 34, 400), rng.uniform(1, 3, 400), np.zeros(400)])
+    car[:, 2] = 0.135 + rng.uniform(0.3, 1.4, 400)
+    scan = PointCloud(np.vstack([road, car]))
+    label = transfer_labels(scan, None, {"Lane": lanes}).dims["class_id"]
+    assert (label[:len(road)] == 11).mean() > 0.99
+    assert (label[len(road):] == -1).all()
+    from_map = transfer_labels(scan, None, {"Lane": lanes}, TransferConfig(ground_window=0.0)).dims["class_id"]
+    assert (from_map[:len(road)][lift > 0.14] == 11).mean() < 0.05  # measured from the map, the far end is lost

@@ -25,6 +25,11 @@ class TransferConfig:
         k-NN vote size and gate (m) of the ``"knn"`` method.
     ground_tolerance : float
         |Height above the mapped ground surface| (m) of points labelled with a ground class.
+    ground_window : float
+        The scan's ground is found within this height (m) of the map's, per ``relief_cell``
+        square, and the tolerance applies from there: a map whose road is centimetres to
+        decimetres off keeps its ground labelled. Not over kerbs and sidewalks (the kerb
+        rules judge those against the map). 0 measures everything from the map.
     object_buffer : float
         Footprint buffer (m) of solid objects (buildings, barriers, obstacles).
     vegetation_buffer, vegetation_top_margin : float
@@ -108,6 +113,7 @@ class TransferConfig:
     k: int = 5
     max_distance: float = 0.3
     ground_tolerance: float = 0.12
+    ground_window: float = 0.3
     object_buffer: float = 0.45
     vegetation_buffer: float = 0.5
     vegetation_top_margin: float = 1.5
@@ -146,6 +152,8 @@ class TransferConfig:
     def __post_init__(self) -> None:
         if self.method not in ("map", "knn"):
             raise InputError(f"transfer method {self.method!r}: expected 'map' or 'knn'")
+        if not self.ground_window >= 0:
+            raise InputError(f"ground_window = {self.ground_window}: must be >= 0")
         if self.k < 1:
             raise InputError(f"k = {self.k}: must be >= 1")
         for name in ("max_distance", "ground_tolerance", "grid_cell", "ground_cell", "thin_gate", "thin_cluster_eps",

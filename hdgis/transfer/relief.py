@@ -47,6 +47,41 @@ def local_height(xy: np.ndarray, height: np.ndarray, label: np.ndarray, raised: 
     return out
 
 
+def ground_offset(xy: np.ndarray, height: np.ndarray, side: np.ndarray, cell: float, window: float,
+                  tolerance: float, min_points: int = 5, quantile: float = 0.2) -> np.ndarray:
+    """Per point, how far the scan's ground lies above the map's in its ``cell`` square on
+    its side of the kerb (``side``: 1 over a raised lane, else 0); 0 where unknown.
+
+    The map's height error (a road surveyed, or modelled, centimetres to decimetres off)
+    must not push the ground out of the tolerance. Of the heights within ``window`` of the
+    map, the ground is the lowest dense layer: the estimate is the mean of those within
+    half the tolerance of their ``quantile``, so that what stands low on the ground (a
+    guard rail's posts, a car's sills) does not lift it. Offsets within half the tolerance
+    are left at 0: the map's own surface serves there."""
+    out = np.zeros(len(height))
+    finite = np.flatnonzero(np.isfinite(height))
+    if len(finite) == 0:
+        return out
+    inverse, bins = _cell_class_bins(xy[finite], side[finite], cell)
+    h = height[finite]
+    near = np.abs(h) <= window
+    hn, bn = h[near], inverse[near]
+    # the quantile from a histogram of centimetre steps per bin: one bincount, no sort
+    step = 0.01
+    levels = int(np.ceil(2 * window / step)) + 1
+    level = np.minimum(((hn + window) / step).astype(np.int64), levels - 1)
+    histogram = np.bincount(bn * levels + level, minlength=bins * levels).reshape(bins, levels)
+    cumulative = np.cumsum(histogram, axis=1)
+    rank = np.ceil(quantile * cumulative[:, -1:])
+    low = (np.argmax(cumulative >= np.maximum(rank, 1), axis=1) + 0.5) * step - window
+    band = np.abs(hn - low[bn]) <= 0.5 * tolerance
+    n = np.bincount(bn[band], minlength=bins)
+    mean = np.bincount(bn[band], weights=hn[band], minlength=bins) / np.maximum(n, 1)
+    mean[(n < min_points) | (np.abs(mean) <= 0.5 * tolerance)] = 0.0
+    out[finite] = mean[inverse]  # every point over the cell's side, beyond the window too
+    return out
+
+
 def raise_kerbs(label: np.ndarray, height: np.ndarray, raised_under: np.ndarray,
                 raised: np.ndarray, config: TransferConfig) -> None:
     """Points over a raised lane (kerb, sidewalk; ``raised_under`` its class) take that
