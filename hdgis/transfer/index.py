@@ -10,7 +10,6 @@ import shapely
 
 from hdgis.catalog import UNKNOWN, UNMAPPED, Catalog
 from hdgis.transfer.config import TransferConfig
-from hdgis.transfer.relief import ground_offset
 
 
 #: Ground overlay priorities: a mark beats a painted object (crosswalk), which beats
@@ -176,11 +175,7 @@ class MapIndex:
         """Per point: ground class (-1 where not on mapped ground), height above the mapped
         ground (NaN where no ground triangle lies under it), that height's absolute value
         for the chosen ground class, and the class of the raised lane (``raised_classes``:
-        kerb, sidewalk) whose triangle lies under it, if any (-1 where none).
-
-        With ``ground_window`` > 0 the heights of points off the raised lanes are measured
-        from the mapped ground moved onto the scan's
-        (:func:`hdgis.transfer.relief.ground_offset`, per ``relief_cell`` square)."""
+        kerb, sidewalk) whose triangle lies under it, if any (-1 where none)."""
         n = len(xyz)
         label = np.full(n, UNKNOWN, np.int16)
         height = np.full(n, np.nan)
@@ -209,16 +204,6 @@ class MapIndex:
         height[point[nearest]] = h[nearest]
         raised = np.isin(self.g_cls[tri], self.config.raised_classes)
         under[point[raised]] = self.g_cls[tri[raised]]
-        if self.config.ground_window > 0:
-            # heights from the scan's own ground where the map's road is off (drift); not over
-            # raised lanes, whose height the kerb rules judge against the map's
-            over_raised = under != UNKNOWN
-            shift = ground_offset(xyz[:, :2], height, over_raised.astype(np.int16),
-                                  self.config.relief_cell, self.config.ground_window, tolerance)
-            shift[over_raised] = 0.0
-            height -= shift
-            h = h - shift[point]
-            absh = np.abs(h)
         # ground class: highest priority among triangles within tolerance, then nearest in z
         on = absh <= tolerance
         point, tri, absh = point[on], tri[on], absh[on]
