@@ -220,7 +220,7 @@ def test_rigid_part_recovers_a_rigid_motion_under_zero_mean_noise():
     fitted = georef.rigid_part(points, moved - points + rng.normal(0, 0.01, points.shape))
     probe = np.c_[points, np.ones(len(points))]
     assert np.abs(probe @ (fitted - motion).T).max() < 0.002
-    np.testing.assert_allclose(georef.angles_deg(fitted[:3, :3]), (0.01, -0.02, 0.05), atol=2e-3)
+    np.testing.assert_allclose(georef.decompose(fitted, points.mean(axis=0))[1], (0.01, -0.02, 0.05), atol=2e-3)
 
 
 def test_known_error_holds_the_rigid_part_of_the_trajectory_drift(street):

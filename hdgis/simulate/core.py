@@ -14,6 +14,7 @@ from scipy.ndimage import gaussian_filter1d
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError
 from hdgis.lasio import PointCloud, write_cloud
+from hdgis.register.geometry import voxel_decimate
 from hdgis.layers import read_layers
 from hdgis.simulate import georef
 from hdgis.simulate.config import SimulationConfig
@@ -138,11 +139,9 @@ def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBui
     """
     mapped = np.flatnonzero(returns.class_id >= 0)
     mapped = mapped[:: max(1, len(mapped) // _DRIFT_FIT_POINTS)]
-    cell = np.floor(returns.xyz[mapped] / _DRIFT_FIT_VOXEL).astype(np.int64)
-    cell -= cell.min(axis=0)
-    span = cell.max(axis=0) + 1
-    _, first = np.unique((cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2], return_index=True)
-    pick = mapped[first]
+    xyz = returns.xyz[mapped]
+    grid = np.floor(xyz.min(axis=0) / _DRIFT_FIT_VOXEL) * _DRIFT_FIT_VOXEL  # voxels on whole multiples
+    pick = mapped[voxel_decimate(xyz, _DRIFT_FIT_VOXEL, grid)]
     xyz = returns.xyz[pick]
     displacement = scanner_drift(passes, config, returns.pass_id[pick], returns.gps_time[pick])
     building = catalog.by_name.get("building")
@@ -157,13 +156,13 @@ def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBui
 def _known_error(matrix: np.ndarray, pivot: np.ndarray, drawn: dict, drift: np.ndarray,
                  config: SimulationConfig) -> dict:
     """The sidecar: the scan's whole rigid error (``matrix``), the drawn misregistration and the drift part."""
-    rot = matrix[:3, :3]
-    info = georef.describe(matrix, matrix[:3, 3] - pivot + rot @ pivot, georef.angles_deg(rot), pivot)
+    info = georef.describe(matrix, *georef.decompose(matrix, pivot), pivot)
     metres, degrees = config.misregistration
     info["misregistration"] = {"metres": metres, "degrees": degrees,
                                **{k: drawn[k] for k in ("translation", "rotation_deg", "matrix")}}
-    info["drift"] = {"translation": (drift[:3, 3] - pivot + drift[:3, :3] @ pivot).tolist(),
-                     "rotation_deg": dict(zip(("roll", "pitch", "yaw"), georef.angles_deg(drift[:3, :3]))),
+    drift_shift, drift_angles = georef.decompose(drift, pivot)
+    info["drift"] = {"translation": drift_shift.tolist(),
+                     "rotation_deg": dict(zip(("roll", "pitch", "yaw"), drift_angles)),
                      "note": "the rigid part of the trajectory and road-height drift, fitted over the mapped "
                              "surfaces; matrix = misregistration.matrix @ drift"}
     info["seed"] = config.seed

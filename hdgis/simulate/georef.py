@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from hdgis._atomic import atomic_output
 from hdgis.errors import InputError
@@ -58,12 +59,13 @@ def random_misregistration(metres: float, degrees: float, pivot, rng: np.random.
     return describe(rigid(translation, roll, pitch, yaw, pivot), translation, (roll, pitch, yaw), pivot)
 
 
-def angles_deg(rot: np.ndarray) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) in degrees of ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``."""
-    rot = np.asarray(rot, float)
-    pitch = -np.arcsin(np.clip(rot[2, 0], -1.0, 1.0))
-    return (float(np.degrees(np.arctan2(rot[2, 1], rot[2, 2]))), float(np.degrees(pitch)),
-            float(np.degrees(np.arctan2(rot[1, 0], rot[0, 0]))))
+def decompose(matrix: np.ndarray, pivot) -> tuple[np.ndarray, tuple[float, float, float]]:
+    """The inverse of :func:`rigid`: (translation, (roll, pitch, yaw) in degrees) about ``pivot``."""
+    matrix = np.asarray(matrix, float)
+    pivot = np.asarray(pivot, float)
+    rot = matrix[:3, :3]
+    yaw, pitch, roll = Rotation.from_matrix(rot).as_euler("ZYX", degrees=True)
+    return matrix[:3, 3] - pivot + rot @ pivot, (float(roll), float(pitch), float(yaw))
 
 
 def rigid_part(points: np.ndarray, displacement: np.ndarray) -> np.ndarray:
@@ -86,12 +88,7 @@ def rigid_part(points: np.ndarray, displacement: np.ndarray) -> np.ndarray:
     normal = np.einsum("nki,nkj->ij", jac, jac)
     solution = np.linalg.lstsq(normal, np.einsum("nki,nk->i", jac, displacement), rcond=None)[0]
     shift, w = solution[:3], solution[3:]
-    angle = float(np.linalg.norm(w))
-    rot = np.eye(3)
-    if angle > 0:
-        k = w / angle
-        cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        rot = rot + np.sin(angle) * cross + (1 - np.cos(angle)) * cross @ cross
+    rot = Rotation.from_rotvec(w).as_matrix()
     matrix = np.eye(4)
     matrix[:3, :3] = rot
     matrix[:3, 3] = centre + shift - rot @ centre
