@@ -134,31 +134,30 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
     # 1. ground overlay, chunked to bound the memory of the point-triangle pairs
     height = np.full(n, np.nan)
     under = np.full(n, UNKNOWN, np.int16)
-    for start in range(0, n, config.chunk_size):
-        stop = min(n, start + config.chunk_size)
-        g_label, g_height, g_abs, g_under = index.ground(pts[start:stop], tol)
-        label[start:stop] = g_label
-        height[start:stop] = g_height
-        under[start:stop] = g_under
+
+    def overlay(rows, points: np.ndarray) -> np.ndarray:
+        """Ground class, height, confidence and distance of the cloud's ``rows`` (at
+        ``points``) from the 2D overlay; returns the raised lane under each."""
+        g_label, g_height, g_abs, g_under = index.ground(points, tol)
         on = g_label != UNKNOWN
-        conf[start:stop][on] = (1.0 - 0.5 * g_abs[on] / tol).astype(np.float32)
-        dist[start:stop][on] = g_abs[on]
+        label[rows], height[rows] = g_label, g_height
+        conf[rows] = np.where(on, 1.0 - 0.5 * np.nan_to_num(g_abs) / tol, 0.0)
+        dist[rows] = np.where(on, g_abs, np.nan)
+        return g_under
+
+    for start in range(0, n, config.chunk_size):
+        rows = slice(start, min(n, start + config.chunk_size))
+        under[rows] = overlay(rows, pts[rows])
     if config.ground_window > 0:
         # Where the map's road is off the scan's (height drift), measure from the scan's
         # ground instead: over the whole cloud, then again only for the points it moves.
         # Not over kerbs and sidewalks, which the kerb rules judge against the map.
-        off_kerb = under == UNKNOWN
-        shift = relief.ground_offset(pts[:, :2], height, (~off_kerb).astype(np.int16),
-                                     2 * config.relief_cell, config.ground_window, tol)
-        moved = np.flatnonzero(off_kerb & (shift != 0))
+        shift = relief.ground_offset(pts[:, :2], height, under == UNKNOWN, 2 * config.relief_cell,
+                                     config.ground_window, tol)
+        moved = np.flatnonzero(shift)
         for start in range(0, len(moved), config.chunk_size):
             rows = moved[start:start + config.chunk_size]
-            lifted = pts[rows] - np.column_stack([np.zeros((len(rows), 2)), shift[rows]])
-            g_label, g_height, g_abs, _ = index.ground(lifted, tol)
-            label[rows], height[rows] = g_label, g_height
-            on = g_label != UNKNOWN
-            conf[rows] = np.where(on, 1.0 - 0.5 * np.nan_to_num(g_abs) / tol, conf[rows]).astype(np.float32)
-            dist[rows] = np.where(on, g_abs, dist[rows])
+            overlay(rows, pts[rows] - np.column_stack([np.zeros((len(rows), 2)), shift[rows]]))
         del shift, moved
     raised = np.asarray(config.raised_classes, np.int16)
     relief.raise_kerbs(label, height, under, raised, config)

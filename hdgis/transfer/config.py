@@ -26,8 +26,8 @@ class TransferConfig:
     ground_tolerance : float
         |Height above the mapped ground surface| (m) of points labelled with a ground class.
     ground_window : float
-        The scan's ground is found within this height (m) of the map's, per ``relief_cell``
-        square, and the tolerance applies from there: a map whose road is centimetres to
+        The scan's ground is found within this height (m) of the map's, per square of
+        twice ``relief_cell``, and the tolerance applies from there: a map whose road is centimetres to
         decimetres off keeps its ground labelled. Not over kerbs and sidewalks (the kerb
         rules judge those against the map). 0 measures everything from the map.
     object_buffer : float

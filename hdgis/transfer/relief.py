@@ -47,10 +47,10 @@ def local_height(xy: np.ndarray, height: np.ndarray, label: np.ndarray, raised: 
     return out
 
 
-def ground_offset(xy: np.ndarray, height: np.ndarray, side: np.ndarray, cell: float, window: float,
+def ground_offset(xy: np.ndarray, height: np.ndarray, where: np.ndarray, cell: float, window: float,
                   tolerance: float, min_points: int = 5, quantile: float = 0.2) -> np.ndarray:
-    """Per point, how far the scan's ground lies above the map's in its ``cell`` square on
-    its side of the kerb (``side``: 1 over a raised lane, else 0); 0 where unknown.
+    """Per point of ``where`` (a mask), how far the scan's ground lies above the map's in
+    its ``cell`` square, from those points alone; 0 elsewhere and where unknown.
 
     The map's height error (a road surveyed, or modelled, centimetres to decimetres off)
     must not push the ground out of the tolerance. Of the heights within ``window`` of the
@@ -59,10 +59,10 @@ def ground_offset(xy: np.ndarray, height: np.ndarray, side: np.ndarray, cell: fl
     guard rail's posts, a car's sills) does not lift it. Offsets within half the tolerance
     are left at 0: the map's own surface serves there."""
     out = np.zeros(len(height))
-    finite = np.flatnonzero(np.isfinite(height))
+    finite = np.flatnonzero(np.isfinite(height) & where)
     if len(finite) == 0:
         return out
-    inverse, bins = _cell_class_bins(xy[finite], side[finite], cell)
+    inverse, bins = _cell_class_bins(xy[finite], np.zeros(len(finite), np.int16), cell)
     h = height[finite]
     near = np.abs(h) <= window
     hn, bn = h[near], inverse[near]
@@ -78,7 +78,7 @@ def ground_offset(xy: np.ndarray, height: np.ndarray, side: np.ndarray, cell: fl
     n = np.bincount(bn[band], minlength=bins)
     mean = np.bincount(bn[band], weights=hn[band], minlength=bins) / np.maximum(n, 1)
     mean[(n < min_points) | (np.abs(mean) <= 0.5 * tolerance)] = 0.0
-    out[finite] = mean[inverse]  # every point over the cell's side, beyond the window too
+    out[finite] = mean[inverse]  # every point of the cell, beyond the window too
     return out
 
 
