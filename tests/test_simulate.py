@@ -15,7 +15,7 @@ from hdgis.cli.main import cli
 from hdgis.lasio import read_cloud
 from hdgis.simulate import SimulationConfig, georef, read_transform, run_simulation, simulate, transform_path, write_scan
 from hdgis.simulate.scanner import trajectory_drift
-from hdgis.simulate.world import CLUTTER_PARTS, PART_ID, PARTS
+from hdgis.simulate.world import CLUTTER_PARTS, MATERIAL_ID, PART_ID, PARTS
 
 REFERENCE_XODR = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "xodr"
 E0, N0 = 604_000.0, 5_792_000.0  # projected coordinates: float64 precision matters
@@ -355,3 +355,24 @@ def test_mixed_pixels_float_off_surfaces_and_are_unknown(with_cars):
     assert np.all(r.class_id[mixed] == -1)
     none = run_simulation(street_layers(), BASE.replace(mixed_pixels=0.0, max_length=30.0, terrain_margin=5.0))
     assert np.all(none.returns.triangle >= 0)
+
+
+def test_a_decal_is_not_paint_and_a_crosswalk_on_it_is_seen():
+    # An untyped decal sheet over the right driving lane, a crosswalk painted across it.
+    layers = street_layers(building=False)
+    decal = shapely.affinity.translate(_strip(20, 60, -3.4, -0.1, 0.001), E0, N0)
+    zebra = shapely.affinity.translate(_strip(30, 34, -3.4, -0.1, 0.002), E0, N0)
+    layers["RoadObject"] = gpd.GeoDataFrame(
+        {"ObjectID": ["1", "2"], "RoadID": ["1", "1"], "Type": ["obstacle", "crosswalk"],
+         "Name": ["OilPath01", "zebra"]}, geometry=[decal, zebra], crs=CRS)
+    sim = run_simulation(layers, BASE.replace(clutter_density=0.0, max_length=80.0))
+    world = sim.world
+    flat = world.part == PART_ID["flat_object"]
+    obstacle, crosswalk = 2, 16
+    assert (world.material[flat & (world.class_id == obstacle)] == MATERIAL_ID["asphalt"]).all()
+    assert (world.material[flat & (world.class_id == crosswalk)] == MATERIAL_ID["paint"]).all()
+    # Beams over the crosswalk hit the paint, not the decal under it.
+    local = sim.returns.xyz + world.origin - [E0, N0, 0.0]
+    inside = (local[:, 0] > 30.3) & (local[:, 0] < 33.7) & (local[:, 1] > -3.1) & (local[:, 1] < -0.4)
+    assert inside.sum() > 100
+    assert (sim.returns.class_id[inside] == crosswalk).mean() > 0.95
