@@ -28,6 +28,9 @@ from hdgis.layers import MESH_LAYERS
 
 #: Class id returned for features that no rule of the catalog matches.
 UNMAPPED = -999
+#: Class id of features a rule marks ``surface = true``: part of the surface they lie
+#: on (an oil stain, a patch of new asphalt), not sampled, so what is below keeps its class.
+SURFACE = -998
 #: The class id of points that no map element explains.
 UNKNOWN = -1
 
@@ -219,10 +222,18 @@ def parse_catalog(text: str, source: str = "<catalog>") -> Catalog:
         layer = entry.get("layer")
         if layer not in _LAYERS:
             raise InputError(f"{where}: layer {layer!r} is not one of {', '.join(_LAYERS)}")
-        if entry.get("class") not in by_name:
+        if entry.get("surface") is True:
+            if "class" in entry:
+                raise InputError(f"{where}: a surface rule takes no class (the surface below keeps its own)")
+            if layer != "RoadObject":
+                raise InputError(f"{where}: surface = true applies to RoadObject features, not {layer}")
+            class_id = SURFACE
+        elif entry.get("class") not in by_name:
             raise InputError(f"{where}: class {entry.get('class')!r} is not defined")
+        else:
+            class_id = by_name[entry["class"]].id
         dynamic = entry.get("dynamic")
-        rules.append(Rule(layer, by_name[entry["class"]].id, _patterns(entry.get("type"), where),
+        rules.append(Rule(layer, class_id, _patterns(entry.get("type"), where),
                           _patterns(entry.get("name"), where),
                           None if dynamic is None else bool(dynamic)))
     remaps = {}

@@ -115,3 +115,15 @@ def is_draped_surface(tri: np.ndarray, min_normal_z: float = 0.9, max_layers: fl
     plan = np.abs(normal[faces, 2]).sum() / 2
     covered = shapely.union_all(shapely.make_valid(shapely.polygons(tri[faces][:, :, :2]))).area
     return bool(covered > 0 and plan <= max_layers * covered)
+
+
+#: OpenDRIVE lane types that give a lane no purpose of its own ("none"; an empty type).
+#: Junction exports overlay such filler lanes on the real ones; where they overlap, the
+#: lane with a purpose is what the ground is.
+FILLER_LANE_TYPES = ("none", "")
+
+
+def is_filler_lane(types: np.ndarray) -> np.ndarray:
+    """Mask of the Lane features whose type is a filler type (case-insensitive)."""
+    lowered = np.char.lower(np.char.strip(np.asarray(types, dtype=str)))
+    return np.isin(lowered, FILLER_LANE_TYPES)

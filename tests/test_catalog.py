@@ -6,7 +6,7 @@ from importlib import resources
 
 import pytest
 
-from hdgis.catalog import load_catalog, parse_catalog
+from hdgis.catalog import SURFACE, load_catalog, parse_catalog
 from hdgis.errors import InputError
 from hdgis.layers import MESH_LAYERS
 
@@ -54,3 +54,19 @@ def test_class_of_asprs_inverts_asprs_for_the_first_class_of_each_code() -> None
     # codes outside a LAS byte are clamped to it, as before the lookup moved into the catalog
     assert catalog.class_of_asprs(np.array([999, -5])).tolist() == catalog.class_of_asprs(
         np.array([255, 0])).tolist()
+
+
+def test_surface_treatments_map_to_the_surface_below() -> None:
+    catalog = load_catalog()
+    ids = catalog.classify("RoadObject", ["-1", "patch", "roadSurface", "-1", "obstacle"],
+                           ["OilPath01", "", "", "Stencil_ArrowType4L", "OilPath01"])
+    assert ids.tolist() == [SURFACE, SURFACE, SURFACE, 0, 2]  # a typed obstacle stays one
+
+
+@pytest.mark.parametrize("rule, message", [
+    ('layer = "RoadObject"\nsurface = true\nclass = "obstacle"', "a surface rule takes no class"),
+    ('layer = "Lane"\ntype = "sidewalk"\nsurface = true', "surface = true applies to RoadObject"),
+])
+def test_a_bad_surface_rule_is_refused(rule: str, message: str) -> None:
+    with pytest.raises(InputError, match=rf"my\.toml: \[\[rule\]\] #1: {message}"):
+        parse_catalog(SHIPPED.replace("\n[[rule]]\n", f"\n[[rule]]\n{rule}\n\n[[rule]]\n", 1), "my.toml")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import geopandas as gpd
 import numpy as np
+import pandas as pd
 import pytest
 import shapely
 from click.testing import CliRunner
@@ -357,22 +358,39 @@ def test_mixed_pixels_float_off_surfaces_and_are_unknown(with_cars):
     assert np.all(none.returns.triangle >= 0)
 
 
-def test_a_decal_is_not_paint_and_a_crosswalk_on_it_is_seen():
-    # An untyped decal sheet over the right driving lane, a crosswalk painted across it.
+def test_a_filler_lane_under_a_driving_lane_is_not_what_the_beams_see():
     layers = street_layers(building=False)
-    decal = shapely.affinity.translate(_strip(20, 60, -3.4, -0.1, 0.001), E0, N0)
+    filler = {"LaneID": -9, "RoadID": "2", "Type": "none", "Predecessor": 0, "Successor": 0,
+              "geometry": shapely.affinity.translate(_strip(20, 60, -3.5, 3.5), E0, N0)}
+    layers["Lane"] = pd.concat([layers["Lane"], gpd.GeoDataFrame([filler], crs=CRS)], ignore_index=True)
+    sim = run_simulation(layers, BASE.replace(clutter_density=0.0, max_length=80.0))
+    local = sim.returns.xyz + sim.world.origin - [E0, N0, 0.0]
+    overlap = (local[:, 0] > 21) & (local[:, 0] < 59) & (np.abs(local[:, 1]) < 3.3)
+    assert overlap.sum() > 1000 and (sim.returns.class_id[overlap] == 11).mean() > 0.99
+
+
+def test_a_flat_object_is_not_paint_and_a_crosswalk_on_it_is_seen():
+    # A flat obstacle sheet (a rubber mat) over the right driving lane, a crosswalk painted
+    # across it; an oil stain (a catalog surface treatment) on the left lane.
+    layers = street_layers(building=False)
+    mat = shapely.affinity.translate(_strip(20, 60, -3.4, -0.1, 0.001), E0, N0)
     zebra = shapely.affinity.translate(_strip(30, 34, -3.4, -0.1, 0.002), E0, N0)
+    oil = shapely.affinity.translate(_strip(20, 60, 0.1, 3.4, 0.001), E0, N0)
     layers["RoadObject"] = gpd.GeoDataFrame(
-        {"ObjectID": ["1", "2"], "RoadID": ["1", "1"], "Type": ["obstacle", "crosswalk"],
-         "Name": ["OilPath01", "zebra"]}, geometry=[decal, zebra], crs=CRS)
+        {"ObjectID": ["1", "2", "3"], "RoadID": ["1"] * 3, "Type": ["obstacle", "crosswalk", "-1"],
+         "Name": ["RubberMat", "zebra", "OilPath01"]}, geometry=[mat, zebra, oil], crs=CRS)
     sim = run_simulation(layers, BASE.replace(clutter_density=0.0, max_length=80.0))
     world = sim.world
     flat = world.part == PART_ID["flat_object"]
     obstacle, crosswalk = 2, 16
     assert (world.material[flat & (world.class_id == obstacle)] == MATERIAL_ID["asphalt"]).all()
     assert (world.material[flat & (world.class_id == crosswalk)] == MATERIAL_ID["paint"]).all()
-    # Beams over the crosswalk hit the paint, not the decal under it.
+    # Beams over the crosswalk hit the paint, not the mat under it.
     local = sim.returns.xyz + world.origin - [E0, N0, 0.0]
     inside = (local[:, 0] > 30.3) & (local[:, 0] < 33.7) & (local[:, 1] > -3.1) & (local[:, 1] < -0.4)
     assert inside.sum() > 100
     assert (sim.returns.class_id[inside] == crosswalk).mean() > 0.95
+    # The oil stain is the lane it lies on: no part of the world, driving in the truth.
+    stained = (local[:, 0] > 21) & (local[:, 0] < 59) & (local[:, 1] > 0.4) & (local[:, 1] < 3.1)
+    assert stained.sum() > 100 and (sim.returns.class_id[stained] == 11).mean() > 0.95
+    assert not (flat & (world.class_id < -1)).any()

@@ -271,6 +271,21 @@ def test_unpainted_marks_are_left_out():
     assert result.summary.layers["Lane"].points == round(50.0 * tri_area(triangles(layers["Lane"])[0]))
 
 
+def test_a_decal_is_left_out_and_the_lanes_below_keep_their_points():
+    layers = small_map()
+    oil = gpd.GeoDataFrame({"ObjectID": ["5"], "RoadID": ["1"], "Type": ["-1"], "Name": ["OilPath01"]},
+                           geometry=[tin(strip(5, 15, -2.0, 2.0, z=0.002, step=2.0, slope=0.01))], crs=CRS)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", HdgisWarning)  # a surface rule is no unmapped feature
+        result = sample({"Lane": layers["Lane"], "RoadObject": oil}, SynthConfig(density=50.0))
+    st = result.summary.layers["RoadObject"]
+    assert st.skipped == len(triangles(oil)[0]) and st.unmapped == 0 and st.points == 0
+    catalog = load_catalog()
+    names = {catalog.by_id[i].name for i in np.unique(result.cloud.dims["class_id"]).tolist()}
+    assert names == {"driving", "sidewalk"}
+    assert result.summary.layers["Lane"].points == round(50.0 * tri_area(triangles(layers["Lane"])[0]))
+
+
 def test_a_tree_too_small_for_one_interior_point():
     tiny = gpd.GeoDataFrame({"Type": ["tree"]}, geometry=[tin(box(0, 0, 0, 0.1, 0.1, 0.1))])
     result = sample({"RoadObject": tiny}, SynthConfig(density=100.0, volume_density=50.0))

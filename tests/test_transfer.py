@@ -10,6 +10,7 @@ import pytest
 import shapely
 
 from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
+from hdgis.catalog import load_catalog
 from hdgis.errors import InputError
 from hdgis.evaluate import evaluate
 from hdgis.lasio import PointCloud
@@ -245,8 +246,8 @@ def test_a_kerb_high_barrier_off_the_mapped_ground_is_labelled():
 
 
 def test_paint_wins_over_a_decal_which_wins_over_the_lane():
-    # A decal sheet (an untyped flat object) over the whole lane, a crosswalk painted on it.
-    objects = gpd.GeoDataFrame({"RoadID": ["1", "1"], "Type": ["obstacle", "crosswalk"], "Name": ["OilPath01", "zebra"]},
+    # A flat obstacle (a rubber mat) over the whole lane, a crosswalk painted on it.
+    objects = gpd.GeoDataFrame({"RoadID": ["1", "1"], "Type": ["obstacle", "crosswalk"], "Name": ["RubberMat", "zebra"]},
                                geometry=[_square(0, 0, 10, 4, 0.002), _square(4, 0, 6, 4, 0.004)])
     layers = {"Lane": _tiny_map()["Lane"], "RoadObject": objects}
     rng = np.random.default_rng(1)
@@ -255,7 +256,36 @@ def test_paint_wins_over_a_decal_which_wins_over_the_lane():
     label = transfer_labels(scan, None, layers).dims["class_id"]
     on_crosswalk = (xy[:, 0] > 4.05) & (xy[:, 0] < 5.95)
     assert np.all(label[on_crosswalk] == 16)
-    assert np.all(label[(xy[:, 0] < 3.95) | (xy[:, 0] > 6.05)] == 2)  # obstacle, the decal's class
+    assert np.all(label[(xy[:, 0] < 3.95) | (xy[:, 0] > 6.05)] == 2)  # obstacle, the mat's class
+
+
+def test_an_oil_stain_over_road_and_sidewalk_is_the_surface_below():
+    # RoadRunner's untyped "OilPath" decal, draped over a road and a 15 cm raised sidewalk.
+    lanes = gpd.GeoDataFrame({"LaneID": [-1, 1], "RoadID": ["1", "1"], "Type": ["driving", "sidewalk"]},
+                             geometry=[_square(0, 0, 10, 4), _square(0, 4, 10, 7, 0.15)])
+    oil = gpd.GeoDataFrame({"RoadID": ["1"], "Type": ["-1"], "Name": ["OilPath01"]},
+                           geometry=[_square(2, 1, 8, 6, 0.002)])
+    rng = np.random.default_rng(2)
+    xy = rng.uniform([0.1, 0.1], [9.9, 6.9], size=(3000, 2))
+    on_sidewalk = xy[:, 1] > 4.0
+    scan = PointCloud(np.column_stack([xy, np.where(on_sidewalk, 0.15, 0.0) + rng.normal(0, 0.01, len(xy))]))
+    label = transfer_labels(scan, None, {"Lane": lanes, "RoadObject": oil}).dims["class_id"]
+    sidewalk = load_catalog().by_name["sidewalk"].id
+    away = np.abs(xy[:, 1] - 4.0) > 0.1  # the kerb line itself is either
+    assert np.all(label[away & ~on_sidewalk] == 11) and np.all(label[away & on_sidewalk] == sidewalk)
+
+
+def test_a_filler_lane_over_a_driving_lane_loses_to_it():
+    # Junction exports lay type "none" lanes over the real ones, at the same height.
+    lanes = gpd.GeoDataFrame({"LaneID": [-2, -1], "RoadID": ["2", "1"], "Type": ["none", "driving"]},
+                             geometry=[_square(5, 0, 15, 4), _square(0, 0, 10, 4)])
+    rng = np.random.default_rng(4)
+    xy = rng.uniform([0.1, 0.1], [14.9, 3.9], size=(3000, 2))
+    scan = PointCloud(np.column_stack([xy, rng.normal(0, 0.01, len(xy))]))
+    label = transfer_labels(scan, None, {"Lane": lanes}).dims["class_id"]
+    other = load_catalog().by_name["otherLane"].id
+    assert np.all(label[xy[:, 0] < 9.95] == 11)     # the overlap included
+    assert np.all(label[xy[:, 0] > 10.05] == other)  # the filler alone is what is there
 
 
 def test_a_road_off_its_mapped_height_keeps_its_labels():

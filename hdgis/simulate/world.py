@@ -21,8 +21,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from hdgis.catalog import UNKNOWN, UNMAPPED, Catalog
-from hdgis.layers import is_draped_surface
+from hdgis.catalog import SURFACE, UNKNOWN, UNMAPPED, Catalog
+from hdgis.layers import is_draped_surface, is_filler_lane
 from hdgis.layers import triangles as layer_triangles
 from hdgis.simulate import shapes
 from hdgis.simulate.config import SimulationConfig
@@ -65,6 +65,7 @@ _LANE_MATERIAL = {"sidewalk": "concrete", "walking": "concrete", "curb": "concre
 _FLAT_CLASSES = {"roadmark", "crosswalk", "parking"}
 _PAINTED_CLASSES = {"roadmark", "crosswalk"}
 _PAINT_LIFT = 0.005  # m: road paint is a few millimetres proud of the asphalt
+_FILLER_SINK = 0.003  # m: how far a filler lane lies under a real lane it overlaps
 
 
 @dataclass
@@ -384,6 +385,9 @@ class WorldBuilder:
             if len(tri):
                 self.lane_vertices = np.unique(np.round(tri.reshape(-1, 3), 3), axis=0)
                 self.lane_tree = cKDTree(self.lane_vertices[:, :2])
+            # A filler lane (type "none") laid over real lanes in a junction is the same
+            # asphalt; a hair lower, so the beams see the lane with a purpose, not a coin flip.
+            tri = tri - (is_filler_lane(types) * _FILLER_SINK)[:, None, None] * [0, 0, 1]
             tri, cls, mat = shapes.subdivide(tri, 1.5, cls, mat)
             tri[..., 2] += self._surface(tri[..., :2].reshape(-1, 2)).reshape(-1, 3)
             self.out.add(tri, cls, mat, "lane")
@@ -514,6 +518,8 @@ class WorldBuilder:
             t = tri[sel]
             feature = row[sel[0]]
             cid = int(cls_feature[feature])
+            if cid == SURFACE:  # a decal or patch: the surface below, already built, is what the beams see
+                continue
             name = self.class_name.get(cid, "unknown")
             pts = t.reshape(-1, 3)
             zmin, zmax = pts[:, 2].min(), pts[:, 2].max()

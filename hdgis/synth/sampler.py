@@ -31,15 +31,16 @@ import geopandas as gpd
 import numpy as np
 import pandas as pd
 
-from hdgis.catalog import UNMAPPED, Catalog, load_catalog
+from hdgis.catalog import SURFACE, UNMAPPED, Catalog, load_catalog
 from hdgis.errors import HdgisWarning, InputError
 from hdgis.lasio import PointCloud
 from hdgis.layers import LAYER_ORDER, read_layers, triangles
 from hdgis.synth import overlay, surface, volume
 from hdgis.synth.config import SynthConfig
 
-#: Internal class of features left out on purpose (never written).
-_SKIPPED = -998
+#: Internal class of features left out on purpose (never written): unpainted marks and
+#: the catalog's surface treatments alike.
+_SKIPPED = SURFACE
 #: Layer code of the ``layer_id`` dimension: index in GDAL's layer order.
 LAYER_CODES = {name: i for i, name in enumerate(LAYER_ORDER)}
 
@@ -54,7 +55,7 @@ class LayerStats:
     degenerate: int = 0        # zero-area or non-finite triangles, skipped
     unmapped: int = 0          # triangles of features no catalog rule matches, skipped
     unmapped_types: dict[str, int] = field(default_factory=dict)  # type -> features
-    skipped: int = 0           # triangles of features left out on purpose (unpainted marks)
+    skipped: int = 0           # triangles left out on purpose (unpainted marks, surface treatments)
     area: float = 0.0          # m² sampled
     volume: float = 0.0        # m³ filled
     points: int = 0
@@ -107,7 +108,7 @@ class SynthSummary:
             if s.unmapped:
                 notes.append(f"{s.layer}: {s.unmapped} triangles of unmapped features skipped")
             if s.skipped:
-                notes.append(f"{s.layer}: {s.skipped} triangles of unpainted marks left out")
+                notes.append(f"{s.layer}: {s.skipped} triangles of unpainted marks or surface treatments left out")
             if s.overlay_removed:
                 notes.append(f"{s.layer}: {s.overlay_removed:,} points under marks/overlays removed")
             if s.open_volumes:
@@ -159,10 +160,9 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
         if name == "RoadMark" and config.skip_mark_types:
             unpainted = np.isin(np.char.lower(_column(gdf, "Type").astype(str)),
                                 [t.lower() for t in config.skip_mark_types])
-            skipped = unpainted[row] if len(row) else np.zeros(0, bool)
-            st.skipped = int(skipped.sum())
             feature_class = np.where(unpainted, _SKIPPED, feature_class)
-            tri_class = np.where(skipped, _SKIPPED, tri_class)
+            tri_class = feature_class[row] if len(row) else tri_class
+        st.skipped = int((tri_class == _SKIPPED).sum())
         mapped = (tri_class != UNMAPPED) & (tri_class != _SKIPPED)
         st.unmapped = int((tri_class == UNMAPPED).sum())
         if st.unmapped:

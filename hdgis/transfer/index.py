@@ -8,13 +8,14 @@ import geopandas as gpd
 import numpy as np
 import shapely
 
-from hdgis.catalog import UNKNOWN, UNMAPPED, Catalog
+from hdgis.catalog import SURFACE, UNKNOWN, UNMAPPED, Catalog
 from hdgis.transfer.config import TransferConfig
 
 
 #: Ground overlay priorities: a mark beats a painted object (crosswalk), which beats
-#: another flat object (parking space, decal), which beats the lane under it.
-PRIORITY_MARK, PRIORITY_PAINT, PRIORITY_FLAT, PRIORITY_LANE = 4, 3, 2, 1
+#: another flat object (parking space, decal), which beats the lane under it, which beats
+#: a filler lane (type "none") laid over it in a junction.
+PRIORITY_MARK, PRIORITY_PAINT, PRIORITY_FLAT, PRIORITY_LANE, PRIORITY_FILLER = 4, 3, 2, 1, 0
 #: Most (triangle, cell) entries the ground index holds before its cells grow.
 _MAX_CELL_ENTRIES = 20_000_000
 
@@ -71,7 +72,7 @@ class MapIndex:
 
     def __init__(self, layers: dict[str, gpd.GeoDataFrame], catalog: Catalog,
                  config: TransferConfig, origin: np.ndarray) -> None:
-        from hdgis.layers import is_draped_surface, triangles
+        from hdgis.layers import is_draped_surface, is_filler_lane, triangles
 
         self.origin = np.asarray(origin, dtype=np.float64)
         self.config = config
@@ -88,14 +89,19 @@ class MapIndex:
                 ok = cls[row] != UNMAPPED
                 ground_tris.append(tri[ok])
                 ground_cls.append(cls[row[ok]])
-                ground_pri.append(np.full(ok.sum(), PRIORITY_MARK if name == "RoadMark" else PRIORITY_LANE))
+                if name == "RoadMark":
+                    ground_pri.append(np.full(ok.sum(), PRIORITY_MARK))
+                else:
+                    filler = is_filler_lane(df["Type"].fillna("").astype(str).to_numpy()) if "Type" in df \
+                        else np.zeros(len(df), bool)
+                    ground_pri.append(np.where(filler[row[ok]], PRIORITY_FILLER, PRIORITY_LANE))
                 continue
             # Objects and signals: one entry per feature.
             order = np.argsort(row, kind="stable")
             tri, row = tri[order], row[order]
             bounds = np.searchsorted(row, np.arange(len(df) + 1))
             for f in range(len(df)):
-                if cls[f] == UNMAPPED or bounds[f + 1] == bounds[f]:
+                if cls[f] in (UNMAPPED, SURFACE) or bounds[f + 1] == bounds[f]:
                     continue
                 t = tri[bounds[f]:bounds[f + 1]]
                 zmin, zmax = float(t[..., 2].min()), float(t[..., 2].max())

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from hdgis.catalog import UNKNOWN, UNMAPPED, Catalog, Rule, load_catalog
+from hdgis.catalog import SURFACE, UNKNOWN, UNMAPPED, Catalog, Rule, load_catalog
 from hdgis.errors import InputError, OutputError
 
 __all__ = ["STYLE_NAME", "STYLED_LAYERS", "Category", "layer_categories", "qml_for_layer",
@@ -60,6 +60,7 @@ _REFERENCE_LINE = {"color": "#c51b7d", "width_mm": 0.35, "dash": True}
 _LANE_BORDER = {"color": "#323232", "alpha": 0.55, "width_mm": 0.12}
 _SIGNAL_MARKER_MM = 2.4
 _FALLBACK_COLOR = "#9e9e9e"  # when the catalog has no "unknown" class
+_SURFACE_COLOR = "#5f5f5f"  # a catalog `surface = true` rule: asphalt grey
 
 # The standard spellings of each layer's OpenDRIVE types (ASAM OpenDRIVE 1.4-1.8
 # enumerations e_laneType, e_roadMarkType, e_objectType), so the legend lists
@@ -110,6 +111,8 @@ def _rules(layer: str, catalog: Catalog) -> list[Rule]:
 
 
 def _class_of(catalog: Catalog, class_id: int) -> tuple[str, str]:
+    if class_id == SURFACE:  # decals and patches: drawn as the road they lie on
+        return "surface", _SURFACE_COLOR
     if class_id == UNMAPPED:
         class_id = UNKNOWN
     cls = catalog.by_id.get(class_id)
