@@ -302,6 +302,15 @@ def test_bad_settings_are_refused():
         SimulationConfig(fov=(10.0, -10.0))
     with pytest.raises(InputError, match="lanes"):
         SimulationConfig(lanes="left")
+    with pytest.raises(InputError, match="intensity_bits"):
+        SimulationConfig(intensity_bits=20)
+
+
+def test_an_8_bit_intensity_has_256_levels_over_the_16_bit_range():
+    coarse = run_simulation(street_layers(), BASE.replace(max_length=30.0, intensity_bits=8)).returns.intensity
+    fine = run_simulation(street_layers(), BASE.replace(max_length=30.0)).returns.intensity
+    assert np.all(coarse % 257 == 0) and len(np.unique(fine)) > 1000
+    np.testing.assert_allclose(coarse.astype(float), fine.astype(float), atol=129)  # the same echoes, rounded
 
 
 def test_cli_writes_scan_and_transform(tmp_path):

@@ -49,6 +49,8 @@ def _pair(text: str, what: str) -> tuple[float, float]:
               help="Largest offset of façades, poles, trees and signs from the map, m (default 0.2).")
 @click.option("--misregistration", default=None, metavar="METRES,DEGREES",
               help="Georeferencing error applied to the scan (default 1.5,1.0); 0 for none.")
+@click.option("--intensity-bits", type=int, default=None,
+              help="Intensity resolution, 8-16 bits, scaled to 16-bit LAS (default 16; 8 like a Velodyne).")
 @click.option("--no-second-returns", is_flag=True, help="Record first returns only.")
 @click.option("--seed", type=int, default=None, help="Random seed (default 0); same seed, same scan.")
 @click.option("--workers", type=int, default=None,

@@ -57,6 +57,9 @@ class SimulationConfig:
     detection_falloff : float
         Received-power scale below which returns become unlikely: dark surfaces at
         long range and grazing incidence drop out (larger = more dropouts).
+    intensity_bits : int
+        Resolution of the recorded intensity, 8..16 bits, scaled to LAS's 16-bit range
+        (8: the calibrated reflectivity byte of Velodyne-class scanners).
     mixed_pixels : float
         Chance that a beam on an edge (the channel's next firing echoes more than
         0.5 m off this echo's surface) reports a range between the two surfaces: the floating "mixed pixels" of
@@ -110,6 +113,7 @@ class SimulationConfig:
     detection_falloff: float = 0.01
     second_return_probability: float = 0.4
     mixed_pixels: float = 0.1
+    intensity_bits: int = 16
     roughness: float = 0.005
     ground_drift: float = 0.03
     map_error: float = 0.2
@@ -137,6 +141,8 @@ class SimulationConfig:
                      "terrain_margin", "clutter_density", "min_pass_length",
                      "second_return_probability", "mixed_pixels"):
             positive(name, strict=False)
+        if not (isinstance(self.intensity_bits, int) and 8 <= self.intensity_bits <= 16):
+            raise InputError(f"simulation setting intensity_bits must be an integer in 8..16, got {self.intensity_bits}")
         low, high = self.fov
         if not -90 <= low < high <= 90:
             raise InputError(f"simulation setting fov must be two elevations -90 <= low < high <= 90, got {self.fov}")

@@ -347,6 +347,7 @@ def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[
     origin_rows = np.ascontiguousarray(origin.T)
     flat_az = az.reshape(-1)
     class_of = world.class_id
+    intensity_step = 65535 / (2 ** config.intensity_bits - 1)
 
     def record(pos, sel, prim_sel, dist_sel, cos_sel, rho_sel, rn, nr, gain):
         # ``pos``: a slice where the echoes keep their order (no second returns in the
@@ -371,6 +372,8 @@ def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[
         speckle = np.exp(0.15 * (speckle_draw[sel] - 0.5) * 3.464)  # unit-variance uniform, cheap speckle
         inten = rho_sel * (0.25 + 0.75 * cos_sel) * np.exp(dist_sel * (-1 / 250.0)) * speckle * (40000 * gain)
         out["class_id"][pos] = np.where(prim_sel >= 0, class_of[np.maximum(prim_sel, 0)], -1)
+        if intensity_step > 1:  # an n-bit sensor's levels, spread over LAS's 16-bit range
+            inten = np.round(np.minimum(inten, 65535) / intensity_step) * intensity_step
         out["intensity"][pos] = np.minimum(inten, 65535).astype(np.uint16)
         out["gps_time"][pos] = t_start + t[column]
         out["scan_angle"][pos] = np.degrees((flat_az[sel] + np.pi) % (2 * np.pi) - np.pi)
