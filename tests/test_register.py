@@ -8,6 +8,7 @@ from functools import lru_cache
 import numpy as np
 import pyproj
 import pytest
+from scipy.spatial import cKDTree
 
 from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
 from hdgis.errors import HdgisWarning, InputError, OutputError, RegistrationError
@@ -402,3 +403,31 @@ def test_kernel_mark_pairing_has_no_bias_and_pulls_back():
         assert rotation_angle_deg(fitted) < 1e-4
     with pytest.raises(InputError, match="mark pairing"):
         RegistrationConfig(mark_pairing="nearest")
+
+
+def test_one_big_object_off_the_map_does_not_pull_the_fit():
+    from hdgis.register.robust import _robust_refine
+
+    rng = np.random.default_rng(5)
+    # ground: a 60 m x 20 m road; a 40 m wall facing x that the real world has 4 cm further
+    # along x than the map; 20 poles (80 points each, all azimuths) where the map has them
+    road = np.column_stack([rng.uniform(0, 60, 6000), rng.uniform(-10, 10, 6000), np.zeros(6000)])
+    wall = np.column_stack([np.full(5000, 61.0), rng.uniform(-20, 20, 5000), rng.uniform(0, 8, 5000)])
+    angle = rng.uniform(0, 2 * np.pi, (20, 80))
+    centres = np.column_stack([rng.uniform(5, 55, 20), rng.choice([-9.0, 9.0], 20)])
+    poles = np.column_stack([(centres[:, :1] + 0.1 * np.cos(angle)).ravel(),
+                             (centres[:, 1:] + 0.1 * np.sin(angle)).ravel(), rng.uniform(0, 4, 1600)])
+    source = np.vstack([road, wall, poles])
+    normals = np.vstack([np.tile([0.0, 0, 1], (6000, 1)), np.tile([-1.0, 0, 0], (5000, 1)),
+                         np.column_stack([np.cos(angle).ravel(), np.sin(angle).ravel(), np.zeros(1600)])])
+    key = np.r_[np.full(6000, -1), np.zeros(5000), np.repeat(np.arange(1, 21), 80)].astype(np.int64)
+    target = source + rng.normal(0, 0.01, source.shape)
+    target[6000:11000, 0] += 0.04
+    tree = cKDTree(target)
+    errors = {}
+    for balanced in (False, True):
+        fit, _ = _robust_refine(source, normals, target, tree, np.eye(4),
+                                object_key=key if balanced else None)
+        errors[balanced] = abs(fit[0, 3])
+    assert errors[False] > 0.02          # per point, the wall's 5,000 points decide
+    assert errors[True] < 0.01           # one say each: the poles' agreement wins

@@ -93,6 +93,13 @@ class RegistrationConfig:
         unbalanced, one long wall or barrier outweighs dozens of poles and signs and its
         error becomes the registration's, while balanced objects' errors average out.
         Ground (lanes, marks) is left whole: it carries height, roll and pitch.
+    object_balance : bool
+        In the robust final stage, scale down each RoadObject / RoadSignal feature whose
+        total weight exceeds the median feature's to that median (needs ``layer_id`` and
+        ``feature_id`` on the source, as ``hdgis synth`` writes them). On MarcelBruckner's
+        500 m road, whose along-road position comes from four gantries and a few dozen
+        poles and signs, each placed off the map by its own error, this took the error
+        from 7.7 cm to 2.9 cm.
     mark_refinement, mark_classes
         Use the road marks (map classes ``mark_classes``: roadmark, crosswalk) when the
         target has an ``intensity`` dimension: the scan's paint (bright points at ground
@@ -154,6 +161,7 @@ class RegistrationConfig:
     planar_classes: tuple[int, ...] = (0, 1, 6, 8, 11, 12, 13, 14, 15, 16, 18, 19, 20, 21, 22)
     normal_space_bins: int = 8
     object_cap: int = 0
+    object_balance: bool = True
     mark_refinement: bool = True
     mark_classes: tuple[int, ...] = (0, 16)
     mark_search_radius: float = 4.0

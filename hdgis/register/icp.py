@@ -79,7 +79,7 @@ def register(source: PointCloud, target: PointCloud,
             f"{_bbox_text(moved + origin)}, target covers {_bbox_text(tgt + origin)}")
 
     object_key = None
-    if config.object_cap > 0 and {"layer_id", "feature_id"} <= set(source.dims):
+    if (config.object_cap > 0 or config.object_balance) and {"layer_id", "feature_id"} <= set(source.dims):
         layer = np.asarray(source.dims["layer_id"], dtype=np.int64)[use]
         feature = np.asarray(source.dims["feature_id"], dtype=np.int64)[use]
         # RoadObject (3) and RoadSignal (5) features; everything else is one "ground" key (-1)
@@ -213,7 +213,8 @@ def register(source: PointCloud, target: PointCloud,
             mark_weight=config.mark_weight, mark_pairing=config.mark_pairing,
             levels=_robust_levels(final.max_distance),
             max_iterations=final.max_iterations, translation_epsilon=config.robust_translation_epsilon,
-            rotation_epsilon_deg=config.robust_rotation_epsilon_deg)
+            rotation_epsilon_deg=config.robust_rotation_epsilon_deg,
+            object_key=object_key[r_idx][pick] if object_key is not None and config.object_balance else None)
         converged = entry["converged"]
         total_iterations += entry["iterations"]
         # it takes the place of the schedule's final stage: that stage's number

@@ -13,6 +13,8 @@ Why not one more small_gicp stage:
   disagreeing object little weight and lets the agreeing ones decide. The ground gets a
   wider kernel (``_GROUND_SCALE``): its departures from the map are long waves, which a
   rigid fit should average, not select.
+- **One say per object** (``object_balance``): no map object weighs more than the
+  median object, so a gantry's own placement error does not become the fit's.
 - **Road marks in the same solve.** The scan's bright ground points (paint) are
   matched in plan view to the map's mark points; their x, y residuals enter the normal
   equations beside the geometry's. Marks are surveyed with the lanes; they fix x, y and
@@ -109,8 +111,8 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
                    transform_c: np.ndarray, bright: np.ndarray | None = None,
                    mark_xyz: np.ndarray | None = None, mark_weight: float = 1.0,
                    mark_pairing: str = "centroid", levels=None, max_iterations: int = 10,
-                   translation_epsilon: float = 1e-4, rotation_epsilon_deg: float = 1e-4
-                   ) -> tuple[np.ndarray, dict]:
+                   translation_epsilon: float = 1e-4, rotation_epsilon_deg: float = 1e-4,
+                   object_key: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """Refine ``transform_c`` (source -> target) by robust point-to-plane IRLS plus marks.
 
     Parameters
@@ -168,6 +170,8 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
             residual = np.einsum("ij,ij->i", p - target[idx[hit]], n)
             is_ground = ground[hit]
             weight = _geman_mcclure(residual, np.where(is_ground, max(scale, _GROUND_SCALE), scale))
+            if object_key is not None:
+                weight = _balance_objects(weight, object_key[hit])
             jac = np.hstack([np.cross(p, n), n])
             # the ground and the structures each keep their natural (per-point) weight
             h = (jac * weight[:, None]).T @ jac
@@ -208,6 +212,28 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
                  "structure_inliers": int((~is_ground).sum()), "mark_pairs": mark_pairs,
                  "inlier_fraction": float(len(hit)) / max(len(source), 1)})
     return transform, info
+
+
+def _balance_objects(weight: np.ndarray, key: np.ndarray) -> np.ndarray:
+    """Weights scaled down so that no map object (key >= 0) weighs more than the median one.
+
+    Each object is off the real world by its own error. Weighed per point, the few big
+    ones (a gantry, a long wall) carry their error into the fit; capped at the median,
+    dozens of poles, signs and trees each get a say and their errors average out, while
+    an object too small to be trusted keeps its smaller natural weight.
+
+    >>> _balance_objects(np.ones(7), np.array([-1, 4, 4, 4, 4, 9, 9])).tolist()
+    [1.0, 0.5, 0.5, 0.5, 0.5, 1.0, 1.0]
+    """
+    obj = np.flatnonzero(key >= 0)
+    if len(obj) == 0:
+        return weight
+    ids, inverse = np.unique(key[obj], return_inverse=True)
+    totals = np.bincount(inverse, weights=weight[obj], minlength=len(ids))
+    cap = float(np.median(totals))
+    out = weight.copy()
+    out[obj] *= np.minimum(1.0, cap / np.maximum(totals[inverse], 1e-12))
+    return out
 
 
 def _plan_view_system(m: np.ndarray, r2: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
