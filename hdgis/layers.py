@@ -117,6 +117,23 @@ def is_draped_surface(tri: np.ndarray, min_normal_z: float = 0.9, max_layers: fl
     return bool(covered > 0 and plan <= max_layers * covered)
 
 
+def level_faces(tri: np.ndarray, top: float | None = None) -> np.ndarray:
+    """The near-horizontal faces (|n_z| >= 0.7) of a mesh (M, 3, 3), only those lying
+    wholly below ``top`` when given: the footprint of a flat object drawn as a box.
+
+    >>> box = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1], [1, 0, 1], [0, 1, 1]],
+    ...                 [[0, 0, 0], [1, 0, 0], [1, 0, 1]]], float)
+    >>> len(level_faces(box)), len(level_faces(box, top=0.5))
+    (2, 1)
+    """
+    tri = np.asarray(tri, dtype=np.float64)
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    keep = np.abs(normal[:, 2]) >= 0.7 * np.linalg.norm(normal, axis=1)
+    if top is not None:
+        keep &= tri[..., 2].max(axis=1) <= top
+    return tri[keep]
+
+
 #: OpenDRIVE lane types that give a lane no purpose of its own ("none"; an empty type).
 #: Junction exports overlay such filler lanes on the real ones; where they overlap, the
 #: lane with a purpose is what the ground is.

@@ -22,7 +22,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from hdgis.catalog import SURFACE, UNKNOWN, UNMAPPED, Catalog
-from hdgis.layers import is_draped_surface, is_filler_lane
+from hdgis.layers import is_draped_surface, is_filler_lane, level_faces
 from hdgis.layers import triangles as layer_triangles
 from hdgis.simulate import shapes
 from hdgis.simulate.config import SimulationConfig
@@ -547,9 +547,7 @@ class WorldBuilder:
         self.pole_xy = np.array(poles).reshape(-1, 2)
 
     def _flat_object(self, t: np.ndarray, cid: int, name: str, zmin: float, sheet: bool = False) -> None:
-        n = shapes.normals(t)
-        bottom = (np.abs(n[:, 2]) > 0.7) & (sheet | (t[..., 2].max(axis=1) <= zmin + 0.05))
-        t = t[bottom].copy()
+        t = level_faces(t, None if sheet else zmin + 0.05)
         if not len(t):
             return
         if name == "parking":

@@ -72,7 +72,7 @@ class MapIndex:
 
     def __init__(self, layers: dict[str, gpd.GeoDataFrame], catalog: Catalog,
                  config: TransferConfig, origin: np.ndarray) -> None:
-        from hdgis.layers import is_draped_surface, is_filler_lane, triangles
+        from hdgis.layers import is_draped_surface, is_filler_lane, level_faces, triangles
 
         self.origin = np.asarray(origin, dtype=np.float64)
         self.config = config
@@ -112,7 +112,7 @@ class MapIndex:
                     # slope) is ground; a box given to one (esmini's 4 m parking spaces):
                     # its bottom is
                     if not (thin or sheet):
-                        t = _bottom_faces(t, zmin + config.flat_height)
+                        t = level_faces(t, zmin + config.flat_height)
                     ground_tris.append(t)
                     ground_cls.append(np.full(len(t), cls[f]))
                     painted = cls[f] in config.painted_classes
@@ -239,13 +239,6 @@ def _best_per_point(point: np.ndarray, *keys: np.ndarray) -> np.ndarray:
         first = np.r_[True, point[order][1:] != point[order][:-1]]
         best[several] = order[first]
     return best
-
-
-def _bottom_faces(tri: np.ndarray, top: float) -> np.ndarray:
-    """The near-horizontal faces of a mesh lying wholly below ``top``."""
-    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    level = np.abs(normal[:, 2]) >= 0.7 * np.linalg.norm(normal, axis=1)
-    return tri[level & (tri[..., 2].max(axis=1) <= top)]
 
 
 def _classify(catalog: Catalog, layer: str, df: gpd.GeoDataFrame) -> np.ndarray:
