@@ -127,6 +127,9 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
         Map mark points (map frame).
     mark_pairing : {"centroid", "kernel"}
         Paint-to-mark residuals: :func:`_mark_system` or :func:`_mark_system_kernel`.
+    object_key : (N,) int array, optional
+        Map object of each source point (-1: ground, not an object); with it, no object
+        weighs more than the median one (:func:`_balance_objects`).
 
     Returns the transform and a log entry (iterations, convergence, inliers per group).
     """
@@ -150,7 +153,9 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
     info: dict = {"kind": "robust refinement (IRLS point-to-plane + road marks)",
                   "source_points": int(len(source)), "ground_points": int(ground.sum()),
                   "structure_points": int((~ground).sum()),
-                  "bright_points": int(len(bright)) if use_marks else 0}
+                  "bright_points": int(len(bright)) if use_marks else 0,
+                  "balanced_objects": int(len(np.unique(object_key[object_key >= 0])))
+                  if object_key is not None else 0}
     iterations = 0
     converged = False
     for number, (gate, scale, mark_gate, mark_scale) in enumerate(levels, 1):
