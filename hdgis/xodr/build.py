@@ -51,15 +51,14 @@ def map_crs(odr: OpenDriveMap, override: pyproj.CRS | str | None = None) -> pypr
         return None  # without pyproj: its import alone costs ~0.1 s
     import pyproj
 
-    if override is not None:
-        from hdgis.crs import parse_crs
+    from hdgis.crs import parse_crs
+    from hdgis.errors import InputError
 
+    if override is not None:
         return parse_crs(override, "crs")
     try:
-        if text.lower().startswith("epsg:"):
-            return pyproj.CRS.from_user_input(text.upper())
-        return pyproj.CRS.from_user_input(text)
-    except pyproj.exceptions.CRSError:
+        return parse_crs(text, "<geoReference>")
+    except InputError:
         pass
     if "+proj" not in text:
         warnings.warn(f"{odr.path}: <geoReference> {text[:60]!r} is not a usable PROJ string: "
