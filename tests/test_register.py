@@ -431,3 +431,14 @@ def test_one_big_object_off_the_map_does_not_pull_the_fit():
         errors[balanced] = abs(fit[0, 3])
     assert errors[False] > 0.02          # per point, the wall's 5,000 points decide
     assert errors[True] < 0.01           # one say each: the poles' agreement wins
+
+
+def test_a_scan_without_intensity_contrast_has_no_paint():
+    from hdgis.register.refine import _bright_ground
+
+    rng = np.random.default_rng(6)
+    ground = np.column_stack([rng.uniform(0, 40, 20000), rng.uniform(0, 20, 20000), rng.normal(0, 0.01, 20000)])
+    assert not _bright_ground(ground, np.zeros(len(ground)), 0.05).any()  # every echo 0: no paint
+    level = np.full(len(ground), 1000.0)
+    level[ground[:, 1] < 0.15] = 6000.0  # a 15 cm line five times as bright: paint
+    assert np.array_equal(_bright_ground(ground, level, 0.05), ground[:, 1] < 0.15)

@@ -118,6 +118,8 @@ def _bright_ground(target: np.ndarray, intensity: np.ndarray, mark_share: float)
     level = intensity[ground]
     threshold = max(float(np.quantile(level, 1.0 - min(max(mark_share, 0.002), 0.2))),
                     3.0 * float(np.median(level)))
+    if threshold <= 0:  # no contrast on the ground (a scan without intensity, all zeros): no paint
+        return np.zeros(len(target), bool)
     return ground & (intensity >= threshold)
 
 
