@@ -224,6 +224,38 @@ def test_rigid_part_recovers_a_rigid_motion_under_zero_mean_noise():
     np.testing.assert_allclose(georef.decompose(fitted, points.mean(axis=0))[1], (0.01, -0.02, 0.05), atol=2e-3)
 
 
+def test_tilt_part_is_the_plane_of_a_lift():
+    rng = np.random.default_rng(4)
+    points = np.column_stack([rng.uniform(-50, 50, (3000, 2)), rng.normal(0, 0.05, 3000)]) + [604_000, 5_792_000, 70]
+    q = points - points.mean(axis=0)
+    lift = 0.02 + 3e-4 * q[:, 0] - 5e-4 * q[:, 1]
+    fitted = georef.tilt_part(points, lift + rng.normal(0, 0.01, len(points)))
+    moved = np.c_[points, np.ones(len(points))] @ fitted.T
+    assert np.abs(moved[:, 2] - points[:, 2] - lift).max() < 0.002
+    assert np.abs(moved[:, :2] - points[:, :2]).max() < 0.002  # a lift, hardly a horizontal shift
+
+
+def test_known_error_holds_the_tilt_of_the_road_height_drift(street):
+    # Road-height drift alone: under the known error the scanned road has no tilt left
+    # against the map's (flat, z = 0) road; under the drawn misregistration alone it has.
+    config = BASE.replace(misregistration=(1.5, 1.0), clutter_density=0.0, max_length=100.0, drift=0.0,
+                          ground_drift=0.08, roughness=0.0, range_noise=0.005)
+    sim = run_simulation(street, config)
+    road = sim.cloud.dims["truth"] == 11
+    homogeneous = np.c_[sim.cloud.xyz[road], np.ones(int(road.sum()))]
+
+    def plane(matrix):
+        true = homogeneous @ np.linalg.inv(matrix).T
+        design = np.c_[np.ones(len(true)), true[:, 0] - true[:, 0].mean(), true[:, 1] - true[:, 1].mean()]
+        return np.linalg.lstsq(design, true[:, 2], rcond=None)[0]
+
+    known = plane(sim.transform)
+    drawn = plane(np.asarray(sim.transform_info["misregistration"]["matrix"]))
+    assert np.degrees(np.abs(drawn[1:])).max() > 0.01  # the drift tilts this road measurably
+    assert np.degrees(np.abs(known[1:])).max() < 0.1 * np.degrees(np.abs(drawn[1:])).max()
+    assert abs(known[0]) < 0.003
+
+
 def test_known_error_holds_the_rigid_part_of_the_trajectory_drift(street):
     # Trajectory drift alone (no road-height drift): every echo's displacement is known.
     config = BASE.replace(misregistration=(1.5, 1.0), clutter_density=0.0, max_length=80.0, drift=0.1,

@@ -104,7 +104,7 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
     applied = np.asarray(info["matrix"])
     # The true positions are returns.xyz + origin; the offset is added on the way.
     xyz = georef.apply(applied, returns.xyz, origin) if metres > 0 or degrees > 0 else returns.xyz + origin
-    drift = _rigid_part_of_drift(returns, local, builder, config, catalog)
+    drift = _rigid_part_of_drift(returns, local, builder, world, config, catalog)
     info = _known_error(applied @ drift, pivot, info, drift, config)
     matrix = np.asarray(info["matrix"])
     dims = {
@@ -127,15 +127,17 @@ _DRIFT_FIT_POINTS = 50_000
 _DRIFT_FIT_VOXEL = 0.25  # m: one point per voxel weighs surfaces by area, not by scan density
 
 
-def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBuilder,
+def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBuilder, world: World,
                          config: SimulationConfig, catalog: Catalog) -> np.ndarray:
     """The rigid motion hidden in the survey's slow errors, 4x4 in map coordinates.
 
-    The trajectory drift moves every echo of a pass, the road-height drift moves the
-    ground and what stands on it (not the buildings, set on the map's heights).
-    Their mean offset and tilt over the scanned mapped surfaces are a rigid motion that
-    no registration can tell apart from the georeferencing error, so it belongs to the
-    known error: over a few hundred metres it is centimetres and a hundredth of a degree.
+    The trajectory drift moves every echo of a pass: its rigid part is the least-squares
+    motion of the scanned mapped surfaces. The road-height drift lifts the ground and
+    what stands on it (not the buildings, set on the map's heights); a lift shows only
+    on level surfaces (a pole's or a façade's point-to-plane residual is blind to it), so
+    its rigid part is the mean offset and tilt of the lift over the level mapped
+    surfaces. Neither can be told apart from the georeferencing error, so both belong to
+    the known error: over a few hundred metres, centimetres and hundredths of a degree.
     """
     mapped = np.flatnonzero(returns.class_id >= 0)
     mapped = mapped[:: max(1, len(mapped) // _DRIFT_FIT_POINTS)]
@@ -143,14 +145,16 @@ def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBui
     grid = np.floor(xyz.min(axis=0) / _DRIFT_FIT_VOXEL) * _DRIFT_FIT_VOXEL  # voxels on whole multiples
     pick = mapped[voxel_decimate(xyz, _DRIFT_FIT_VOXEL, grid)]
     xyz = returns.xyz[pick]
-    displacement = scanner_drift(passes, config, returns.pass_id[pick], returns.gps_time[pick])
+    trajectory = georef.rigid_part(xyz, scanner_drift(passes, config, returns.pass_id[pick],
+                                                      returns.gps_time[pick]))
     building = catalog.by_name.get("building")
-    on_ground = returns.class_id[pick] != (building.id if building is not None else UNKNOWN)
-    displacement[on_ground, 2] += builder.drift(xyz[on_ground, :2])
-    local = georef.rigid_part(xyz, displacement)
+    lifted = returns.class_id[pick] != (building.id if building is not None else UNKNOWN)
+    level = np.abs(world.normals()[returns.triangle[pick], 2]) > 0.9
+    ground = xyz[lifted & level]
+    height = georef.tilt_part(ground, builder.drift(ground[:, :2])) if len(ground) else np.eye(4)
     to_map = np.eye(4)
     to_map[:3, 3] = builder.origin
-    return to_map @ local @ np.linalg.inv(to_map)
+    return to_map @ trajectory @ height @ np.linalg.inv(to_map)
 
 
 def _known_error(matrix: np.ndarray, pivot: np.ndarray, drawn: dict, drift: np.ndarray,
@@ -163,8 +167,8 @@ def _known_error(matrix: np.ndarray, pivot: np.ndarray, drawn: dict, drift: np.n
     drift_shift, drift_angles = georef.decompose(drift, pivot)
     info["drift"] = {"translation": drift_shift.tolist(),
                      "rotation_deg": dict(zip(("roll", "pitch", "yaw"), drift_angles)),
-                     "note": "the rigid part of the trajectory and road-height drift, fitted over the mapped "
-                             "surfaces; matrix = misregistration.matrix @ drift"}
+                     "note": "the rigid part of the trajectory drift (over the mapped surfaces) and the road-height drift (its offset "
+                             "and tilt over the level ones); matrix = misregistration.matrix @ drift"}
     info["seed"] = config.seed
     return info
 

@@ -74,12 +74,10 @@ def rigid_part(points: np.ndarray, displacement: np.ndarray) -> np.ndarray:
     Returns the 4x4 ``M`` with ``M @ p ~ p + d``: the small-angle fit
     ``d ~ t + w x (p - c)`` about the centroid ``c``, made an exact rotation.
     """
-    points = np.asarray(points, float)
     displacement = np.asarray(displacement, float)
     if len(points) < 6:
         return np.eye(4)
-    centre = points.mean(axis=0)
-    q = points - centre
+    centre, q = _centred(points)
     # d = J (t, w) per point with J = [I | -[q]x] (w x q = -q x w): normal equations summed over points.
     skew = np.zeros((len(q), 3, 3))
     skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -q[:, 2], q[:, 1], -q[:, 0]
@@ -88,7 +86,35 @@ def rigid_part(points: np.ndarray, displacement: np.ndarray) -> np.ndarray:
     normal = np.einsum("nki,nkj->ij", jac, jac)
     solution = np.linalg.lstsq(normal, np.einsum("nki,nk->i", jac, displacement), rcond=None)[0]
     shift, w = solution[:3], solution[3:]
-    rot = Rotation.from_rotvec(w).as_matrix()
+    return _turn_about(Rotation.from_rotvec(w).as_matrix(), centre, shift)
+
+
+def tilt_part(points: np.ndarray, lift: np.ndarray) -> np.ndarray:
+    """The rigid motion of a vertical displacement field: its mean offset and tilt.
+
+    ``lift`` (N,) raises each of ``points`` (N, 3); the plane fitted to it (least
+    squares, about the centroid ``c``) is returned as ``M @ p ~ p + (0, 0, lift)``: a
+    rotation about horizontal axes through ``c`` and a vertical shift.
+    """
+    if len(points) < 3:
+        return np.eye(4)
+    centre, q = _centred(points)
+    design = np.column_stack([np.ones(len(q)), q[:, 0], q[:, 1]])
+    (offset, slope_x, slope_y), *_ = np.linalg.lstsq(design, np.asarray(lift, float), rcond=None)
+    # dz = slope_x * x is a turn of -slope_x about y; dz = slope_y * y one of slope_y about x
+    rot = Rotation.from_rotvec([np.arctan(slope_y), -np.arctan(slope_x), 0.0]).as_matrix()
+    return _turn_about(rot, centre, np.array([0.0, 0.0, offset]))
+
+
+def _centred(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The centroid of ``points`` and the points about it."""
+    points = np.asarray(points, float)
+    centre = points.mean(axis=0)
+    return centre, points - centre
+
+
+def _turn_about(rot: np.ndarray, centre: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """The 4x4 of turning by ``rot`` about ``centre``, then shifting by ``shift``."""
     matrix = np.eye(4)
     matrix[:3, :3] = rot
     matrix[:3, 3] = centre + shift - rot @ centre
