@@ -224,15 +224,30 @@ def test_rigid_part_recovers_a_rigid_motion_under_zero_mean_noise():
     np.testing.assert_allclose(georef.decompose(fitted, points.mean(axis=0))[1], (0.01, -0.02, 0.05), atol=2e-3)
 
 
-def test_tilt_part_is_the_plane_of_a_lift():
+def test_observed_rigid_part_sees_what_the_surfaces_show():
     rng = np.random.default_rng(4)
-    points = np.column_stack([rng.uniform(-50, 50, (3000, 2)), rng.normal(0, 0.05, 3000)]) + [604_000, 5_792_000, 70]
-    q = points - points.mean(axis=0)
-    lift = 0.02 + 3e-4 * q[:, 0] - 5e-4 * q[:, 1]
-    fitted = georef.tilt_part(points, lift + rng.normal(0, 0.01, len(points)))
-    moved = np.c_[points, np.ones(len(points))] @ fitted.T
-    assert np.abs(moved[:, 2] - points[:, 2] - lift).max() < 0.002
-    assert np.abs(moved[:, :2] - points[:, :2]).max() < 0.002  # a lift, hardly a horizontal shift
+    n = 3000
+    road = np.column_stack([rng.uniform(-50, 50, (n, 2)), rng.normal(0, 0.02, n)])
+    wall_x = np.column_stack([np.full(n, 55.0), rng.uniform(-50, 50, n), rng.uniform(0, 8, n)])
+    wall_y = np.column_stack([rng.uniform(-50, 50, n), np.full(n, 55.0), rng.uniform(0, 8, n)])
+    points = np.vstack([road, wall_x, wall_y]) + [604_000, 5_792_000, 70]
+    normals = np.repeat(np.eye(3)[[2, 0, 1]], n, axis=0)
+    motion = georef.rigid((0.03, -0.02, 0.01), 0.01, -0.02, 0.03, points.mean(axis=0))
+    moved = points @ motion[:3, :3].T + motion[:3, 3]
+    fitted = georef.observed_rigid_part(points, moved - points, normals)
+    probe = np.c_[points, np.ones(len(points))]
+    assert np.abs(probe @ (fitted - motion).T).max() < 0.002  # a motion every surface shows
+    # A lift of the road is a tilt; sliding along the road is shown by nothing there
+    q = road - road.mean(axis=0)
+    lift = np.zeros((n, 3))
+    lift[:, 2] = 0.02 + 3e-4 * q[:, 0] - 5e-4 * q[:, 1]
+    lift[:, 0] = 0.05
+    alone = georef.observed_rigid_part(road, lift, normals[:n])
+    shifted = np.c_[road, np.ones(n)] @ alone.T - np.c_[road, np.ones(n)]
+    assert np.abs(shifted[:, 2] - lift[:, 2]).max() < 0.002 and np.abs(shifted[:, 0]).max() < 0.002
+    # unless paint shows it in plan
+    painted = georef.observed_rigid_part(road, lift, normals[:n], np.arange(n) < 300)
+    assert abs((np.c_[road, np.ones(n)] @ painted.T)[:, 0] - road[:, 0] - 0.05).max() < 0.002
 
 
 def test_known_error_holds_the_tilt_of_the_road_height_drift(street):
@@ -253,7 +268,7 @@ def test_known_error_holds_the_tilt_of_the_road_height_drift(street):
     drawn = plane(np.asarray(sim.transform_info["misregistration"]["matrix"]))
     assert np.degrees(np.abs(drawn[1:])).max() > 0.01  # the drift tilts this road measurably
     assert np.degrees(np.abs(known[1:])).max() < 0.1 * np.degrees(np.abs(drawn[1:])).max()
-    assert abs(known[0]) < 0.003
+    assert abs(known[0]) < 0.005  # (the house's level faces are not lifted: they share the fit)
 
 
 def test_known_error_holds_the_rigid_part_of_the_trajectory_drift(street):
@@ -262,18 +277,18 @@ def test_known_error_holds_the_rigid_part_of_the_trajectory_drift(street):
                           ground_drift=0.0)
     sim = run_simulation(street, config)
     info = sim.transform_info
-    drift = np.asarray(info["misregistration"]["matrix"])
-    drift = np.linalg.inv(drift) @ sim.transform
+    drift = np.linalg.inv(np.asarray(info["misregistration"]["matrix"])) @ sim.transform
     mapped = sim.returns.class_id >= 0
     local = sim.returns.xyz[mapped]
+    normals = sim.world.normals()[sim.returns.triangle[mapped]]
     displacement = trajectory_drift(sim.passes, config, sim.returns.pass_id[mapped], sim.returns.gps_time[mapped])
     probe = np.c_[local, np.ones(len(local))]
-    raw = georef.rigid_part(local, displacement)
-    assert np.abs(probe @ (raw - np.eye(4)).T).max() > 0.01  # the drift has a rigid part worth centimetres
-    # What the drift part explains is gone: the rest has little rigid part left
+    raw = georef.observed_rigid_part(local, displacement, normals)
+    assert np.abs(probe @ (raw - np.eye(4)).T).max() > 0.01  # the drift shows a rigid part worth centimetres
+    # What the drift part explains is gone: what the surfaces show of the rest is small
     world = local + sim.world.origin
     explained = world @ drift[:3, :3].T + drift[:3, 3] - world
-    rest = georef.rigid_part(local, displacement - explained)
+    rest = georef.observed_rigid_part(local, displacement - explained, normals)
     # (not exactly none: the fit weighs surfaces by area, this check weighs echoes alike)
     assert np.abs(probe @ (rest - np.eye(4)).T).max() < 0.15 * np.abs(probe @ (raw - np.eye(4)).T).max()
     assert np.linalg.norm(info["drift"]["translation"]) > 0.01

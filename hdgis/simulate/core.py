@@ -125,36 +125,44 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
 #: Points (spatially thinned) over which the rigid part of the drifts is fitted.
 _DRIFT_FIT_POINTS = 50_000
 _DRIFT_FIT_VOXEL = 0.25  # m: one point per voxel weighs surfaces by area, not by scan density
+#: Classes whose echoes show their horizontal displacement too: paint, matched to the marks.
+_PAINT_CLASSES = ("roadmark", "crosswalk")
+#: Classes the map draws as symbols (a tree as a box): their echoes show nothing of the drift.
+_SYMBOLIC_CLASSES = ("tree", "vegetation")
 
 
 def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBuilder, world: World,
                          config: SimulationConfig, catalog: Catalog) -> np.ndarray:
     """The rigid motion hidden in the survey's slow errors, 4x4 in map coordinates.
 
-    The trajectory drift moves every echo of a pass: its rigid part is the least-squares
-    motion of the scanned mapped surfaces. The road-height drift lifts the ground and
-    what stands on it (not the buildings, set on the map's heights); a lift shows only
-    on level surfaces (a pole's or a façade's point-to-plane residual is blind to it), so
-    its rigid part is the mean offset and tilt of the lift over the level mapped
-    surfaces. Neither can be told apart from the georeferencing error, so both belong to
-    the known error: over a few hundred metres, centimetres and hundredths of a degree.
+    The trajectory drift moves every echo of a pass; the road-height drift lifts the
+    ground and what stands on it (not the buildings, set on the map's heights). What a
+    registration to the map can see of that is what the scanned mapped surfaces (but
+    trees and vegetation, which the map draws as symbols) show:
+    each echo's displacement along its surface's normal, and the road paint's in plan
+    view (:func:`georef.observed_rigid_part`). That motion cannot be told apart from the
+    georeferencing error, so it belongs to the known error: over a few hundred metres,
+    centimetres and hundredths of a degree.
     """
-    mapped = np.flatnonzero(returns.class_id >= 0)
+    # The mapped surfaces the map models as they are: not the crowns and hedges it draws
+    # as boxes and cylinders, which no registration to the map can match to centimetres.
+    symbolic = [catalog.by_name[n].id for n in _SYMBOLIC_CLASSES if n in catalog.by_name]
+    mapped = np.flatnonzero((returns.class_id >= 0) & ~np.isin(returns.class_id, symbolic))
     mapped = mapped[:: max(1, len(mapped) // _DRIFT_FIT_POINTS)]
     xyz = returns.xyz[mapped]
     grid = np.floor(xyz.min(axis=0) / _DRIFT_FIT_VOXEL) * _DRIFT_FIT_VOXEL  # voxels on whole multiples
     pick = mapped[voxel_decimate(xyz, _DRIFT_FIT_VOXEL, grid)]
     xyz = returns.xyz[pick]
-    trajectory = georef.rigid_part(xyz, scanner_drift(passes, config, returns.pass_id[pick],
-                                                      returns.gps_time[pick]))
+    cls = returns.class_id[pick]
+    displacement = scanner_drift(passes, config, returns.pass_id[pick], returns.gps_time[pick])
     building = catalog.by_name.get("building")
-    lifted = returns.class_id[pick] != (building.id if building is not None else UNKNOWN)
-    level = np.abs(world.normals()[returns.triangle[pick], 2]) > 0.9
-    ground = xyz[lifted & level]
-    height = georef.tilt_part(ground, builder.drift(ground[:, :2])) if len(ground) else np.eye(4)
+    lifted = cls != (building.id if building is not None else UNKNOWN)
+    displacement[lifted, 2] += builder.drift(xyz[lifted, :2])
+    paint = np.isin(cls, [catalog.by_name[n].id for n in _PAINT_CLASSES if n in catalog.by_name])
+    local = georef.observed_rigid_part(xyz, displacement, world.normals()[returns.triangle[pick]], paint)
     to_map = np.eye(4)
     to_map[:3, 3] = builder.origin
-    return to_map @ trajectory @ height @ np.linalg.inv(to_map)
+    return to_map @ local @ np.linalg.inv(to_map)
 
 
 def _known_error(matrix: np.ndarray, pivot: np.ndarray, drawn: dict, drift: np.ndarray,
@@ -167,8 +175,8 @@ def _known_error(matrix: np.ndarray, pivot: np.ndarray, drawn: dict, drift: np.n
     drift_shift, drift_angles = georef.decompose(drift, pivot)
     info["drift"] = {"translation": drift_shift.tolist(),
                      "rotation_deg": dict(zip(("roll", "pitch", "yaw"), drift_angles)),
-                     "note": "the rigid part of the trajectory drift (over the mapped surfaces) and the road-height drift (its offset "
-                             "and tilt over the level ones); matrix = misregistration.matrix @ drift"}
+                     "note": "the rigid part of the trajectory and road-height drift that the mapped surfaces show "
+                             "(along their normals; paint also in plan); matrix = misregistration.matrix @ drift"}
     info["seed"] = config.seed
     return info
 

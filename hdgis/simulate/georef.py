@@ -89,21 +89,35 @@ def rigid_part(points: np.ndarray, displacement: np.ndarray) -> np.ndarray:
     return _turn_about(Rotation.from_rotvec(w).as_matrix(), centre, shift)
 
 
-def tilt_part(points: np.ndarray, lift: np.ndarray) -> np.ndarray:
-    """The rigid motion of a vertical displacement field: its mean offset and tilt.
+def observed_rigid_part(points: np.ndarray, displacement: np.ndarray, normals: np.ndarray,
+                        in_plan: np.ndarray | None = None) -> np.ndarray:
+    """The rigid motion that surfaces show of a displacement field, in least squares.
 
-    ``lift`` (N,) raises each of ``points`` (N, 3); the plane fitted to it (least
-    squares, about the centroid ``c``) is returned as ``M @ p ~ p + (0, 0, lift)``: a
-    rotation about horizontal axes through ``c`` and a vertical shift.
+    A surface shows only the part of a point's displacement along its normal: a lift
+    moves a road, not a pole; a shift along a wall moves nothing. Points flagged
+    ``in_plan`` (road paint) also show their horizontal displacement, as paint matched
+    to the map's marks does. Returns the 4x4 ``M`` fitting ``n . (M p - p) ~ n . d``
+    (and the plan view of ``M p - p ~ d`` where ``in_plan``), about the centroid; a
+    motion no surface shows (along a straight street of road alone) is left out.
     """
-    if len(points) < 3:
+    displacement = np.asarray(displacement, float)
+    if len(points) < 6:
         return np.eye(4)
     centre, q = _centred(points)
-    design = np.column_stack([np.ones(len(q)), q[:, 0], q[:, 1]])
-    (offset, slope_x, slope_y), *_ = np.linalg.lstsq(design, np.asarray(lift, float), rcond=None)
-    # dz = slope_x * x is a turn of -slope_x about y; dz = slope_y * y one of slope_y about x
-    rot = Rotation.from_rotvec([np.arctan(slope_y), -np.arctan(slope_x), 0.0]).as_matrix()
-    return _turn_about(rot, centre, np.array([0.0, 0.0, offset]))
+    rows = [np.asarray(normals, float)]
+    if in_plan is not None and np.any(in_plan):
+        for axis in (0, 1):
+            unit = np.zeros((int(np.count_nonzero(in_plan)), 3))
+            unit[:, axis] = 1.0
+            rows.append(unit)
+        q = np.concatenate([q, q[in_plan], q[in_plan]])
+        displacement = np.concatenate([displacement, displacement[in_plan], displacement[in_plan]])
+    direction = np.concatenate(rows)
+    # n . (t + w x q) = n . t + w . (q x n): one row (n, q x n) per observation
+    jac = np.hstack([direction, np.cross(q, direction)])
+    target = np.einsum("ij,ij->i", direction, displacement)
+    solution = np.linalg.lstsq(jac, target, rcond=1e-9)[0]
+    return _turn_about(Rotation.from_rotvec(solution[3:]).as_matrix(), centre, solution[:3])
 
 
 def _centred(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
