@@ -213,17 +213,6 @@ def test_misregistration_is_known_and_invertible(street, tmp_path):
     np.testing.assert_allclose(again, matrix)
 
 
-def test_rigid_part_recovers_a_rigid_motion_under_zero_mean_noise():
-    rng = np.random.default_rng(3)
-    points = rng.uniform(-100, 100, (5000, 3)) * [1, 1, 0.05] + [604_000, 5_792_000, 70]
-    motion = georef.rigid((0.03, -0.02, 0.01), 0.01, -0.02, 0.05, points.mean(axis=0))
-    moved = points @ motion[:3, :3].T + motion[:3, 3]
-    fitted = georef.rigid_part(points, moved - points + rng.normal(0, 0.01, points.shape))
-    probe = np.c_[points, np.ones(len(points))]
-    assert np.abs(probe @ (fitted - motion).T).max() < 0.002
-    np.testing.assert_allclose(georef.decompose(fitted, points.mean(axis=0))[1], (0.01, -0.02, 0.05), atol=2e-3)
-
-
 def test_observed_rigid_part_sees_what_the_surfaces_show():
     rng = np.random.default_rng(4)
     n = 3000
@@ -234,9 +223,10 @@ def test_observed_rigid_part_sees_what_the_surfaces_show():
     normals = np.repeat(np.eye(3)[[2, 0, 1]], n, axis=0)
     motion = georef.rigid((0.03, -0.02, 0.01), 0.01, -0.02, 0.03, points.mean(axis=0))
     moved = points @ motion[:3, :3].T + motion[:3, 3]
-    fitted = georef.observed_rigid_part(points, moved - points, normals)
+    fitted = georef.observed_rigid_part(points, moved - points + rng.normal(0, 0.01, points.shape), normals)
     probe = np.c_[points, np.ones(len(points))]
-    assert np.abs(probe @ (fitted - motion).T).max() < 0.002  # a motion every surface shows
+    assert np.abs(probe @ (fitted - motion).T).max() < 0.002  # a motion every surface shows, under noise
+    np.testing.assert_allclose(georef.decompose(fitted, points.mean(axis=0))[1], (0.01, -0.02, 0.03), atol=2e-3)
     # A lift of the road is a tilt; sliding along the road is shown by nothing there
     q = road - road.mean(axis=0)
     lift = np.zeros((n, 3))

@@ -21,7 +21,7 @@ from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.scanner import Returns, scan
 from hdgis.simulate.scanner import trajectory_drift as scanner_drift
 from hdgis.simulate.trajectory import Pass, build_passes
-from hdgis.simulate.world import World, WorldBuilder
+from hdgis.simulate.world import PAINTED_CLASSES, World, WorldBuilder
 
 log = logging.getLogger("hdgis.simulate")
 
@@ -125,8 +125,6 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
 #: Points (spatially thinned) over which the rigid part of the drifts is fitted.
 _DRIFT_FIT_POINTS = 50_000
 _DRIFT_FIT_VOXEL = 0.25  # m: one point per voxel weighs surfaces by area, not by scan density
-#: Classes whose echoes show their horizontal displacement too: paint, matched to the marks.
-_PAINT_CLASSES = ("roadmark", "crosswalk")
 #: Classes the map draws as symbols (a tree as a box): their echoes show nothing of the drift.
 _SYMBOLIC_CLASSES = ("tree", "vegetation")
 
@@ -158,7 +156,8 @@ def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBui
     building = catalog.by_name.get("building")
     lifted = cls != (building.id if building is not None else UNKNOWN)
     displacement[lifted, 2] += builder.drift(xyz[lifted, :2])
-    paint = np.isin(cls, [catalog.by_name[n].id for n in _PAINT_CLASSES if n in catalog.by_name])
+    # paint also shows its horizontal displacement: it is matched to the map's marks
+    paint = np.isin(cls, [catalog.by_name[n].id for n in PAINTED_CLASSES if n in catalog.by_name])
     local = georef.observed_rigid_part(xyz, displacement, world.normals()[returns.triangle[pick]], paint)
     to_map = np.eye(4)
     to_map[:3, 3] = builder.origin

@@ -68,27 +68,6 @@ def decompose(matrix: np.ndarray, pivot) -> tuple[np.ndarray, tuple[float, float
     return matrix[:3, 3] - pivot + rot @ pivot, (float(roll), float(pitch), float(yaw))
 
 
-def rigid_part(points: np.ndarray, displacement: np.ndarray) -> np.ndarray:
-    """The rigid motion nearest, in least squares, to moving each point by its displacement.
-
-    Returns the 4x4 ``M`` with ``M @ p ~ p + d``: the small-angle fit
-    ``d ~ t + w x (p - c)`` about the centroid ``c``, made an exact rotation.
-    """
-    displacement = np.asarray(displacement, float)
-    if len(points) < 6:
-        return np.eye(4)
-    centre, q = _centred(points)
-    # d = J (t, w) per point with J = [I | -[q]x] (w x q = -q x w): normal equations summed over points.
-    skew = np.zeros((len(q), 3, 3))
-    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -q[:, 2], q[:, 1], -q[:, 0]
-    skew -= skew.transpose(0, 2, 1)
-    jac = np.concatenate([np.broadcast_to(np.eye(3), skew.shape), -skew], axis=2)  # (N, 3, 6)
-    normal = np.einsum("nki,nkj->ij", jac, jac)
-    solution = np.linalg.lstsq(normal, np.einsum("nki,nk->i", jac, displacement), rcond=None)[0]
-    shift, w = solution[:3], solution[3:]
-    return _turn_about(Rotation.from_rotvec(w).as_matrix(), centre, shift)
-
-
 def observed_rigid_part(points: np.ndarray, displacement: np.ndarray, normals: np.ndarray,
                         in_plan: np.ndarray | None = None) -> np.ndarray:
     """The rigid motion that surfaces show of a displacement field, in least squares.
@@ -101,9 +80,11 @@ def observed_rigid_part(points: np.ndarray, displacement: np.ndarray, normals: n
     motion no surface shows (along a straight street of road alone) is left out.
     """
     displacement = np.asarray(displacement, float)
+    points = np.asarray(points, float)
     if len(points) < 6:
         return np.eye(4)
-    centre, q = _centred(points)
+    centre = points.mean(axis=0)
+    q = points - centre
     rows = [np.asarray(normals, float)]
     if in_plan is not None and np.any(in_plan):
         for axis in (0, 1):
@@ -118,13 +99,6 @@ def observed_rigid_part(points: np.ndarray, displacement: np.ndarray, normals: n
     target = np.einsum("ij,ij->i", direction, displacement)
     solution = np.linalg.lstsq(jac, target, rcond=1e-9)[0]
     return _turn_about(Rotation.from_rotvec(solution[3:]).as_matrix(), centre, solution[:3])
-
-
-def _centred(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The centroid of ``points`` and the points about it."""
-    points = np.asarray(points, float)
-    centre = points.mean(axis=0)
-    return centre, points - centre
 
 
 def _turn_about(rot: np.ndarray, centre: np.ndarray, shift: np.ndarray) -> np.ndarray:

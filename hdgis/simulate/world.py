@@ -63,7 +63,8 @@ _RAISED_LANES = {"sidewalk", "walking", "curb"}
 _LANE_MATERIAL = {"sidewalk": "concrete", "walking": "concrete", "curb": "concrete", "border": "concrete",
                   "median": "grass", "restricted": "asphalt"}
 _FLAT_CLASSES = {"roadmark", "crosswalk", "parking"}
-_PAINTED_CLASSES = {"roadmark", "crosswalk"}
+#: Classes the world paints (bright, a few millimetres proud of the surface).
+PAINTED_CLASSES = ("roadmark", "crosswalk")
 _PAINT_LIFT = 0.005  # m: road paint is a few millimetres proud of the asphalt
 _FILLER_SINK = 0.003  # m: how far a filler lane lies under a real lane it overlaps
 
@@ -556,7 +557,7 @@ class WorldBuilder:
         xy = t[..., :2].reshape(-1, 2)
         # Paint only where the map says paint: an untyped decal or patch (RoadRunner's oil
         # stains, say) is surface treatment, not a bright road mark, and lies under the paint.
-        painted = name in _PAINTED_CLASSES
+        painted = name in PAINTED_CLASSES
         t[..., 2] = (self._ground_z(xy, zmin) + (1.0 if painted else 0.6) * _PAINT_LIFT).reshape(-1, 3)
         self.out.add(t, cid, "paint" if painted else "asphalt", "flat_object")
 
