@@ -13,7 +13,7 @@ import shapely
 from click.testing import CliRunner
 
 from hdgis.cli.main import cli
-from hdgis.lasio import read_cloud
+from hdgis.lasio import read_cloud, write_cloud
 from hdgis.simulate import SimulationConfig, georef, read_transform, run_simulation, simulate, transform_path, write_scan
 from hdgis.simulate.scanner import trajectory_drift
 from hdgis.simulate.world import CLUTTER_PARTS, MATERIAL_ID, PART_ID, PARTS
@@ -330,6 +330,36 @@ def test_parallel_scan_is_the_same_scan(street):
     np.testing.assert_array_equal(serial.dims["gps_time"], forked.dims["gps_time"])
 
 
+def test_frame_order_lays_each_revolution_out_ring_by_ring(street, tmp_path):
+    config = BASE.replace(max_length=60.0, terrain_margin=5.0)
+    timed = run_simulation(street, config)
+    framed = run_simulation(street, config.replace(point_order="frame"))
+    a, b = timed.cloud, framed.cloud
+    # the same points and the same known error, laid out differently
+    np.testing.assert_array_equal(timed.transform, framed.transform)
+    key_a = np.lexsort((a.dims["user_data"], a.dims["gps_time"]))
+    key_b = np.lexsort((b.dims["user_data"], b.dims["gps_time"]))
+    np.testing.assert_array_equal(a.xyz[key_a], b.xyz[key_b])
+    np.testing.assert_array_equal(a.dims["truth"][key_a], b.dims["truth"][key_b])
+    np.testing.assert_array_equal(framed.returns.gps_time, b.dims["gps_time"])  # returns follow the cloud
+    np.testing.assert_array_equal(framed.returns.class_id, b.dims["truth"])
+    # within a revolution, one channel's echoes after the other's, each in firing order
+    t, ring = b.dims["gps_time"], b.dims["user_data"].astype(int)
+    frame = np.floor((t - t.min()) * config.rotation_rate).astype(int)
+    same_frame = np.diff(frame) == 0
+    assert np.all(np.diff(ring)[same_frame] >= 0)
+    same_ring = same_frame & (np.diff(ring) == 0)
+    assert np.all(np.diff(t)[same_ring] >= 0)
+    assert np.all(np.diff(frame) >= 0)
+    # neighbours along a scan line: consecutive points are far closer than in firing order
+    step_a = np.linalg.norm(np.diff(a.xyz, axis=0), axis=1)
+    step_b = np.linalg.norm(np.diff(b.xyz, axis=0), axis=1)
+    assert np.median(step_b) < 0.5 * np.median(step_a)
+    write_cloud(tmp_path / "timed.laz", a)
+    write_cloud(tmp_path / "framed.laz", b)
+    assert (tmp_path / "framed.laz").stat().st_size < 0.9 * (tmp_path / "timed.laz").stat().st_size
+
+
 def test_bad_settings_are_refused():
     from hdgis.errors import InputError
 
@@ -341,6 +371,8 @@ def test_bad_settings_are_refused():
         SimulationConfig(lanes="left")
     with pytest.raises(InputError, match="intensity_bits"):
         SimulationConfig(intensity_bits=20)
+    with pytest.raises(InputError, match="point_order"):
+        SimulationConfig(point_order="ring")
 
 
 def test_an_8_bit_intensity_has_256_levels_over_the_16_bit_range():

@@ -51,6 +51,8 @@ def _pair(text: str, what: str) -> tuple[float, float]:
               help="Georeferencing error applied to the scan (default 1.5,1.0); 0 for none.")
 @click.option("--intensity-bits", type=int, default=None,
               help="Intensity resolution, 8-16 bits, scaled to 16-bit LAS (default 16; 8 like a Velodyne).")
+@click.option("--point-order", type=click.Choice(["time", "frame"]), default=None,
+              help="Firing order (default), or each revolution ring by ring (smaller LAZ).")
 @click.option("--no-second-returns", is_flag=True, help="Record first returns only.")
 @click.option("--seed", type=int, default=None, help="Random seed (default 0); same seed, same scan.")
 @click.option("--workers", type=int, default=None,

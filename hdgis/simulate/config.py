@@ -60,6 +60,11 @@ class SimulationConfig:
     intensity_bits : int
         Resolution of the recorded intensity, 8..16 bits, scaled to LAS's 16-bit range
         (8: the calibrated reflectivity byte of Velodyne-class scanners).
+    point_order : str
+        Order of the points in the scan: ``"time"`` (firing order, both echoes of a
+        beam together) or ``"frame"`` (each revolution ring by ring, each ring in
+        firing order, as a sensor driver's organised frames; about 20 % smaller in
+        LAZ). The points themselves are the same.
     mixed_pixels : float
         Chance that a beam on an edge (the channel's next firing echoes more than
         0.5 m off this echo's surface) reports a range between the two surfaces: the floating "mixed pixels" of
@@ -114,6 +119,7 @@ class SimulationConfig:
     second_return_probability: float = 0.4
     mixed_pixels: float = 0.1
     intensity_bits: int = 16
+    point_order: str = "time"
     roughness: float = 0.005
     ground_drift: float = 0.03
     map_error: float = 0.2
@@ -146,6 +152,8 @@ class SimulationConfig:
         low, high = self.fov
         if not -90 <= low < high <= 90:
             raise InputError(f"simulation setting fov must be two elevations -90 <= low < high <= 90, got {self.fov}")
+        if self.point_order not in ("time", "frame"):
+            raise InputError(f"simulation setting point_order must be time or frame, got {self.point_order!r}")
         if self.lanes not in ("outer", "right", "all"):
             raise InputError(f"simulation setting lanes must be outer, right or all, got {self.lanes!r}")
         if len(self.misregistration) != 2 or min(self.misregistration) < 0:

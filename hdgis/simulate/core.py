@@ -18,7 +18,7 @@ from hdgis.register.geometry import voxel_decimate
 from hdgis.layers import read_layers
 from hdgis.simulate import georef
 from hdgis.simulate.config import SimulationConfig
-from hdgis.simulate.scanner import Returns, scan
+from hdgis.simulate.scanner import Returns, frame_order, scan
 from hdgis.simulate.scanner import trajectory_drift as scanner_drift
 from hdgis.simulate.trajectory import Pass, build_passes
 from hdgis.simulate.world import PAINTED_CLASSES, World, WorldBuilder
@@ -118,6 +118,9 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
         "gps_time": returns.gps_time,
         "truth": returns.class_id.astype(np.int16),
     }
+    if config.point_order == "frame":
+        order = frame_order(returns, config.rotation_rate)
+        returns, xyz, dims = returns.take(order), xyz[order], {k: v[order] for k, v in dims.items()}
     cloud = PointCloud(xyz, dims, _crs(layers))
     return Simulation(cloud, matrix, info, world, local, returns, timings)
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -52,6 +52,25 @@ class Returns:
 
     def __len__(self) -> int:
         return len(self.xyz)
+
+    def take(self, index: np.ndarray) -> Returns:
+        """These echoes in the order (or the subset) ``index`` gives."""
+        arrays = {f.name: getattr(self, f.name)[index] for f in fields(self) if f.name != "rays"}
+        return Returns(**arrays, rays=self.rays)
+
+
+def frame_order(returns: Returns, rotation_rate: float) -> np.ndarray:
+    """The permutation that lays the echoes out frame by frame, ring by ring.
+
+    A frame is one revolution's worth of firings (1 / ``rotation_rate`` s) of one
+    pass; within it the echoes of channel 0 come first, in firing order, then those
+    of channel 1, and so on: the layout of a sensor driver's organised frames. Points
+    that follow each other are then neighbours along a scan line, which LAZ's
+    predictive coder stores in about 20 % fewer bytes than the firing order, where
+    consecutive echoes come from channels metres apart.
+    """
+    frame = np.floor((returns.gps_time - returns.gps_time.min()) * rotation_rate).astype(np.int64)
+    return np.lexsort((returns.gps_time, returns.beam, frame, returns.pass_id))
 
 
 class _Drift:
