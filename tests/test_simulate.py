@@ -235,9 +235,37 @@ def test_observed_rigid_part_sees_what_the_surfaces_show():
     alone = georef.observed_rigid_part(road, lift, normals[:n])
     shifted = np.c_[road, np.ones(n)] @ alone.T - np.c_[road, np.ones(n)]
     assert np.abs(shifted[:, 2] - lift[:, 2]).max() < 0.002 and np.abs(shifted[:, 0]).max() < 0.002
-    # unless paint shows it in plan
-    painted = georef.observed_rigid_part(road, lift, normals[:n], np.arange(n) < 300)
-    assert abs((np.c_[road, np.ones(n)] @ painted.T)[:, 0] - road[:, 0] - 0.05).max() < 0.002
+    # nor by a solid line's sides, which only show it across the line ...
+    line = np.column_stack([np.linspace(-50, 50, 400), np.full(400, 1.0), np.zeros(400)])
+    across = np.tile([0.0, 1.0, 0.0], (400, 1))
+    sides = georef.observed_rigid_part(np.vstack([road, line]), np.vstack([lift, lift[:400]]),
+                                       np.vstack([normals[:n], across]))
+    assert abs((np.c_[road, np.ones(n)] @ sides.T)[:, 0] - road[:, 0]).max() < 0.002
+    # ... but a dash's ends do
+    ends = np.column_stack([np.arange(-48.0, 50, 9), np.full(11, 1.0), np.zeros(11)])
+    dashes = georef.observed_rigid_part(np.vstack([road, line, ends]), np.vstack([lift, lift[:411]]),
+                                        np.vstack([normals[:n], across, np.tile([1.0, 0, 0], (11, 1))]))
+    assert abs((np.c_[road, np.ones(n)] @ dashes.T)[:, 0] - road[:, 0] - 0.05).max() < 0.002
+
+
+def test_paint_outline_is_each_marks_rim():
+    from hdgis.simulate.world import outline_samples
+
+    # two 3 m x 0.12 m dashes, two triangles each, and a stop line overlapping the second
+    def rect(x0, x1, y0, y1):
+        p = np.array([[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]], float)
+        return np.stack([p[[0, 1, 2]], p[[0, 2, 3]]])
+
+    tri = np.concatenate([rect(0, 3, 0, 0.12), rect(9, 12, 0, 0.12), rect(11, 11.5, -2, 2)])
+    feature = np.array([0, 0, 1, 1, 2, 2])
+    points, normal, length = outline_samples(tri, feature, step=0.05)
+    assert length.sum() == pytest.approx(2 * 2 * (3 + 0.12) + 2 * (0.5 + 4))  # the diagonals are inside
+    assert np.all(length <= 0.05 + 1e-12)
+    np.testing.assert_allclose(np.linalg.norm(normal, axis=1), 1.0)
+    ends = np.isclose(np.abs(normal[:, 0]), 1.0)  # the rims across x: the dashes' ends, the stop line's sides
+    assert length[ends].sum() == pytest.approx(4 * 0.12 + 2 * 4)
+    on_dash_ends = ends & (np.abs(points[:, 1] - 0.06) < 0.07) & ~((points[:, 0] > 10.9) & (points[:, 0] < 11.6))
+    np.testing.assert_allclose(np.sort(np.unique(np.round(points[on_dash_ends, 0], 6))), [0, 3, 9, 12])
 
 
 def test_known_error_holds_the_tilt_of_the_road_height_drift(street):

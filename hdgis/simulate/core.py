@@ -10,6 +10,7 @@ from pathlib import Path
 import geopandas as gpd
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+from scipy.spatial import cKDTree
 
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError
@@ -130,6 +131,8 @@ _DRIFT_FIT_POINTS = 50_000
 _DRIFT_FIT_VOXEL = 0.25  # m: one point per voxel weighs surfaces by area, not by scan density
 #: Classes the map draws as symbols (a tree as a box): their echoes show nothing of the drift.
 _SYMBOLIC_CLASSES = ("tree", "vegetation")
+#: A sample of the paint's outline is seen where a paint echo lies this close (m).
+_PAINT_SEEN = 0.15
 
 
 def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBuilder, world: World,
@@ -140,8 +143,8 @@ def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBui
     ground and what stands on it (not the buildings, set on the map's heights). What a
     registration to the map can see of that is what the scanned mapped surfaces (but
     trees and vegetation, which the map draws as symbols) show:
-    each echo's displacement along its surface's normal, and the road paint's in plan
-    view (:func:`georef.observed_rigid_part`). That motion cannot be told apart from the
+    each echo's displacement along its surface's normal, and the paint's across its
+    outline (:func:`georef.observed_rigid_part`). That motion cannot be told apart from the
     georeferencing error, so it belongs to the known error: over a few hundred metres,
     centimetres and hundredths of a degree.
     """
@@ -159,12 +162,46 @@ def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBui
     building = catalog.by_name.get("building")
     lifted = cls != (building.id if building is not None else UNKNOWN)
     displacement[lifted, 2] += builder.drift(xyz[lifted, :2])
-    # paint also shows its horizontal displacement: it is matched to the map's marks
-    paint = np.isin(cls, [catalog.by_name[n].id for n in PAINTED_CLASSES if n in catalog.by_name])
-    local = georef.observed_rigid_part(xyz, displacement, world.normals()[returns.triangle[pick]], paint)
+    points, shifts, directions = [xyz], [displacement], [world.normals()[returns.triangle[pick]]]
+    weights = [np.ones(len(pick))]
+    outline = _paint_outline_observations(returns, passes, builder, config, catalog)
+    if outline is not None:
+        for parts, extra in zip((points, shifts, directions, weights), outline):
+            parts.append(extra)
+    local = georef.observed_rigid_part(*(np.concatenate(parts) for parts in (points, shifts, directions)),
+                                       np.concatenate(weights))
     to_map = np.eye(4)
     to_map[:3, 3] = builder.origin
     return to_map @ local @ np.linalg.inv(to_map)
+
+
+def _paint_outline_observations(returns: Returns, passes: list[Pass], builder: WorldBuilder,
+                                config: SimulationConfig, catalog: Catalog):
+    """What the road paint shows in plan view: (points, displacements, directions, weights) or None.
+
+    Paint is told from asphalt by its brightness, so it shows a displacement across its
+    outline only: a line's sides pin the across-line position, a dash's ends the
+    along-line one; a slide along a solid line shows nothing. The outline is sampled
+    every few centimetres; a sample counts where the scan has paint within
+    ``_PAINT_SEEN`` of it (not under a parked car, not out of range), with the
+    displacement of the nearest paint echo, weighing its share of outline length
+    against the voxel side of the surfaces' echoes.
+    """
+    outline, normal, length = builder.paint_outline()
+    painted = [catalog.by_name[n].id for n in PAINTED_CLASSES if n in catalog.by_name]
+    paint = np.flatnonzero(np.isin(returns.class_id, painted))
+    if not len(outline) or not len(paint):
+        return None
+    distance, nearest = cKDTree(returns.xyz[paint, :2]).query(outline, distance_upper_bound=_PAINT_SEEN,
+                                                                workers=-1)
+    seen = np.isfinite(distance)
+    if not seen.any():
+        return None
+    echo = paint[nearest[seen]]
+    points = np.column_stack([outline[seen], returns.xyz[echo, 2]])
+    shift = scanner_drift(passes, config, returns.pass_id[echo], returns.gps_time[echo])
+    direction = np.column_stack([normal[seen], np.zeros(int(seen.sum()))])
+    return points, shift, direction, length[seen] / _DRIFT_FIT_VOXEL
 
 
 def _known_error(matrix: np.ndarray, pivot: np.ndarray, drawn: dict, drift: np.ndarray,

@@ -68,35 +68,30 @@ def decompose(matrix: np.ndarray, pivot) -> tuple[np.ndarray, tuple[float, float
     return matrix[:3, 3] - pivot + rot @ pivot, (float(roll), float(pitch), float(yaw))
 
 
-def observed_rigid_part(points: np.ndarray, displacement: np.ndarray, normals: np.ndarray,
-                        in_plan: np.ndarray | None = None) -> np.ndarray:
+def observed_rigid_part(points: np.ndarray, displacement: np.ndarray, directions: np.ndarray,
+                        weights: np.ndarray | None = None) -> np.ndarray:
     """The rigid motion that surfaces show of a displacement field, in least squares.
 
-    A surface shows only the part of a point's displacement along its normal: a lift
-    moves a road, not a pole; a shift along a wall moves nothing. Points flagged
-    ``in_plan`` (road paint) also show their horizontal displacement, as paint matched
-    to the map's marks does. Returns the 4x4 ``M`` fitting ``n . (M p - p) ~ n . d``
-    (and the plan view of ``M p - p ~ d`` where ``in_plan``), about the centroid; a
-    motion no surface shows (along a straight street of road alone) is left out.
+    Each observation is a point, its displacement and the one direction along which
+    the point shows it: a surface its normal (a lift moves a road, not a pole; a shift
+    along a wall moves nothing), road paint its outline's plan normal (a slide along a
+    line moves nothing either; a dash's end shows it). Returns the 4x4 ``M`` fitting
+    ``n . (M p - p) ~ n . d`` with the given ``weights`` (default all 1), about the
+    weighted centroid; a motion nothing shows (along a straight street of road alone)
+    is left out.
     """
     displacement = np.asarray(displacement, float)
     points = np.asarray(points, float)
+    direction = np.asarray(directions, float)
     if len(points) < 6:
         return np.eye(4)
-    centre = points.mean(axis=0)
+    weight = np.ones(len(points)) if weights is None else np.asarray(weights, float)
+    centre = (points * weight[:, None]).sum(axis=0) / weight.sum()
     q = points - centre
-    rows = [np.asarray(normals, float)]
-    if in_plan is not None and np.any(in_plan):
-        for axis in (0, 1):
-            unit = np.zeros((int(np.count_nonzero(in_plan)), 3))
-            unit[:, axis] = 1.0
-            rows.append(unit)
-        q = np.concatenate([q, q[in_plan], q[in_plan]])
-        displacement = np.concatenate([displacement, displacement[in_plan], displacement[in_plan]])
-    direction = np.concatenate(rows)
     # n . (t + w x q) = n . t + w . (q x n): one row (n, q x n) per observation
-    jac = np.hstack([direction, np.cross(q, direction)])
-    target = np.einsum("ij,ij->i", direction, displacement)
+    root = np.sqrt(weight)[:, None]
+    jac = np.hstack([direction, np.cross(q, direction)]) * root
+    target = np.einsum("ij,ij->i", direction, displacement) * root[:, 0]
     solution = np.linalg.lstsq(jac, target, rcond=1e-9)[0]
     return _turn_about(Rotation.from_rotvec(solution[3:]).as_matrix(), centre, solution[:3])
 

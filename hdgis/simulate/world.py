@@ -242,16 +242,43 @@ def _obb(points_xy: np.ndarray) -> tuple[np.ndarray, float, float, float]:
     return c.mean(axis=0), float(max(l1, l2)), float(min(l1, l2)), float(np.arctan2(major[1], major[0]))
 
 
-def _boundary_edges(tri: np.ndarray) -> np.ndarray:
-    """Edges (K, 2, 3) used by exactly one triangle of the soup."""
+def _boundary_edges(tri: np.ndarray, feature: np.ndarray | None = None) -> np.ndarray:
+    """Edges (K, 2, 3) used by exactly one triangle of the soup (of its ``feature``, if given)."""
     edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
     key = np.round(edges, 3).reshape(-1, 6)
     a, b = key[:, :3], key[:, 3:]
     a_first = (a[:, 0] < b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] <= b[:, 1]))
     first = np.where(a_first[:, None],
                      np.column_stack([a, b]), np.column_stack([b, a]))
+    if feature is not None:
+        first = np.column_stack([np.tile(feature, 3), first])
     _, inverse, counts = np.unique(first, axis=0, return_inverse=True, return_counts=True)
     return edges[counts[inverse.reshape(-1)] == 1]
+
+
+def outline_samples(tri: np.ndarray, feature: np.ndarray, step: float = 0.05
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points along the outline of each feature's triangles, every ``step`` m or less.
+
+    Returns the points' plan positions (K, 2), the unit plan normals of the outline
+    there (K, 2; the sign is arbitrary) and the length of outline each stands for (K,).
+    A feature's outline is the edges of its triangles that no other of its triangles shares.
+    """
+    if not len(tri):
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
+    edges = _boundary_edges(tri, feature)[..., :2]
+    a, b = edges[:, 0], edges[:, 1]
+    length = np.linalg.norm(b - a, axis=1)
+    keep = length > 1e-6
+    a, b, length = a[keep], b[keep], length[keep]
+    pieces = np.maximum(np.ceil(length / step), 1).astype(np.int64)
+    edge = np.repeat(np.arange(len(a)), pieces)
+    first = np.cumsum(pieces) - pieces
+    fraction = (np.arange(len(edge)) - first[edge] + 0.5) / pieces[edge]
+    points = a[edge] + (b - a)[edge] * fraction[:, None]
+    along = (b - a) / length[:, None]
+    normal = np.column_stack([-along[:, 1], along[:, 0]])[edge]
+    return points, normal, (length / pieces)[edge]
 
 
 #: Queries of at least this many points run on the CPUs available (same answers, less wait).
@@ -335,8 +362,25 @@ class WorldBuilder:
         self.lane_tree: cKDTree | None = None
         self.lane_vertices = np.zeros((0, 3))
         self.lane_tri = np.zeros((0, 3, 3))
+        # The painted map features as the map triangulates them (before the world's
+        # subdivision, whose halvings leave T-junctions): their outline is what paint shows.
+        self._paint_tri: list[np.ndarray] = []
+        self._paint_feature: list[np.ndarray] = []
 
     # -- helpers ---------------------------------------------------------------------------------
+    def _add_paint(self, tri: np.ndarray, feature: np.ndarray) -> None:
+        """Keep painted map triangles (local frame), one feature number per map feature."""
+        if len(tri):
+            base = sum(int(f.max()) + 1 for f in self._paint_feature)
+            self._paint_tri.append(np.asarray(tri, float))
+            self._paint_feature.append(base + np.unique(feature, return_inverse=True)[1].astype(np.int64))
+
+    def paint_outline(self, step: float = 0.05) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`outline_samples` of the map's paint, local frame."""
+        if not self._paint_tri:
+            return outline_samples(np.zeros((0, 3, 3)), np.zeros(0, np.int64), step)
+        return outline_samples(np.concatenate(self._paint_tri), np.concatenate(self._paint_feature), step)
+
     def _id(self, name: str, fallback: int = UNKNOWN) -> int:
         c = self.catalog.by_name.get(name)
         return c.id if c is not None else fallback
@@ -401,6 +445,8 @@ class WorldBuilder:
         if marks is not None:
             tri, row, gdf = marks
             cls = _classify(self.catalog, "RoadMark", gdf)[row]
+            painted = np.isin(cls, [self._id(n, -2) for n in PAINTED_CLASSES])
+            self._add_paint(tri[painted], row[painted])
             tri, cls = shapes.subdivide(tri, 1.5, cls)
             tri[..., 2] += self._surface(tri[..., :2].reshape(-1, 2)).reshape(-1, 3) + _PAINT_LIFT
             self.out.add(tri, cls, "paint", "roadmark")
@@ -553,11 +599,13 @@ class WorldBuilder:
             return
         if name == "parking":
             self.flat_parking.append(t)
-        t = shapes.subdivide(t, 1.0)
-        xy = t[..., :2].reshape(-1, 2)
         # Paint only where the map says paint: an untyped decal or patch (RoadRunner's oil
         # stains, say) is surface treatment, not a bright road mark, and lies under the paint.
         painted = name in PAINTED_CLASSES
+        if painted:
+            self._add_paint(t, np.zeros(len(t), np.int64))
+        t = shapes.subdivide(t, 1.0)
+        xy = t[..., :2].reshape(-1, 2)
         t[..., 2] = (self._ground_z(xy, zmin) + (1.0 if painted else 0.6) * _PAINT_LIFT).reshape(-1, 3)
         self.out.add(t, cid, "paint" if painted else "asphalt", "flat_object")
 
