@@ -36,6 +36,26 @@ def _error(scene, estimate, truth) -> float:
     return float(np.abs(apply_transform(corners, np.linalg.inv(truth) @ estimate) - corners).max())
 
 
+#: EPSG:25832 -> EPSG:4647 (the same ETRS89 / UTM 32N with the zone number before the easting).
+_SHIFT_4647 = np.array([[1.0, 0, 0, 32e6], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+
+def _in_epsg_4647(xyz: np.ndarray) -> np.ndarray:
+    import pyproj
+
+    return np.column_stack(pyproj.Transformer.from_crs(25832, 4647, always_xy=True).transform(*xyz.T))
+
+
+def _transfer_cli(folder, scan_name: str, transform_name: str):
+    """``hdgis transfer`` of ``scan_name`` with the map, its synthetic cloud and a transform."""
+    out = folder / "labelled.laz"
+    result = CliRunner().invoke(cli, ["transfer", str(folder / scan_name), str(folder / "synth.laz"),
+                                      "--map", str(folder / "map.gpkg"), "--transform",
+                                      str(folder / transform_name), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    return read_cloud(out)
+
+
 @pytest.fixture()
 def files(tmp_path):
     scene, scan, synthetic, truth = _data()
@@ -68,6 +88,39 @@ def test_annotate_library_and_report(tmp_path):
     figures = json.loads((tmp_path / "report" / "figures.json").read_text())
     assert figures["registration"]["fitness"] == pytest.approx(result.registration.fitness)
     assert "after.png" in index.read_text()
+
+
+def test_annotate_brings_a_map_in_another_crs_to_the_scan():
+    import pyproj
+
+    from hdgis.lasio import PointCloud
+
+    scene, scan, _, truth = _data()
+    moved = _in_epsg_4647(scan.xyz)
+    assert np.abs(moved[:, 0] - scan.xyz[:, 0] - 32e6).max() < 1e-3
+    other = PointCloud(moved, scan.dims, pyproj.CRS.from_epsg(4647))
+    with pytest.warns(match="reprojecting the map"):
+        result = annotate(scene.layers, other, _config())
+    assert result.labelled.crs.to_epsg() == 4647
+    np.testing.assert_array_equal(result.labelled.xyz, moved)  # the user's coordinates, untouched
+    assert result.evaluation.accuracy > 0.95
+    assert _error(scene, np.linalg.inv(_SHIFT_4647) @ result.registration.transform @ _SHIFT_4647, truth) < 0.03
+
+
+def test_annotate_cli_needs_assume_crs_for_a_scan_without_crs(files):
+    folder, _ = files
+    scan = read_cloud(folder / "scan.laz")
+    scan.crs = None
+    write_cloud(folder / "nocrs.laz", scan)
+    out = folder / "labelled.laz"
+    args = ["annotate", str(folder / "map.gpkg"), str(folder / "nocrs.laz"), "-o", str(out),
+            "--density", "40", "--no-progress"]
+    refused = CliRunner().invoke(cli, args)
+    assert refused.exit_code == 2 and "--assume-crs" in refused.output and "the scan has no CRS" in refused.output
+    assert not out.exists()
+    accepted = CliRunner().invoke(cli, args + ["--assume-crs", "EPSG:25832"])
+    assert accepted.exit_code == 0, accepted.output
+    assert read_cloud(out).crs.to_epsg() == 25832
 
 
 def test_annotate_refuses_a_scan_off_the_map_and_writes_nothing(files):
@@ -120,16 +173,27 @@ def test_transfer_cli_with_map_and_transform(files):
     from hdgis.register import write_transform
 
     write_transform(folder / "true.json", truth)
+    labelled = _transfer_cli(folder, "scan.laz", "true.json")
     out = folder / "labelled.laz"
-    result = CliRunner().invoke(cli, ["transfer", str(folder / "scan.laz"), str(folder / "synth.laz"),
-                                      "--map", str(folder / "map.gpkg"), "--transform",
-                                      str(folder / "true.json"), "-o", str(out)])
-    assert result.exit_code == 0, result.output
-    labelled = read_cloud(out)
     assert {"class_id", "confidence", "distance", "truth"} <= set(labelled.dims)
     assert (labelled.dims["class_id"] == labelled.dims["truth"]).mean() > 0.95
     evaluation = CliRunner().invoke(cli, ["evaluate", str(out), "--truth", "truth"])
     assert evaluation.exit_code == 0 and "mIoU" in evaluation.output
+
+
+def test_transfer_cli_brings_the_map_to_a_scan_in_another_crs(files):
+    import pyproj
+
+    from hdgis.register import write_transform
+
+    folder, truth = files
+    scan = read_cloud(folder / "scan.laz")
+    scan.xyz, scan.crs = _in_epsg_4647(scan.xyz), pyproj.CRS.from_epsg(4647)
+    write_cloud(folder / "scan_4647.laz", scan)
+    write_transform(folder / "true_4647.json", _SHIFT_4647 @ truth @ np.linalg.inv(_SHIFT_4647))
+    labelled = _transfer_cli(folder, "scan_4647.laz", "true_4647.json")
+    assert labelled.crs.to_epsg() == 4647
+    assert (labelled.dims["class_id"] == labelled.dims["truth"]).mean() > 0.95
 
 
 def test_annotate_cli_end_to_end(files):

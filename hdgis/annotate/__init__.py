@@ -32,7 +32,7 @@ import numpy as np
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError, OutputError, RegistrationError
 from hdgis.lasio import PointCloud, read_cloud
-from hdgis.register import (RegistrationConfig, RegistrationResult, apply_transform,
+from hdgis.register import (RegistrationConfig, RegistrationResult, apply_transform, map_in_scan_crs,
                             per_class_rmse, register, voxel_decimate)
 from hdgis.transfer import TransferConfig, transfer_labels, with_transform
 
@@ -58,6 +58,10 @@ class AnnotateConfig:
         OpenDRIVE linear-approximation tolerance (m).
     catalog : path, optional
         Class catalog TOML.
+    assume_crs : CRS-like, optional
+        The CRS of the scan or the map when it has none (EPSG code, WKT, PROJ). A map in
+        another CRS than the scan is reprojected to the scan's, with a notice: the
+        transform, the labels and the report are in the scan's CRS.
     progress : bool
         tqdm progress bars on stderr.
     """
@@ -69,6 +73,7 @@ class AnnotateConfig:
     crop_margin: float = 20.0
     epsilon: float = 0.1
     catalog: str | None = None
+    assume_crs: str | None = None
     progress: bool = True
 
 
@@ -158,9 +163,7 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
         layers = map_path if isinstance(map_path, dict) else read_layers(map_path, epsilon=config.epsilon)
     with stages.stage("synthesize"):
         result = sample(layers, config.synth or SynthConfig(), catalog)
-        synthetic = result.cloud
-        if synthetic.crs is None and scan.crs is not None:
-            synthetic = PointCloud(synthetic.xyz, synthetic.dims, None)
+        synthetic, scan, layers = map_in_scan_crs(result.cloud, scan, layers, config.assume_crs)
         lo = scan.xyz.min(axis=0) - config.crop_margin
         hi = scan.xyz.max(axis=0) + config.crop_margin
         inside = np.all((synthetic.xyz[:, :2] >= lo[:2]) & (synthetic.xyz[:, :2] <= hi[:2]), axis=1)

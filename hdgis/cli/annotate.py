@@ -28,18 +28,21 @@ from hdgis.register import METHODS
               show_default=True, help="Label transfer method.")
 @click.option("--density", type=float, default=100.0, show_default=True,
               help="Synthetic cloud: surface points per m².")
+@click.option("--assume-crs", help="CRS of the scan or the map when it has none (EPSG code, WKT, PROJ).")
 @classes_option()
 @epsilon_option()
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
              transform_path: Path | None, method: str, max_distance: float | None,
-             min_fitness: float, transfer_method: str, density: float, classes: Path | None,
-             epsilon: float, no_progress: bool, overwrite: bool) -> None:
+             min_fitness: float, transfer_method: str, density: float, assume_crs: str | None,
+             classes: Path | None, epsilon: float, no_progress: bool, overwrite: bool) -> None:
     """Label SCAN from MAP (.xodr or .gpkg): layers -> synthetic cloud -> decimate ->
     register -> transfer, with a progress bar per stage.
 
-    Nothing is written when the registration fails (exit status 3).
+    A map in another CRS than the scan is reprojected to the scan's (with a notice):
+    the labels, the transform and the report are in the scan's CRS. Nothing is
+    written when the registration fails (exit status 3).
 
     \b
     Example:
@@ -65,7 +68,8 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
         synth=SynthConfig(density=density),
         registration=RegistrationConfig(method=method, max_distance=max_distance, min_fitness=min_fitness),
         transfer=TransferConfig(method=transfer_method),
-        epsilon=epsilon, catalog=None if classes is None else str(classes), progress=not no_progress)
+        epsilon=epsilon, catalog=None if classes is None else str(classes), assume_crs=assume_crs,
+        progress=not no_progress)
     result = run(map_path, scan, config)
     click.echo(result.registration.summary())
     write_cloud(output, result.labelled, overwrite=overwrite, class_table=catalog.lookup_table())

@@ -25,17 +25,20 @@ from hdgis.cli._options import classes_option, epsilon_option
 @click.option("--k", type=int, default=5, show_default=True, help="k-NN: neighbours that vote.")
 @click.option("--ground-tolerance", type=float, default=0.12, show_default=True,
               help="Map: |height above mapped ground| (m) of ground-class points.")
+@click.option("--assume-crs", help="CRS of the scan or the map when it has none (EPSG code, WKT, PROJ).")
 @classes_option()
 @epsilon_option()
 @click.option("--overwrite", is_flag=True, help="Replace an existing output.")
 def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
              transform_path: Path | None, method: str | None, max_distance: float, k: int,
-             ground_tolerance: float, classes: Path | None, epsilon: float, overwrite: bool) -> None:
+             ground_tolerance: float, assume_crs: str | None, classes: Path | None, epsilon: float,
+             overwrite: bool) -> None:
     """Label the points of SCAN from the map (and SYNTH, its synthetic cloud).
 
     Adds class_id, confidence and distance, and sets Classification to the catalog's
     ASPRS codes. Points no map element explains (cars, people, unmapped ground)
-    stay unknown (-1).
+    stay unknown (-1). A map in another CRS than the scan is reprojected to the
+    scan's, as `hdgis register` does (the transform is in the scan's CRS).
 
     \b
     Example:
@@ -47,7 +50,7 @@ def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
     from hdgis.catalog import load_catalog
     from hdgis.lasio import read_cloud, write_cloud
     from hdgis.layers import read_layers
-    from hdgis.register import read_transform
+    from hdgis.register import map_in_scan_crs, read_transform
     from hdgis.transfer import TransferConfig, transfer_labels
 
     check_output(output, overwrite)
@@ -61,6 +64,7 @@ def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
     cloud = read_cloud(scan)
     synth = read_cloud(synthetic)
     layers = read_layers(map_path, epsilon=epsilon) if method == "map" else None
+    synth, cloud, layers = map_in_scan_crs(synth, cloud, layers, assume_crs)
     labelled = transfer_labels(cloud, synth, layers, config, catalog)
     write_cloud(output, labelled, overwrite=overwrite, class_table=catalog.lookup_table())
     ids, counts = np.unique(labelled.dims["class_id"], return_counts=True)

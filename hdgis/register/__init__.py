@@ -87,7 +87,7 @@ from hdgis._lazy import lazy_exports
 #: ``hdgis register --help`` does not pay for scipy, small_gicp and matplotlib.
 _EXPORTS = {name: f"hdgis.register.{module}" for module, names in {
     "config": ("Stage", "DEFAULT_SCHEDULE", "METHODS", "RegistrationConfig"),
-    "crs": ("harmonise_crs",),
+    "crs": ("harmonise_crs", "map_in_scan_crs"),
     "figures": ("RegistrationResult", "alignment_figures", "composed", "format_class_table", "per_class_rmse",
                 "read_transform", "rotation_angle_deg", "write_transform"),
     "geometry": ("apply_transform", "voxel_decimate", "_bbox_text"),
@@ -100,6 +100,6 @@ __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 __all__ = [
     "Stage", "DEFAULT_SCHEDULE", "RegistrationConfig", "RegistrationResult", "register",
-    "per_class_rmse", "format_class_table", "alignment_figures", "rotation_angle_deg", "voxel_decimate", "apply_transform", "harmonise_crs",
+    "per_class_rmse", "format_class_table", "alignment_figures", "rotation_angle_deg", "voxel_decimate", "apply_transform", "harmonise_crs", "map_in_scan_crs",
     "write_transform", "read_transform", "composed",
 ]

@@ -24,8 +24,8 @@ def harmonise_crs(source: PointCloud, target: PointCloud,
     s_crs = source.crs or assumed
     t_crs = target.crs or assumed
     if (s_crs is None) != (t_crs is None):
-        missing = names[0] if s_crs is None else names[1]
-        raise InputError(f"{missing} has no CRS and the other cloud has one; "
+        missing, other = names if s_crs is None else names[::-1]
+        raise InputError(f"{missing} has no CRS and {other} has one; "
                          "pass --assume-crs (assume_crs=) to say which CRS it is in")
     if s_crs is None:
         warnings.warn(f"neither {names[0]} nor {names[1]} has a CRS: assuming one coordinate frame",
@@ -42,6 +42,25 @@ def harmonise_crs(source: PointCloud, target: PointCloud,
         if not np.all(np.isfinite(source.xyz)):
             raise InputError(f"{names[0]}: reprojection to {t_crs.name} gave non-finite coordinates")
     return source, target
+
+
+def map_in_scan_crs(synthetic: PointCloud, scan: PointCloud, layers: dict | None,
+                    assume_crs: str | pyproj.CRS | None = None) -> tuple[PointCloud, PointCloud, dict | None]:
+    """The map's synthetic cloud and layers in the scan's CRS, and the scan with its CRS set.
+
+    The labels belong to the user's scan, so the map comes to the scan, not the other
+    way round. A cloud without a CRS takes ``assume_crs``; a map with a CRS beside a
+    scan without one (or the reverse), and no ``assume_crs``, is refused; neither
+    having one means one coordinate frame.
+    """
+    if synthetic.crs is None and scan.crs is None and assume_crs is None:
+        return synthetic, scan, layers
+    moved, scan = harmonise_crs(synthetic, scan, assume_crs, names=("the map", "the scan"))
+    if layers is not None and moved.crs is not None:
+        source_crs = synthetic.crs or moved.crs
+        layers = {name: gdf.set_crs(source_crs, allow_override=True).to_crs(moved.crs) if gdf.crs is None
+                  else gdf.to_crs(moved.crs) for name, gdf in layers.items()}
+    return moved, scan, layers
 
 
 def _parse_crs(value: str | pyproj.CRS) -> pyproj.CRS:
