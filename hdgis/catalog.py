@@ -167,12 +167,11 @@ class Catalog:
         return table
 
     def _lookup(self, table: np.ndarray, class_ids: np.ndarray, fill) -> np.ndarray:
+        # One gather from the table with a ``fill`` row appended for ids it lacks
+        # (a masked assignment is six times slower on tens of millions of points).
         idx = np.asarray(class_ids, dtype=np.int64) - self._min_id
-        ok = (idx >= 0) & (idx < len(table))
-        out = np.empty(idx.shape + table.shape[1:], table.dtype)
-        out[...] = fill
-        out[ok] = table[idx[ok]]
-        return out
+        padded = np.concatenate([table, np.full((1,) + table.shape[1:], fill, table.dtype)])
+        return np.take(padded, np.where((idx >= 0) & (idx < len(table)), idx, len(table)), axis=0)
 
 
 def _match(patterns: tuple[str, ...] | None, value: str) -> bool:

@@ -51,6 +51,14 @@ def test_class_of_asprs_inverts_asprs_for_the_first_class_of_each_code() -> None
     np.testing.assert_array_equal(catalog.class_of_asprs(catalog.asprs(ids)), ids)
     unused = next(c for c in range(256) if c not in first)
     assert catalog.class_of_asprs(np.array([unused])).tolist() == [UNKNOWN]
+    # ids the catalog lacks: ASPRS 1 (unassigned) and grey, in shape and order
+    top = max(c.id for c in catalog.classes)
+    mixed = np.array([[ids[0], top + 1], [-99, ids[-1]]])
+    assert catalog.asprs(mixed).tolist() == [[catalog.asprs(ids[:1])[0], 1], [1, catalog.asprs(ids[-1:])[0]]]
+    colours = catalog.rgb(mixed)
+    assert colours.shape == (2, 2, 3) and colours.dtype == np.uint8
+    assert colours[0, 1].tolist() == [158, 158, 158] and colours[1, 0].tolist() == [158, 158, 158]
+    assert colours[1, 1].tolist() == list(catalog.by_id[int(ids[-1])].rgb)
     # codes outside a LAS byte are clamped to it, as before the lookup moved into the catalog
     assert catalog.class_of_asprs(np.array([999, -5])).tolist() == catalog.class_of_asprs(
         np.array([255, 0])).tolist()

@@ -50,7 +50,7 @@ def colour_points(cloud: PointCloud, color_by: str = "class",
         ids = np.asarray(cloud.dims[name]).astype(np.int64)
         if name == "classification":
             ids = catalog.class_of_asprs(ids)
-        present = np.unique(ids).tolist()
+        present = _present(ids)
         legend = [(catalog.by_id[i].name if i in catalog.by_id else str(i),
                    tuple(int(v) for v in catalog.rgb(np.array([i]))[0])) for i in present]
         return Colouring(catalog.rgb(ids), legend, f"by {name}")
@@ -123,7 +123,10 @@ def view_bounds(clouds: Sequence[np.ndarray], view: str) -> tuple[float, float, 
     boxes = []
     for xyz in clouds:
         if len(xyz):
-            corners = np.array(np.meshgrid(*zip(xyz.min(axis=0), xyz.max(axis=0)))).T.reshape(-1, 3)
+            # column by column: a reduction along axis 0 of an (N, 3) array is 6x slower
+            low = [xyz[:, j].min() for j in range(3)]
+            high = [xyz[:, j].max() for j in range(3)]
+            corners = np.array(np.meshgrid(*zip(low, high))).T.reshape(-1, 3)
             u, v, _ = _project(corners, view)
             boxes.append((u.min(), u.max(), v.min(), v.max()))
     if not boxes:
@@ -133,6 +136,16 @@ def view_bounds(clouds: Sequence[np.ndarray], view: str) -> tuple[float, float, 
 
 
 # ---- helpers ------------------------------------------------------------------
+
+def _present(ids: np.ndarray) -> list[int]:
+    """The distinct class ids, ascending (a count per id where they span a small range)."""
+    if not len(ids):
+        return []
+    low, high = int(ids.min()), int(ids.max())
+    if high - low > 1 << 16:
+        return np.unique(ids).tolist()
+    return (np.flatnonzero(np.bincount(ids - low)) + low).tolist()
+
 
 def check_view(view: str) -> str:
     if view not in VIEWS:
@@ -157,9 +170,15 @@ def _pixels(xyz, view, bounds, scale, width, height, offsets):
     px = ((u - bounds[0]) * scale).astype(np.int64)
     py = ((bounds[3] - v) * scale).astype(np.int64)
     for dx, dy in offsets:
-        x, y = px + dx, py + dy
+        x = px + dx if dx else px
+        y = py + dy if dy else py
         keep = (x >= 0) & (x < width) & (y >= 0) & (y < height)
-        yield (y[keep] * width + x[keep]), d[keep], keep
+        if keep.all():  # the usual case (a frame fitted to the cloud): no copies
+            key = y * width
+            key += x
+            yield key, d, slice(None)
+        else:
+            yield (y[keep] * width + x[keep]), d[keep], keep
 
 
 def _fill_holes(image: np.ndarray, depth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
