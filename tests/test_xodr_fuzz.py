@@ -194,8 +194,10 @@ def run_one(mutation: Mutation) -> tuple[str, str, BaseException | None]:
 
 
 @pytest.mark.skipif(not FILES, reason=f"{SHARED_XODR} absent")
+# derandomize: CI draws the same 60 mutations every run, so a red run is this commit's doing;
+# the script below explores new ones (``--seed``)
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow],
-          print_blob=True)
+          print_blob=True, derandomize=True)
 @given(mutation=mutations)
 def test_mutated_maps_are_read_or_refused_cleanly(mutation: Mutation) -> None:
     outcome, what, error = run_one(mutation)

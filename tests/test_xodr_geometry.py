@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 import warnings
 
 import numpy as np
@@ -244,6 +245,25 @@ def test_corrupt_numbers_give_an_xodr_error_not_a_traceback(tmp_path):
     path.write_text(doc)
     with pytest.raises(XodrError, match="road '1'"):
         read_xodr(path, engine="native")
+
+
+@pytest.mark.parametrize("coefficients", ['c="0" d="-5e3"', 'c="-1e6" d="0"'])
+def test_a_lane_width_out_of_any_range_is_refused_at_once(tmp_path, coefficients):
+    # a width falling to -3e11 m over 400 m: linearised within 0.1 m it would need 1.5
+    # million vertices and minutes of geometry; a fuzzing run found it (20 s, a "hang")
+    width = f'<width sOffset="0" a="3.2" b="0" {coefficients}/>'
+    bad = lane_xml(-1, 3.2).replace('<width sOffset="0" a="3.2" b="0" c="0" d="0"/>', width)
+    path = tmp_path / "wide.xodr"
+    path.write_text(single_road(geometry="<line/>", length=400.0, right=[bad]))
+    started = time.perf_counter()
+    with pytest.raises(XodrError, match=r"road '1'.*cubic profile over 400 m would need 1\.\d+e\+06 vertices"), \
+            pytest.warns(XodrWarning, match="becomes negative"):
+        read_xodr(path, engine="native")
+    assert time.perf_counter() - started < 5.0
+    # a real width profile, as steep as the public maps' (a 0 -> 3.2 m taper over 30 m), reads
+    taper = lane_xml(-1, 0.0).replace('a="0.0" b="0" c="0" d="0"', 'a="0" b="0" c="0.010667" d="-0.000237"')
+    path.write_text(single_road(geometry="<line/>", length=30.0, right=[taper]))
+    assert -1 in set(_layers(tmp_path, path.read_text())["Lane"]["LaneID"])
 
 
 def test_default_sampling_keeps_outer_lane_borders_within_epsilon_too():

@@ -31,6 +31,35 @@ class TooManySamples(ValueError):
     """A geometry or profile would need more than :data:`MAX_SAMPLES` samples."""
 
 
+#: A lane-width, offset or height profile may need this many vertices per metre of road,
+#: or :data:`PROFILE_MIN_SAMPLES` on a short one, before the input counts as corrupt.
+#: (The public maps need at most one per metre: 527 over 522 m.)
+PROFILE_SAMPLES_PER_M = 100
+PROFILE_MIN_SAMPLES = 10_000
+
+
+def _profile_vertices(p0: float, p1: float, p2: float, p3: float, eps: float) -> float:
+    """About how many vertices linearise a cubic (Bézier control values) within ``eps``:
+    ``sqrt(max|f''| / (8 eps))``, f'' of a cubic being largest at an end."""
+    curvature = 6.0 * max(abs(p0 - 2 * p1 + p2), abs(p1 - 2 * p2 + p3))
+    return math.sqrt(curvature / (8.0 * eps)) if math.isfinite(curvature) else math.inf
+
+
+def _check_profile(needed: float, span: float, eps: float, peak: float) -> None:
+    """Refuse a cubic profile over ``span`` m that would need ``needed`` vertices: no road has one.
+
+    A width that falls to -3e11 m over a 400 m road would need 1.5 million vertices and
+    minutes of geometry downstream: refused here, before any is computed.
+    """
+    if not (eps > 0 and math.isfinite(eps)):
+        return
+    budget = max(PROFILE_MIN_SAMPLES, PROFILE_SAMPLES_PER_M * abs(span))
+    if not needed <= budget:
+        raise TooManySamples(f"a cubic profile over {span:.6g} m would need {needed:.3g} vertices within "
+                             f"{eps:g} m (more than {budget:.3g}): its values reach {peak:.3g} m, "
+                             "out of any realistic range")
+
+
 def _check_count(n: float, what: str) -> None:
     if not n <= MAX_SAMPLES:
         raise TooManySamples(f"{what} would need {n:.3g} samples (more than {MAX_SAMPLES}): "
@@ -198,6 +227,8 @@ def _poly_sample_list(a: float, b: float, c: float, d: float, s_start: float, s_
         step = math.sqrt(abs(eps / c)) if not math.isnan(eps) else math.nan
         if step > 0 and math.isfinite(step):
             _check_count((s_end - s_start) / step, "a cubic profile")
+            _check_profile((s_end - s_start) / step, s_end - s_start, eps,
+                           abs(c) * max(s_start * s_start, s_end * s_end))
         vals = np.arange(s_start, s_end, step).tolist() if step > 0 and math.isfinite(step) else [s_start]
         if not vals:
             vals = [s_start]
@@ -213,6 +244,9 @@ def _poly_sample_list(a: float, b: float, c: float, d: float, s_start: float, s_
         p2 = c_p / 3.0 + 2.0 * p1 - p0
         p3 = d_p + 3.0 * p2 - 3.0 * p1 + p0
         span = s_end - s_start
+        if eps > 0:
+            _check_profile(_profile_vertices(p0, p1, p2, p3, eps), span, eps,
+                           max(abs(p0), abs(p1), abs(p2), abs(p3)))
         vals = [s_start] + [p * span + s_start for p in _flatten_1d_list(p0, p1, p2, p3, eps)]
     if (s_end - vals[-1]) < 1e-9 and len(vals) != 1:
         vals[-1] = s_end
