@@ -96,10 +96,10 @@ class RegistrationConfig:
     object_balance : bool
         In the robust final stage, scale down each RoadObject / RoadSignal feature whose
         total weight exceeds the median feature's to that median (needs ``layer_id`` and
-        ``feature_id`` on the source, as ``hdgis synth`` writes them). On MarcelBruckner's
-        500 m road, whose along-road position comes from four gantries and a few dozen
-        poles and signs, each placed off the map by its own error, this took the error
-        from 7.7 cm to 2.9 cm.
+        ``feature_id`` on the source, as ``hdgis synth`` writes them). Where the along-road
+        position comes from a few big objects and a few dozen poles and signs, each placed
+        off the map by its own error (MarcelBruckner's 500 m road), one gantry's error
+        then no longer becomes the registration's.
     mark_refinement, mark_classes
         Use the road marks (map classes ``mark_classes``: roadmark, crosswalk) when the
         target has an ``intensity`` dimension: the scan's paint (bright points at ground

@@ -57,9 +57,9 @@ def map_in_scan_crs(synthetic: PointCloud, scan: PointCloud, layers: dict | None
         return synthetic, scan, layers
     moved, scan = harmonise_crs(synthetic, scan, assume_crs, names=("the map", "the scan"))
     if layers is not None and moved.crs is not None:
-        source_crs = synthetic.crs or moved.crs
-        layers = {name: gdf.set_crs(source_crs, allow_override=True).to_crs(moved.crs) if gdf.crs is None
-                  else gdf.to_crs(moved.crs) for name, gdf in layers.items()}
+        source_crs = synthetic.crs or moved.crs  # a map without a CRS took assume_crs
+        layers = {name: (gdf if gdf.crs is not None else gdf.set_crs(source_crs)).to_crs(moved.crs)
+                  for name, gdf in layers.items()}
     return moved, scan, layers
 
 

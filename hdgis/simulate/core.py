@@ -162,14 +162,12 @@ def _rigid_part_of_drift(returns: Returns, passes: list[Pass], builder: WorldBui
     building = catalog.by_name.get("building")
     lifted = cls != (building.id if building is not None else UNKNOWN)
     displacement[lifted, 2] += builder.drift(xyz[lifted, :2])
-    points, shifts, directions = [xyz], [displacement], [world.normals()[returns.triangle[pick]]]
-    weights = [np.ones(len(pick))]
+    # observations as (points, displacements, directions, weights): the surfaces', then the paint's
+    observations = [(xyz, displacement, world.normals()[returns.triangle[pick]], np.ones(len(pick)))]
     outline = _paint_outline_observations(returns, passes, builder, config, catalog)
     if outline is not None:
-        for parts, extra in zip((points, shifts, directions, weights), outline):
-            parts.append(extra)
-    local = georef.observed_rigid_part(*(np.concatenate(parts) for parts in (points, shifts, directions)),
-                                       np.concatenate(weights))
+        observations.append(outline)
+    local = georef.observed_rigid_part(*(np.concatenate(column) for column in zip(*observations)))
     to_map = np.eye(4)
     to_map[:3, 3] = builder.origin
     return to_map @ local @ np.linalg.inv(to_map)
@@ -215,7 +213,7 @@ def _known_error(matrix: np.ndarray, pivot: np.ndarray, drawn: dict, drift: np.n
     info["drift"] = {"translation": drift_shift.tolist(),
                      "rotation_deg": dict(zip(("roll", "pitch", "yaw"), drift_angles)),
                      "note": "the rigid part of the trajectory and road-height drift that the mapped surfaces show "
-                             "(along their normals; paint also in plan); matrix = misregistration.matrix @ drift"}
+                             "(along their normals; the paint across its outline); matrix = misregistration.matrix @ drift"}
     info["seed"] = config.seed
     return info
 

@@ -366,14 +366,16 @@ class WorldBuilder:
         # subdivision, whose halvings leave T-junctions): their outline is what paint shows.
         self._paint_tri: list[np.ndarray] = []
         self._paint_feature: list[np.ndarray] = []
+        self._paint_features = 0  # painted map features kept so far: the next one's number
 
     # -- helpers ---------------------------------------------------------------------------------
     def _add_paint(self, tri: np.ndarray, feature: np.ndarray) -> None:
         """Keep painted map triangles (local frame), one feature number per map feature."""
         if len(tri):
-            base = sum(int(f.max()) + 1 for f in self._paint_feature)
+            distinct, local = np.unique(feature, return_inverse=True)
             self._paint_tri.append(np.asarray(tri, float))
-            self._paint_feature.append(base + np.unique(feature, return_inverse=True)[1].astype(np.int64))
+            self._paint_feature.append(self._paint_features + local.astype(np.int64))
+            self._paint_features += len(distinct)
 
     def paint_outline(self, step: float = 0.05) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:func:`outline_samples` of the map's paint, local frame."""
