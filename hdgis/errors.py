@@ -48,6 +48,12 @@ class OutputError(HdgisError):
     exit_code = 1
 
 
+class OutputIsInputError(OutputError):
+    """An output that is one of the command's inputs (or another of its outputs): refused."""
+
+    exit_code = 2
+
+
 class PipelineError(InputError):
     """A PDAL pipeline that names an unknown stage or option, or lacks an input."""
 

@@ -12,7 +12,7 @@ def test_success_replaces_target(tmp_path):
     target = tmp_path / "out.txt"
     target.write_text("old")
     with atomic_output(target, overwrite=True) as tmp:
-        assert tmp.parent == tmp_path and tmp.suffix == ".txt"
+        assert tmp.name == "out.txt" and not tmp.exists()
         tmp.write_text("new")
     assert target.read_text() == "new"
     assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]

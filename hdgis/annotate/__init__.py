@@ -202,17 +202,26 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
 
 # ---------------------------------------------------------------------------- report
 
+#: Every file :func:`write_report` may write into its folder (the CLI refuses a report
+#: folder where one of them would replace an input).
+REPORT_FILES = ("figures.json", "confusion.png", "rmse_heatmap.png", "before.png", "after.png",
+                "labelled.png", "labels_vs_truth.png", "index.html")
+
+
 def write_report(result: AnnotationResult, folder: str | Path, overwrite: bool = False,
                  init: np.ndarray | None = None) -> Path:
     """Write the report folder: figures.json, PNGs and index.html (atomically per file)."""
-    from hdgis._atomic import atomic_output
+    from hdgis._atomic import atomic_output, output_error
 
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise OutputError(f"{folder}: exists and is not a folder")
     if folder.exists() and any(folder.iterdir()) and not overwrite:
         raise OutputError(f"{folder}: exists and is not empty; pass --overwrite to replace its report")
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:  # read-only file system, /proc, no permission
+        raise output_error(folder, error) from None
     figures = result.figures()
     written: dict[str, str] = {}
     with atomic_output(folder / "figures.json", True) as tmp:

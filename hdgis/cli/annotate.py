@@ -48,8 +48,8 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
     Example:
       hdgis annotate town.xodr scan.laz -o labelled.laz --report report/
     """
-    from hdgis._atomic import check_output
-    from hdgis.annotate import AnnotateConfig, annotate as run, write_report
+    from hdgis._atomic import check_not_input, check_outputs
+    from hdgis.annotate import REPORT_FILES, AnnotateConfig, annotate as run, write_report
     from hdgis.catalog import load_catalog
     from hdgis.errors import OutputError
     from hdgis.lasio import write_cloud
@@ -57,9 +57,10 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
     from hdgis.synth import SynthConfig
     from hdgis.transfer import TransferConfig
 
-    check_output(output, overwrite)
-    if transform_path is not None:
-        check_output(transform_path, overwrite)
+    inputs = [map_path, scan, classes]
+    check_outputs([output, transform_path], overwrite, inputs)
+    if report_dir is not None:
+        check_not_input([output, transform_path, *(report_dir / name for name in REPORT_FILES)], inputs)
     if report_dir is not None and report_dir.exists() and (
             not report_dir.is_dir() or (any(report_dir.iterdir()) and not overwrite)):
         raise OutputError(f"{report_dir}: exists and is not an empty folder; pass --overwrite")

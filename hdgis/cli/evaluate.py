@@ -35,15 +35,14 @@ def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap:
       hdgis evaluate labelled.laz --truth truth
       hdgis evaluate labelled.laz --truth truth --remap thesis9 --json scores.json
     """
-    from hdgis._atomic import check_output
+    from hdgis._atomic import check_outputs
     from hdgis.catalog import UNKNOWN, load_catalog
     from hdgis.errors import InputError
     from hdgis.evaluate import evaluate as run
     from hdgis.lasio import read_cloud
 
-    for path in (json_path, csv_path):
-        if path is not None:
-            check_output(path, overwrite)
+    truth_file = Path(truth) if Path(truth).suffix.lower() in (".las", ".laz") else None
+    check_outputs([json_path, csv_path], overwrite, inputs=[labelled, truth_file, classes])
     catalog = load_catalog(classes)
     cloud = read_cloud(labelled)
     if pred not in cloud.dims:

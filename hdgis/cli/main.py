@@ -10,7 +10,9 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import logging
+import signal
 import sys
+import threading
 import warnings
 
 import click
@@ -53,11 +55,22 @@ class LazyGroup(click.Group):
                 formatter.write_dl(rows)
 
     def invoke(self, ctx: click.Context):  # noqa: D401 - click API
+        from hdgis._atomic import received_signal
+
         try:
             return super().invoke(ctx)
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: temporaries are gone, old outputs kept
+            _interrupted(received_signal() or signal.SIGINT)
         except HdgisError as error:
+            if received_signal() is not None:  # a reader (lazrs) made the interrupt an error
+                _interrupted(received_signal())
             click.echo(f"hdgis: error: {error}", err=True)
             sys.exit(error.exit_code)
+
+
+def _interrupted(signum: int) -> None:
+    click.echo("hdgis: interrupted" if signum == signal.SIGINT else "hdgis: terminated", err=True)
+    sys.exit(128 + signum)
 
 
 def _module_exists(module: str) -> bool:
@@ -80,6 +93,10 @@ _default_showwarning = warnings.showwarning
 @click.option("-q", "--quiet", count=True, help="Less log output (repeatable).")
 def cli(verbose: int, quiet: int) -> None:
     """hdgis: annotate LiDAR point clouds from HD maps (OpenDRIVE), and back."""
+    from hdgis._atomic import handle_interrupts
+
+    if threading.current_thread() is threading.main_thread():
+        click.get_current_context().call_on_close(handle_interrupts())
     level = max(logging.DEBUG, logging.WARNING - 10 * (verbose - quiet))
     logging.basicConfig(level=level, format="hdgis: %(message)s", stream=sys.stderr)
     warnings.showwarning = _show_warning

@@ -39,12 +39,14 @@ def run(pipeline_file: Path, engine: str, metadata_path: Path | None, overwrite:
       hdgis pipeline run pipelines/decimate.json \\
           --readers.las.filename=scan.las --writers.las.filename=scan_0.2m.las
     """
-    from hdgis._atomic import atomic_output, check_output
-    from hdgis.pdal import parse_override_args, run_pipeline
+    from hdgis._atomic import atomic_output, check_outputs
+    from hdgis.pdal import parse_override_args, resolve_pipeline, run_pipeline
+    from hdgis.pdal.pipeline import stage_files
 
     parsed = parse_override_args(overrides)
     if metadata_path is not None:  # refuse before the (possibly long) run, not after
-        check_output(metadata_path, overwrite)
+        readers, writers = stage_files(resolve_pipeline(pipeline_file, parsed))
+        check_outputs([metadata_path], overwrite, inputs=[pipeline_file, *readers, *writers])
     result = run_pipeline(pipeline_file, parsed, engine, overwrite=overwrite)
     points = sum(len(v) for v in result.views)
     click.echo(f"{pipeline_file}: {len(result.views)} view(s), {points} point(s) [{result.engine}]")

@@ -45,15 +45,13 @@ def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, m
     Example:
       hdgis register town_synth.laz scan.laz -o T.json --apply-to synth_on_scan.laz
     """
-    from hdgis._atomic import check_output
+    from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
     from hdgis.lasio import PointCloud, read_cloud, write_cloud
     from hdgis.register import (RegistrationConfig, apply_transform, format_class_table,
                                 per_class_rmse, read_transform, register as run, write_transform)
 
-    check_output(output, overwrite)
-    if apply_to is not None:
-        check_output(apply_to, overwrite)
+    check_outputs([output, apply_to], overwrite, inputs=[synthetic, scan, init_path, classes])
     init = None if init_path is None else read_transform(init_path)
     config = RegistrationConfig(method=method, max_distance=max_distance,
                                 max_iterations=max_iterations, min_fitness=min_fitness, init=init)

@@ -32,12 +32,12 @@ def render(cloud_path: Path, output: Path, color_by: str, views: str, width: int
     Example:
       hdgis render town_synth.laz -o town.png --by class
     """
-    from hdgis._atomic import check_output
+    from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
     from hdgis.lasio import read_cloud
     from hdgis.render import render_cloud
 
-    check_output(output, overwrite)
+    check_outputs([output], overwrite, inputs=[cloud_path, classes])
     catalog = load_catalog(classes)
     cloud = read_cloud(cloud_path)
     names = tuple(v.strip() for v in views.split(",") if v.strip())

@@ -72,13 +72,12 @@ def simulate(map_path: Path, output: Path, fov: str | None, misregistration: str
     rigid error, written to SCAN.transform.json:
     points_scan = matrix @ points_true.
     """
-    from hdgis._atomic import check_output
+    from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
     from hdgis.simulate import SimulationConfig, run_simulation, write_scan
     from hdgis.simulate.georef import transform_path
 
-    check_output(output, overwrite)
-    check_output(transform_path(output), overwrite)
+    check_outputs([output, transform_path(output)], overwrite, inputs=[map_path, classes_path])
     if output.suffix.lower() not in (".las", ".laz"):
         raise InputError(f"{output}: the scan must be written as .las or .laz")
     settings = {k: v for k, v in options.items() if v is not None}

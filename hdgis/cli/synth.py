@@ -42,7 +42,7 @@ def synth(map_path: Path, output: Path, sampling: str, density: float, volume_de
     Example:
       hdgis synth town.xodr -o town_synth.laz --density 100 --seed 0
     """
-    from hdgis._atomic import check_output
+    from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
     from hdgis.lasio import write_cloud
     from hdgis.layers import read_layers
@@ -51,7 +51,7 @@ def synth(map_path: Path, output: Path, sampling: str, density: float, volume_de
     config = SynthConfig(sampling=sampling, density=density, volume_density=volume_density,
                          seed=seed, gaussian_sigma=gaussian_sigma,
                          layers=tuple(name.strip() for name in layers.split(",") if name.strip()))
-    check_output(output, overwrite)  # fail before the work, not after it
+    check_outputs([output], overwrite, inputs=[map_path, classes])  # before the work, not after it
     catalog = load_catalog(classes)
     result = sample(read_layers(map_path, layers=config.layers, epsilon=epsilon), config, catalog)
     write_cloud(output, result.cloud, overwrite=overwrite, class_table=catalog.lookup_table())

@@ -46,14 +46,14 @@ def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
     """
     import numpy as np
 
-    from hdgis._atomic import check_output
+    from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
     from hdgis.lasio import read_cloud, write_cloud
     from hdgis.layers import read_layers
     from hdgis.register import map_in_scan_crs, read_transform
     from hdgis.transfer import TransferConfig, transfer_labels
 
-    check_output(output, overwrite)
+    check_outputs([output], overwrite, inputs=[scan, synthetic, map_path, transform_path, classes])
     catalog = load_catalog(classes)
     transform = None if transform_path is None else read_transform(transform_path)
     method = method or ("map" if map_path is not None else "knn")

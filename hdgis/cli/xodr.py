@@ -94,7 +94,7 @@ def xodr2gpkg(map_path: Path, output_arg: Path | None, output: Path | None, epsi
     MultiPolygon Z, one triangle per polygon. The output is written atomically:
     on any error nothing is left behind and an existing file is kept.
     """
-    from hdgis._atomic import check_output
+    from hdgis._atomic import check_outputs
 
     if output is not None and output_arg is not None and output != output_arg:
         raise click.UsageError(f"two outputs given ({output_arg} and -o {output}); give one")
@@ -111,7 +111,7 @@ def xodr2gpkg(map_path: Path, output_arg: Path | None, output: Path | None, epsi
             raise click.BadParameter(
                 "GDAL's XODR driver is not available here (osgeo.ogr is not importable or "
                 "was built without libOpenDRIVE); use --engine native", param_hint="--engine")
-    check_output(target, overwrite)  # fail fast (exit 1) before minutes of conversion
+    check_outputs([target], overwrite, inputs=[map_path])  # fail fast, before minutes of conversion
 
     import warnings
 

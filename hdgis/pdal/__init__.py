@@ -24,7 +24,7 @@ from hdgis._atomic import check_output
 from hdgis.errors import PipelineError
 from hdgis.pdal import engines
 from hdgis.pdal.pipeline import (
-    PipelineResult, apply_overrides, load_spec, native_only_options, normalise,
+    PipelineResult, apply_overrides, check_files, load_spec, native_only_options, normalise,
     parse_override_args, run_native, validate, validate_stages,
 )
 from hdgis.pdal.stages import NATIVE_STAGES, IcpResult, icp, parse_matrix
@@ -67,6 +67,7 @@ def run_pipeline(spec_or_path: str | Path | list | dict, overrides: Any = None,
         raise PipelineError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     raw, name = load_spec(spec_or_path)
     stages = apply_overrides(normalise(raw, name), overrides)
+    check_files(stages, name)
     hdgis_only = native_only_options(stages)
     real = engines.pdal_engine()
     if engine == "pdal":

@@ -282,7 +282,29 @@ def validate(spec_or_path: str | Path | list | dict, overrides: Any = None, *,
     output that exists (unless ``overwrite``) or whose folder is missing.
     """
     raw, name = load_spec(spec_or_path)
-    return validate_stages(apply_overrides(normalise(raw, name), overrides), name, overwrite=overwrite)
+    resolved = apply_overrides(normalise(raw, name), overrides)
+    check_files(resolved, name)
+    return validate_stages(resolved, name, overwrite=overwrite)
+
+
+def stage_files(resolved: list[dict]) -> tuple[list[str], list[str]]:
+    """The files that the readers read and the writers write (a ``#`` name as its first file)."""
+    def files(kind: str) -> list[str]:
+        return [str(s["filename"]) for s in resolved
+                if str(s.get("type", "")).startswith(kind) and isinstance(s.get("filename"), str)]
+    return files("readers."), [f.replace("#", "1", 1) for f in files("writers.")]
+
+
+def check_files(resolved: list[dict], name: str = "pipeline") -> None:
+    """Refuse a writer whose file is a reader's, another writer's or the pipeline file itself.
+
+    Raises :class:`~hdgis.errors.OutputIsInputError` (exit status 2), even with overwrite.
+    """
+    from hdgis._atomic import check_not_input
+
+    readers, writers = stage_files(resolved)
+    spec = [name] if name != "pipeline" else []  # load_spec names a pipeline read from a file by it
+    check_not_input(writers, [*readers, *spec])
 
 
 def validate_stages(resolved: list[dict], name: str = "pipeline", *, overwrite: bool = False) -> list[Stage]:
