@@ -33,6 +33,8 @@ UNMAPPED = -999
 SURFACE = -998
 #: The class id of points that no map element explains.
 UNKNOWN = -1
+#: The ids a class may have: class_id, truth and prediction are stored as int16.
+CLASS_ID_RANGE = (-32768, 32767)
 
 #: The layers a [[rule]] can name: the triangulated ones, whose features become points.
 _LAYERS = MESH_LAYERS
@@ -205,7 +207,11 @@ def parse_catalog(text: str, source: str = "<catalog>") -> Catalog:
             asprs = int(entry["asprs"])
             if not 0 <= asprs <= 255:
                 raise ValueError(f"asprs {asprs} is not in 0..255")
-            classes.append(SemanticClass(int(entry["id"]), str(entry["name"]), asprs, color.lower()))
+            class_id = int(entry["id"])
+            if not CLASS_ID_RANGE[0] <= class_id <= CLASS_ID_RANGE[1]:  # 40000 would be stored as -25536
+                raise ValueError(f"id {class_id} does not fit the int16 class_id dimension "
+                                 f"({CLASS_ID_RANGE[0]}..{CLASS_ID_RANGE[1]})")
+            classes.append(SemanticClass(class_id, str(entry["name"]), asprs, color.lower()))
         except KeyError as missing:
             raise InputError(f"{where}: missing key {missing}") from None
         except (TypeError, ValueError) as error:

@@ -8,6 +8,7 @@ per-point arrays named as laspy names them (``intensity``, ``classification``,
 
 from __future__ import annotations
 
+import io
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -102,6 +103,89 @@ def read_cloud(path: str | Path) -> PointCloud:
     return PointCloud(xyz, dims, header_crs(las.header))
 
 
+_INT32 = np.iinfo(np.int32)
+
+
+def check_coordinates(path: str | Path, xyz: np.ndarray, scales, offsets) -> None:
+    """Refuse coordinates that LAS cannot store at ``scales``/``offsets``, before writing.
+
+    LAS keeps X, Y, Z as int32 counts of the scale from the offset: a NaN or
+    infinite coordinate, a scale that is not a finite number > 0, a value past the
+    int32 range, or one so large that float64 cannot resolve the scale there
+    (1e308 + 5 m is 1e308) would be written as garbage (-21474836.48, or every
+    point the same). Raises :class:`InputError` naming the dimension and value.
+
+    >>> check_coordinates("out.las", np.array([[0.0, 1.0, 3e7]]), [0.01] * 3, [0, 0, 0])
+    Traceback (most recent call last):
+    hdgis.errors.InputError: out.las: Z value 3e+07 does not fit LAS' int32 at scale 0.01, offset 0 (largest 2.14748e+07); choose another scale or offset
+    """
+    for axis, letter in enumerate("XYZ"):
+        values = xyz[:, axis]
+        bad = ~np.isfinite(values)
+        if bad.any():  # first: a NaN coordinate also makes an 'auto' scale or offset NaN
+            first = int(np.flatnonzero(bad)[0])
+            raise InputError(f"{path}: {letter} of point {first} is {values[first]}; "
+                             f"{int(bad.sum()):,} point(s) have no finite {letter}")
+        scale, offset = float(scales[axis]), float(offsets[axis])
+        if not (np.isfinite(scale) and scale > 0):
+            raise InputError(f"{path}: {letter} scale {scale!r} is not a finite number > 0")
+        if not np.isfinite(offset):
+            raise InputError(f"{path}: {letter} offset {offset!r} is not a finite number")
+        if not len(xyz):
+            continue
+        lo, hi = float(values.min()), float(values.max())
+        for value in (lo, hi):
+            if abs((value - offset) / scale) > _INT32.max + 0.5:  # rounds past int32 (inf too)
+                raise InputError(f"{path}: {letter} value {value:g} does not fit LAS' int32 at scale "
+                                 f"{scale:g}, offset {offset:g} (largest {offset + _INT32.max * scale:g}); "
+                                 "choose another scale or offset")
+            if np.spacing(max(abs(value), abs(offset))) > scale:
+                raise InputError(f"{path}: {letter} value {value:g} cannot be stored at scale {scale:g}: "
+                                 f"float64 resolves only {np.spacing(abs(value)):g} there")
+
+
+def check_fits(path: str | Path, name: str, values: np.ndarray, dtype) -> None:
+    """Refuse values of dimension ``name`` that its storage type ``dtype`` cannot hold.
+
+    A class id of 40000 in an int16 dimension would be stored as -25536.
+
+    >>> check_fits("out.las", "class_id", np.array([3, 40000]), np.int16)
+    Traceback (most recent call last):
+    hdgis.errors.InputError: out.las: class_id value 40000 does not fit its type int16 (-32768..32767)
+    """
+    dtype = np.dtype(dtype)
+    if not len(values) or dtype.kind not in "iuf":
+        return
+    if values.dtype.kind == "f" and not np.isfinite(values).all() and dtype.kind != "f":
+        first = values[~np.isfinite(values)][0]
+        raise InputError(f"{path}: {name} value {first} does not fit its integer type {dtype}")
+    info = np.iinfo(dtype) if dtype.kind in "iu" else np.finfo(dtype)
+    finite = values[np.isfinite(values)] if values.dtype.kind == "f" else values
+    if not len(finite):
+        return
+    for value in (finite.min(), finite.max()):
+        if value < info.min or value > info.max:
+            raise InputError(f"{path}: {name} value {value} does not fit its type {dtype} "
+                             f"({info.min}..{info.max})")
+
+
+def write_las_data(path: Path, las: laspy.LasData, overwrite: bool, compress: bool) -> None:
+    """Write ``las`` atomically; LAZ is compressed in memory first.
+
+    lazrs turns any exception of its write callback (disk full, a size limit,
+    Ctrl-C) into an opaque ``LazrsError``; compressing into a buffer keeps the
+    real OSError or KeyboardInterrupt, which :func:`hdgis._atomic.atomic_output`
+    reports in one line.
+    """
+    with atomic_output(path, overwrite) as tmp:
+        if compress:
+            buffer = io.BytesIO()
+            las.write(buffer, do_compress=True)
+            tmp.write_bytes(buffer.getbuffer())
+        else:
+            las.write(tmp, do_compress=False)
+
+
 def write_cloud(path: str | Path, cloud: PointCloud, overwrite: bool = False,
                 class_table: dict[int, str] | None = None, scale: float = 0.001) -> Path:
     """Write ``cloud`` as LAS 1.4 point format 6 (LAZ when the name ends in .laz).
@@ -119,6 +203,8 @@ def write_cloud(path: str | Path, cloud: PointCloud, overwrite: bool = False,
     if len(cloud):
         header.offsets = np.floor(cloud.xyz.min(axis=0))
     header.scales = np.array([scale, scale, scale])
+    path = Path(path)
+    check_coordinates(path, cloud.xyz, header.scales, header.offsets)
     if cloud.crs is not None:
         header.add_crs(cloud.crs)
     if class_table:
@@ -129,8 +215,7 @@ def write_cloud(path: str | Path, cloud: PointCloud, overwrite: bool = False,
     las = laspy.LasData(header)
     las.x, las.y, las.z = cloud.xyz[:, 0], cloud.xyz[:, 1], cloud.xyz[:, 2]
     for name, values in cloud.dims.items():
+        check_fits(path, name, values, las[name].dtype)
         las[name] = values
-    path = Path(path)
-    with atomic_output(path, overwrite) as tmp:
-        las.write(tmp, do_compress=path.suffix.lower() == ".laz")
+    write_las_data(path, las, overwrite, path.suffix.lower() == ".laz")
     return path

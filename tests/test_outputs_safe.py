@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import signal
 import stat
@@ -25,7 +26,7 @@ from click.testing import CliRunner
 
 from hdgis._atomic import TEMP_PREFIX, atomic_output
 from hdgis.cli.main import cli
-from hdgis.errors import OutputError
+from hdgis.errors import InputError, OutputError
 from hdgis.lasio import PointCloud, write_cloud
 
 REPO = Path(__file__).resolve().parents[1]
@@ -343,3 +344,107 @@ def test_a_report_folder_that_cannot_be_made_is_one_line(tmp_path):
     folder = _unwritable_folder(tmp_path)
     with pytest.raises(OutputError, match=rf"^{folder}: cannot write: "):
         write_report(None, folder)  # refused before the result is looked at
+
+
+# ---------------------------------------------------------------------------- numbers
+
+def _pipeline(folder: Path, *stages: dict) -> Path:
+    path = folder / "p.json"
+    path.write_text(json.dumps([str(folder / "scan.laz"), *stages,
+                                {"type": "writers.las", "filename": str(folder / "out.las")}]))
+    return path
+
+
+@pytest.mark.parametrize("stage, message", [
+    ({"type": "filters.transformation", "matrix": "1 0 0 nan 0 1 0 0 0 0 1 0 0 0 0 1"},
+     "option 'matrix': every value must be finite"),
+    ({"type": "filters.transformation", "matrix": "1 0 0 0 0 1 0 0 0 0 inf 0 0 0 0 1"},
+     "option 'matrix': every value must be finite"),
+])
+@pytest.mark.parametrize("command", ["validate", "run"])
+def test_a_matrix_that_is_not_finite_is_refused(work, stage, message, command):
+    result = run_cli("pipeline", command, _pipeline(work, stage))
+    assert result.exit_code == 2 and message in result.output, result.output
+    assert not (work / "out.las").exists()
+
+
+@pytest.mark.parametrize("option, value", [("scale_x", "nan"), ("scale_y", 0), ("scale_z", -0.01),
+                                           ("offset_x", "inf"), ("offset_y", "nan")])
+@pytest.mark.parametrize("command", ["validate", "run"])
+def test_scales_and_offsets_that_cannot_be_stored_are_refused(work, option, value, command):
+    path = work / "p.json"
+    path.write_text(json.dumps([str(work / "scan.laz"), {"type": "writers.las", option: value,
+                                                         "filename": str(work / "out.las")}]))
+    result = run_cli("pipeline", command, path)
+    assert result.exit_code == 2 and f"option {option!r}: must be a finite number" in result.output
+    assert not (work / "out.las").exists()
+
+
+def test_coordinates_past_the_int32_range_are_refused(work):
+    shift = {"type": "filters.transformation", "matrix": "1 0 0 1e9 0 1 0 0 0 0 1 0 0 0 0 1"}
+    result = run_cli("pipeline", "run", _pipeline(work, shift))
+    assert result.exit_code == 2, result.output
+    assert "does not fit LAS' int32 at scale 0.01" in result.output and "X value 1e+09" in result.output
+    assert not (work / "out.las").exists()
+
+
+@pytest.mark.parametrize("value, message", [
+    (np.nan, "X of point 7 is nan; 1 point(s) have no finite X"),
+    (1e308, "X value 1e+308 does not fit LAS' int32 at scale 0.001, offset 0"),
+])
+def test_write_cloud_refuses_coordinates_it_cannot_store(tmp_path, value, message):
+    cloud = small_cloud(n=20)
+    cloud.xyz[7, 0] = value
+    (tmp_path / "out.laz").write_bytes(b"old")
+    with pytest.raises(InputError, match=re.escape(message)):
+        write_cloud(tmp_path / "out.laz", cloud, overwrite=True)
+    assert (tmp_path / "out.laz").read_bytes() == b"old"
+
+
+def test_write_cloud_refuses_a_value_past_its_dimension_type(tmp_path):
+    cloud = small_cloud(n=20)
+    cloud.dims["classification"] = np.full(20, 300, np.uint16)  # LAS classification is uint8
+    with pytest.raises(InputError, match=r"classification value 300 does not fit its type uint8 \(0\.\.255\)"):
+        write_cloud(tmp_path / "out.laz", cloud)
+    assert not (tmp_path / "out.laz").exists()
+
+
+def test_writers_las_refuses_a_value_past_its_extra_dim_type(work):
+    cloud = small_cloud(n=50)
+    cloud.dims["class_id"][:] = 200
+    write_cloud(work / "scan.laz", cloud, overwrite=True)
+    path = work / "p.json"
+    path.write_text(json.dumps([str(work / "scan.laz"), {"type": "writers.las", "extra_dims": "class_id=int8",
+                                                         "filename": str(work / "out.las")}]))
+    result = run_cli("pipeline", "run", path)
+    assert result.exit_code == 2 and "class_id value 200 does not fit its type int8" in result.output
+    assert not (work / "out.las").exists()
+
+
+def test_a_class_id_past_int16_is_refused_by_the_catalog(tmp_path):
+    shipped = (REPO / "hdgis" / "data" / "classes.toml").read_text()
+    assert '\nid = 0\nname = "roadmark"' in shipped
+    catalog = tmp_path / "classes.toml"  # the shipped catalog, road marks renumbered 40000
+    catalog.write_text(shipped.replace('\nid = 0\nname = "roadmark"', '\nid = 40000\nname = "roadmark"'))
+    result = run_cli("synth", TOWN, "-o", tmp_path / "out.laz", "--classes", catalog)
+    assert result.exit_code == 2, result.output
+    assert "id 40000 does not fit the int16 class_id dimension (-32768..32767)" in result.output
+    assert not (tmp_path / "out.laz").exists()
+
+
+def test_simulate_refuses_a_misregistration_that_collapses_the_scan(tmp_path):
+    result = run_cli("simulate", TOWN, "-o", tmp_path / "scan.laz", "--misregistration", "1e308,1e308",
+                     "--max-length", 10, "--clutter", 0)
+    assert result.exit_code == 2, result.output
+    assert "cannot be stored at scale 0.001" in result.output
+    assert not (tmp_path / "scan.laz").exists()
+
+
+def test_transfer_refuses_a_scan_off_the_map(work):
+    (work / "far.json").write_text(json.dumps({"matrix": [[1, 0, 0, 5000], [0, 1, 0, 0], [0, 0, 1, 0],
+                                                          [0, 0, 0, 1]]}))
+    result = run_cli("transfer", work / "scan.laz", work / "scan2.laz", "-o", work / "out.laz",
+                     "--transform", work / "far.json")
+    assert result.exit_code == 2, result.output
+    assert "the scan and the map do not overlap" in result.output
+    assert not (work / "out.laz").exists()

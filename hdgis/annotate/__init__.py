@@ -164,11 +164,10 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
     with stages.stage("synthesize"):
         result = sample(layers, config.synth or SynthConfig(), catalog)
         synthetic, scan, layers = map_in_scan_crs(result.cloud, scan, layers, config.assume_crs)
-        lo = scan.xyz.min(axis=0) - config.crop_margin
-        hi = scan.xyz.max(axis=0) + config.crop_margin
-        inside = np.all((synthetic.xyz[:, :2] >= lo[:2]) & (synthetic.xyz[:, :2] <= hi[:2]), axis=1)
+        from hdgis.register.geometry import _bbox_text, within_footprint
+
+        inside = within_footprint(synthetic.xyz, scan.xyz, config.crop_margin)
         if not inside.any():
-            from hdgis.register import _bbox_text
 
             raise RegistrationError(
                 f"the map and the scan do not overlap: no map element lies within "

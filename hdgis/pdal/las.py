@@ -20,9 +20,9 @@ import numpy as np
 import pyproj
 
 from hdgis import __version__
-from hdgis._atomic import atomic_output
-from hdgis.errors import PipelineError
-from hdgis.lasio import PointCloud, header_crs, las_errors
+from hdgis.errors import InputError, PipelineError
+from hdgis.lasio import (PointCloud, check_coordinates, check_fits, header_crs, las_errors,
+                         write_las_data)
 from hdgis.pdal.dims import PDAL_TYPES, pdal_name, resolve
 
 #: Header fields ``forward`` can name, and its group names.
@@ -223,10 +223,10 @@ def write_las(path: str | Path, views: list[View], options: dict, overwrite: boo
         offsets.append(offset)
     header.scales = np.array(scales)
     header.offsets = np.array(offsets)
-    stored = (np.vstack([lo, hi]) - offsets) / scales if len(cloud) else np.zeros((2, 3))
-    if np.abs(np.round(stored)).max() > 2147483647:
-        raise PipelineError(f"writers.las {path}: coordinates do not fit scale {scales} / "
-                            f"offset {offsets}; set scale_*/offset_* (or 'auto')")
+    try:
+        check_coordinates(path, cloud.xyz, scales, offsets)
+    except InputError as error:
+        raise PipelineError(f"writers.las {error} (scale_*/offset_* or 'auto')") from None
     header.file_source_id = int(pick("filesource_id", 0))
     header.global_encoding.value = int(pick("global_encoding", 0))
     header.system_identifier = str(pick("system_id", "hdgis"))[:32]
@@ -255,10 +255,14 @@ def write_las(path: str | Path, views: list[View], options: dict, overwrite: boo
                 raise PipelineError(f"writers.las {path}: {pdal_name(name)} does not fit point format "
                                     f"{fmt} ({error}); write LAS 1.4 with dataformat_id 6-8") from None
         elif name in extra_types:
-            las[name] = values.astype(extra_types[name] if extra_types[name] != np.bool_ else "u1")
+            dtype = extra_types[name] if extra_types[name] != np.bool_ else np.dtype("u1")
+            try:
+                check_fits(path, pdal_name(name), values, dtype)
+            except InputError as error:
+                raise PipelineError(f"writers.las {error}") from None
+            las[name] = values.astype(dtype)
     compress = path.suffix.lower() == ".laz" or options.get("compression") in (True, "true", "lazperf", "laszip")
-    with atomic_output(path, overwrite) as tmp:
-        las.write(tmp, do_compress=compress)
+    write_las_data(path, las, overwrite, compress)
     return {"filename": [str(path)]}
 
 

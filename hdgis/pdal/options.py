@@ -7,6 +7,7 @@ all is what lets the executor refuse a bad pipeline before doing any work.
 from __future__ import annotations
 
 import json
+import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -109,6 +110,22 @@ def as_float_or_auto(value: Any) -> float | str:
     return as_float(value)
 
 
+def as_scale(value: Any) -> float | str:
+    """A LAS scale: a finite number > 0, or ``auto``."""
+    number = as_float_or_auto(value)
+    if number != "auto" and not (math.isfinite(number) and number > 0):
+        raise OptionValueError(f"must be a finite number > 0 or 'auto', got {value!r}")
+    return number
+
+
+def as_offset(value: Any) -> float | str:
+    """A LAS offset: a finite number, or ``auto``."""
+    number = as_float_or_auto(value)
+    if number != "auto" and not math.isfinite(number):
+        raise OptionValueError(f"must be a finite number or 'auto', got {value!r}")
+    return number
+
+
 def as_matrix(value: Any) -> np.ndarray:
     """16 numbers, whitespace-separated (or a JSON list), row-major -> (4, 4)."""
     items = value if isinstance(value, list) else str(value).split()
@@ -118,6 +135,8 @@ def as_matrix(value: Any) -> np.ndarray:
         raise OptionValueError(f"expected 16 numbers, got {value!r}") from None
     if len(numbers) != 16:
         raise OptionValueError(f"expected exactly 16 values, got {len(numbers)}")
+    if not all(math.isfinite(v) for v in numbers):  # a NaN would write every X as -21474836.48
+        raise OptionValueError(f"every value must be finite, got {value!r}")
     return np.array(numbers, dtype=np.float64).reshape(4, 4)
 
 

@@ -43,8 +43,8 @@ from hdgis.pdal import expr
 from hdgis.pdal.dims import pdal_name, resolve
 from hdgis.pdal.las import View, merge_clouds, parse_extra_dims, parse_forward, pdal_cast, read_las, write_las
 from hdgis.pdal.options import (
-    Opt, OptionValueError, as_bool, as_count, as_float, as_float_or_auto, as_int, as_matrix,
-    as_point, as_positive_float, as_positive_int, as_srs, as_str, as_str_list, choice, only,
+    Opt, OptionValueError, as_bool, as_count, as_float, as_int, as_matrix, as_offset, as_point,
+    as_positive_float, as_positive_int, as_scale, as_srs, as_str, as_str_list, choice, only,
 )
 
 log = logging.getLogger(__name__)
@@ -227,12 +227,12 @@ WRITERS_LAS = StageDef("writers.las", "writer", "Write LAS/LAZ (atomically).", {
     "minor_version": Opt(_minor, doc="LAS 1.x minor version [4]"),
     "dataformat_id": Opt(_format_id, doc="point format [7 for LAS 1.4, else 3]"),
     "extra_dims": Opt(parse_extra_dims, doc="'all' or 'Name=type, ...': dims beyond the point format"),
-    "scale_x": Opt(as_float_or_auto, doc="X scale, or 'auto' [0.01]"),
-    "scale_y": Opt(as_float_or_auto, doc="Y scale, or 'auto' [0.01]"),
-    "scale_z": Opt(as_float_or_auto, doc="Z scale, or 'auto' [0.01]"),
-    "offset_x": Opt(as_float_or_auto, doc="X offset, or 'auto' (minimum) [0]"),
-    "offset_y": Opt(as_float_or_auto, doc="Y offset, or 'auto' (minimum) [0]"),
-    "offset_z": Opt(as_float_or_auto, doc="Z offset, or 'auto' (minimum) [0]"),
+    "scale_x": Opt(as_scale, doc="X scale, or 'auto' [0.01]"),
+    "scale_y": Opt(as_scale, doc="Y scale, or 'auto' [0.01]"),
+    "scale_z": Opt(as_scale, doc="Z scale, or 'auto' [0.01]"),
+    "offset_x": Opt(as_offset, doc="X offset, or 'auto' (minimum) [0]"),
+    "offset_y": Opt(as_offset, doc="Y offset, or 'auto' (minimum) [0]"),
+    "offset_z": Opt(as_offset, doc="Z offset, or 'auto' (minimum) [0]"),
     "a_srs": Opt(as_srs, doc="SRS to write, replacing the points' SRS"),
     "compression": Opt(as_str, doc="'true' (or lazperf/laszip) writes LAZ; also by .laz suffix"),
     "software_id": Opt(as_str, doc="generating software [hdgis VERSION]"),

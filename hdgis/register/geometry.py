@@ -67,6 +67,19 @@ def voxel_decimate(xyz: np.ndarray, voxel: float, origin: np.ndarray | None = No
     return np.sort(first)
 
 
+def within_footprint(xyz: np.ndarray, around: np.ndarray, margin: float) -> np.ndarray:
+    """Which points of ``xyz`` lie within ``margin`` (m) of the plan bounding box of ``around``.
+
+    How annotate and transfer tell that a map and a scan do not overlap at all.
+
+    >>> within_footprint(np.array([[0.0, 0, 0], [50, 0, 0]]), np.array([[5.0, 5, 0], [9, 9, 0]]), 10).tolist()
+    [True, False]
+    """
+    lo = around[:, :2].min(axis=0) - margin
+    hi = around[:, :2].max(axis=0) + margin
+    return np.all((xyz[:, :2] >= lo) & (xyz[:, :2] <= hi), axis=1)
+
+
 def _bbox_text(xyz: np.ndarray) -> str:
     lo, hi = xyz.min(axis=0), xyz.max(axis=0)
     return f"x {lo[0]:.2f}..{hi[0]:.2f}, y {lo[1]:.2f}..{hi[1]:.2f}, z {lo[2]:.2f}..{hi[2]:.2f}"

@@ -84,6 +84,7 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
         catalog = load_catalog(catalog)
     to_map = None if config.transform is None else np.linalg.inv(np.asarray(config.transform))
     method = "knn" if layers is None else config.method
+    _check_overlap(scan, synthetic, layers, to_map, config)
     if method == "knn":
         if synthetic is None:
             raise InputError("the k-NN transfer needs the synthetic cloud")
@@ -102,6 +103,39 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
     dims["distance"] = dist.astype(np.float32)
     dims["classification"] = catalog.asprs(label).astype(np.uint8)
     return PointCloud(scan.xyz, dims, scan.crs)
+
+
+def _check_overlap(scan: PointCloud, synthetic: PointCloud | None,
+                   layers: dict[str, gpd.GeoDataFrame] | None, to_map: np.ndarray | None,
+                   config: TransferConfig) -> None:
+    """Refuse a scan that lies wholly off the map (every point would stay unknown).
+
+    As annotate refuses it: no synthetic point (or map feature) within a few
+    metres of the scan, in the map's frame, is a wrong transform or CRS.
+    """
+    from hdgis.register import apply_transform
+    from hdgis.register.geometry import _bbox_text, within_footprint
+
+    if not len(scan):
+        return
+    xyz = scan.xyz if to_map is None else apply_transform(scan.xyz, to_map)
+    margin = max(1.0, config.max_distance)
+    if synthetic is not None and len(synthetic):
+        reference = synthetic.xyz
+        overlap = within_footprint(reference, xyz, margin).any()
+    else:
+        bounds = np.array([f.total_bounds for f in (layers or {}).values() if len(f)]).reshape(-1, 4)
+        bounds = bounds[np.isfinite(bounds).all(axis=1)]
+        if not len(bounds):
+            return
+        lo, hi = bounds[:, :2].min(axis=0), bounds[:, 2:].max(axis=0)
+        reference = np.array([[*lo, 0.0], [*hi, 0.0]])
+        overlap = bool(np.all(lo <= xyz[:, :2].max(axis=0) + margin)
+                       and np.all(hi >= xyz[:, :2].min(axis=0) - margin))
+    if not overlap:
+        raise InputError(f"the scan and the map do not overlap: nothing of the map lies within "
+                         f"{margin:g} m of the scan (scan, in the map's frame, covers {_bbox_text(xyz)}; "
+                         f"the map {_bbox_text(reference)}); check --transform and the CRS")
 
 
 def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: TransferConfig,
