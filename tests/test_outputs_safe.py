@@ -261,6 +261,39 @@ def test_a_signal_mid_write_keeps_the_old_output_and_leaves_no_temporary(tmp_pat
     assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
 
 
+def test_a_run_killed_outright_is_cleaned_up_by_the_next(tmp_path):
+    (tmp_path / "out.txt").write_text("old")
+    proc = _spawn_writer(tmp_path, SLOW_WRITER)
+    assert proc.stdout.readline() == "writing\n"
+    proc.kill()
+    proc.communicate(timeout=30)
+    left = [p.name for p in tmp_path.iterdir() if p.name.startswith(TEMP_PREFIX)]
+    assert left and left[0].startswith(f"{TEMP_PREFIX}{proc.pid}-")
+    with atomic_output(tmp_path / "other.txt") as tmp:
+        tmp.write_text("next run")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["other.txt", "out.txt"]
+    assert (tmp_path / "out.txt").read_text() == "old"
+
+
+def test_ctrl_c_while_a_reader_wraps_it_is_still_an_interrupt(tmp_path):
+    """lazrs makes a KeyboardInterrupt in its read callback a LazrsError (a LaspyException)."""
+    write_cloud(tmp_path / "scan.laz", small_cloud())
+    code = ("import os, signal, sys, time\n"
+            "import laspy\n"
+            "from hdgis.cli.main import cli\n"
+            "def read(*a, **k):\n"
+            "    try:\n"
+            "        os.kill(os.getpid(), signal.SIGINT); time.sleep(5)\n"
+            "    except KeyboardInterrupt:\n"
+            "        raise laspy.errors.LaspyException('IoError: Failed to call read') from None\n"
+            "laspy.read = read\n"
+            "sys.argv = ['hdgis', 'render', 'scan.laz', '-o', 'pic.png']\n"
+            "cli()\n")
+    proc = _spawn_writer(tmp_path, code)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and err.strip() == "hdgis: interrupted", err
+
+
 def test_ctrl_c_in_a_command_is_one_line_and_status_130(tmp_path):
     """Ctrl-C while lazrs compresses: not the LazrsError traceback it used to print."""
     write_cloud(tmp_path / "scan.laz", small_cloud(n=300_000))
@@ -336,6 +369,19 @@ def _unwritable_folder(tmp_path: Path) -> Path:
     folder.mkdir()
     folder.chmod(stat.S_IRUSR | stat.S_IXUSR)
     return folder / "report"
+
+
+@pytest.mark.parametrize("command", [["evaluate", "scan.laz", "--truth", "truth", "--json"],
+                                     ["render", "scan.laz", "-o"], ["synth", str(TOWN), "-o"]])
+def test_an_output_in_an_unwritable_folder_is_one_line(work, monkeypatch, command):
+    monkeypatch.chdir(work)
+    folder = _unwritable_folder(work).parent
+    target = folder / ("out.json" if command[0] == "evaluate" else "out.png" if command[0] == "render"
+                       else "out.laz")
+    result = run_cli(*command, target)
+    assert result.exit_code == 1, result.output
+    assert result.output.strip().splitlines()[-1].startswith(f"hdgis: error: {target}: ")
+    assert "Traceback" not in result.output
 
 
 def test_a_report_folder_that_cannot_be_made_is_one_line(tmp_path):
