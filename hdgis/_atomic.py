@@ -184,7 +184,10 @@ def _fd_path(fd: int, fallback: Path) -> Path:
 
 def _remove_private(folder_fd: int, name: str, fd: int) -> None:
     for entry in os.listdir(fd):  # the writer's file and any sidecar (sqlite journals)
-        os.unlink(entry, dir_fd=fd)
+        if stat.S_ISDIR(os.stat(entry, dir_fd=fd, follow_symlinks=False).st_mode):
+            shutil.rmtree(entry, dir_fd=fd)
+        else:
+            os.unlink(entry, dir_fd=fd)
     os.close(fd)
     try:
         os.rmdir(name, dir_fd=folder_fd)
@@ -257,8 +260,8 @@ def atomic_output(path: str | Path, overwrite: bool = False,
                     # lazrs turns a KeyboardInterrupt raised in its write callback into
                     # LazrsError('IoError'): report the interrupt, not the wrapper.
                     raise KeyboardInterrupt from None
-                if isinstance(error, OSError) or (isinstance(error, sqlite3.Error) and getattr(
-                        error, "sqlite_errorcode", 0) & 0xFF in _SQLITE_IO):  # extended codes
+                if isinstance(error, OSError) or (isinstance(error, sqlite3.Error) and (getattr(
+                        error, "sqlite_errorcode", 0) & 0xFF) in _SQLITE_IO):  # extended codes
                     raise output_error(path, error) from None
                 raise
         finally:
