@@ -208,6 +208,8 @@ def test_an_unprivileged_user_cannot_redirect_a_write(tmp_path, monkeypatch):
             os.waitpid(pid, 0)
         for path in victims.values():
             assert path.read_bytes() == b"root's file\n", f"{path} was overwritten through a symlink"
+        # the attack did run: hdgis' private folders were renamed away and their names taken
+        assert any(p.name.endswith(".moved") for p in shared.iterdir())
         assert (shared / "pic.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert not (shared / "pic.png").is_symlink()
     finally:
