@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from hdgis.pdal import parse_matrix, run_pipeline
+from hdgis.register import rotation_angle_deg
 
 from conftest import REFERENCE_PDAL as REF
 
@@ -47,19 +48,18 @@ def test_icp_reproduces_pdals_transform_and_stopping(tmp_path):
     ours = result.stage("filters.icp")
     pdal = json.loads((REF / "icp.metadata.json").read_text())["stages"]["filters.icp"]
     composed, reference = parse_matrix(ours["composed"]), parse_matrix(pdal["composed"])
-    # Rotation: angle between the two rotations.
+    # The README's claim: the same matrix within 3e-8 m. Measured: rotation entries 5e-15
+    # apart, the translation column (metres, at coordinates of ~6e6 m, where PDAL's
+    # printed digits end) 2.8e-8 m, every moved point 1.9e-9 m.
     relative = composed[:3, :3].T @ reference[:3, :3]
-    angle_deg = np.degrees(np.arccos(np.clip((np.trace(relative) - 1) / 2, -1, 1)))
-    assert angle_deg < 0.01
-    assert np.abs(composed[:3, :3] - reference[:3, :3]).max() < 1e-9
-    # Translation: the matrices' own column (metres, at coordinates of ~6e6 m) and
-    # the displacement of every moving point.
-    assert np.abs(composed[:3, 3] - reference[:3, 3]).max() < 0.01
+    assert rotation_angle_deg(relative) < 1e-12
+    assert np.abs(composed[:3, :3] - reference[:3, :3]).max() < 1e-13
+    assert np.abs(composed[:3, 3] - reference[:3, 3]).max() < 3e-8
     moving = laspy.read(REF / "scene_moving.las")
     xyz = np.column_stack([moving.x, moving.y, moving.z])
     ours_moved = xyz @ composed[:3, :3].T + composed[:3, 3]
     pdal_moved = xyz @ reference[:3, :3].T + reference[:3, 3]
-    assert np.abs(ours_moved - pdal_moved).max() < 0.001
+    assert np.abs(ours_moved - pdal_moved).max() < 3e-8
     np.testing.assert_allclose(parse_matrix(ours["centroid"]), parse_matrix(pdal["centroid"]), rtol=0, atol=1e-6)
     assert ours["converged"] is pdal["converged"] is True
     assert ours["fitness"] == pytest.approx(pdal["fitness"], rel=1e-6)  # a mean distance in m, as PDAL 2.10

@@ -1,7 +1,7 @@
 """Parity of the native engine (compat="gdal", EPSILON 0.1) with GDAL 3.13 / libOpenDRIVE 0.6.
 
 For every public map of ../shared/data/xodr and every layer: equal feature counts,
-equal attributes and a per-feature symmetric 3-D Hausdorff distance <= 0.05 m against
+equal attributes and a per-feature symmetric 3-D Hausdorff distance <= 1e-6 m (the README's claim) against
 the reference GeoPackages written by GDAL's XODR driver (../shared/reference/xodr).
 Where the spec says parity is not expected, the documented deviation is asserted
 instead. Findings: build/xodr_parity.md.
@@ -24,7 +24,7 @@ SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 DATA = SHARED / "data" / "xodr"
 REFERENCE = SHARED / "reference" / "xodr"
 FILES = sorted(p.stem for p in DATA.glob("*.xodr")) if DATA.is_dir() else []
-TOL = 0.05
+TOL = 1e-6  # the README's claim: every vertex within 1e-6 m of GDAL's
 
 POLY3_FILE = "commonroad-scenario-designer__poly3_and_border_record"
 SCENIC = "Scenic__Issue189"  # roads 16-19 use planView <poly3>, which GDAL does not evaluate
@@ -90,7 +90,7 @@ def test_layer_parity_with_gdal(stem, layer):
         if np.isin(ids, list(poly3_roads)).any():
             assert len(over) > 0  # and they do differ: ours follow the cubic
         return
-    assert len(over) == 0, f"{len(over)} features over {TOL} m, max {result.max_hausdorff:.3f} m"
+    assert len(over) == 0, f"{len(over)} features over {TOL} m, max {result.max_hausdorff:.3g} m"
 
 
 def test_poly3_file_is_evaluated_where_gdal_gives_nothing():
