@@ -19,3 +19,80 @@ def frozen_matrix4(value, what: str) -> Matrix4:
     if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
         raise InputError(f"{what} must be a finite 4x4 matrix")
     return tuple(map(tuple, matrix.tolist()))
+
+
+#: The keys that may hold a forward transform, in the order they are looked for:
+#: ``hdgis register``'s ``transform``, a simulated scan's ``matrix``, PDAL's ``composed``.
+TRANSFORM_KEYS = ("transform", "matrix", "composed")
+
+
+def read_transform(path, key: str | None = None) -> np.ndarray:
+    """The forward 4x4 transform of a JSON file, read by explicit keys only.
+
+    The file holds a bare 4x4 list, a flat list or string of 16 row-major numbers, or an
+    object with one of :data:`TRANSFORM_KEYS` (the first present wins). ``key`` names the
+    one key to read instead, dotted for a nested object (``"misregistration.matrix"``).
+    Nothing else is guessed: a file holding only ``inverse`` is refused rather than read
+    as the forward transform (inverting it silently would hide that the wrong file, or
+    the wrong direction, was given); where ``matrix`` and ``inverse`` are both present
+    they must agree.
+
+    >>> import json, tempfile, pathlib
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "t.json"
+    >>> _ = path.write_text(json.dumps({"composed": "1 0 0 5 0 1 0 0 0 0 1 0 0 0 0 1"}))
+    >>> float(read_transform(path)[0, 3])
+    5.0
+    >>> _ = path.write_text(json.dumps({"inverse": np.eye(4).tolist()}))
+    >>> read_transform(path)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    hdgis.errors.InputError: ...t.json: holds only 'inverse', not the forward transform (expected 'transform', 'matrix' or 'composed')
+    """
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text("utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise InputError(f"{path}: not a readable JSON transform: {error}") from None
+    if key is not None:
+        value, where = doc, key
+        for part in key.split("."):
+            if not isinstance(value, dict) or part not in value:
+                raise InputError(f"{path}: has no '{key}'")
+            value = value[part]
+    elif isinstance(doc, dict):
+        present = [k for k in TRANSFORM_KEYS if k in doc]
+        if not present:
+            if "inverse" in doc:
+                raise InputError(f"{path}: holds only 'inverse', not the forward transform "
+                                 "(expected 'transform', 'matrix' or 'composed')")
+            raise InputError(f"{path}: holds no 4x4 transform (expected 'transform': [[4x4]], "
+                             "'matrix': [[4x4]] or 'composed': '16 numbers')")
+        where = present[0]
+        value = doc[where]
+    else:
+        value, where = doc, "the file"
+    matrix = _rigid4(value, path, where)
+    if key is None and isinstance(doc, dict) and "inverse" in doc:
+        inverse = _rigid4(doc["inverse"], path, "inverse")
+        if not np.allclose(matrix @ inverse, np.eye(4), atol=1e-6):
+            raise InputError(f"{path}: '{where}' and 'inverse' are not inverses of each other")
+    return matrix
+
+
+def _rigid4(value, path, where: str) -> np.ndarray:
+    """``value`` (4x4 list, or 16 numbers as a list or string) as a 4x4 array, else InputError."""
+    try:
+        if isinstance(value, str):
+            value = [float(v) for v in value.replace(",", " ").split()]
+        matrix = np.asarray(value, dtype=np.float64).reshape(4, 4)
+    except (TypeError, ValueError):
+        raise InputError(f"{path}: '{where}' holds no 4x4 transform (expected [[4x4]] or "
+                         "16 row-major numbers)") from None
+    if not np.all(np.isfinite(matrix)) or not np.allclose(matrix[3], [0, 0, 0, 1]):
+        raise InputError(f"{path}: '{where}' is not a finite 4x4 transform with last row 0 0 0 1")
+    return matrix

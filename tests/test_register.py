@@ -171,6 +171,39 @@ def test_transform_files_round_trip(tmp_path):
         write_transform(path, matrix)
 
 
+def test_one_transform_reader_reads_explicit_keys_only(tmp_path):
+    """register's and simulate's readers are one function; ``inverse`` is never the forward one."""
+    import json
+
+    from hdgis.simulate import read_transform as read_sidecar
+
+    assert read_sidecar is read_transform
+    matrix = rigid_transform(12.0, (1.0, 2.0, 3.0))
+    inverse = np.linalg.inv(matrix)
+    only_inverse = tmp_path / "inverse.json"
+    only_inverse.write_text(json.dumps({"inverse": inverse.tolist(), "note": "scan -> true"}))
+    with pytest.raises(InputError, match="holds only 'inverse', not the forward transform"):
+        read_transform(only_inverse)
+    # a sidecar: the forward ``matrix`` beside its ``inverse`` and a nested drawn part
+    sidecar = tmp_path / "scan.transform.json"
+    drawn = rigid_transform(1.0, (0.5, 0.0, 0.0))
+    sidecar.write_text(json.dumps({"inverse": inverse.tolist(), "matrix": matrix.tolist(),
+                                   "misregistration": {"matrix": drawn.tolist()}}))
+    np.testing.assert_array_equal(read_transform(sidecar), matrix)
+    np.testing.assert_array_equal(read_transform(sidecar, key="misregistration.matrix"), drawn)
+    with pytest.raises(InputError, match="has no 'drift.matrix'"):
+        read_transform(sidecar, key="drift.matrix")
+    # a ``matrix`` that its ``inverse`` contradicts is refused, not trusted
+    sidecar.write_text(json.dumps({"matrix": matrix.tolist(), "inverse": matrix.tolist()}))
+    with pytest.raises(InputError, match="not inverses of each other"):
+        read_transform(sidecar)
+    # no key of the forward transform: refused, even if some other value is a 4x4
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"initial_guess": matrix.tolist()}))
+    with pytest.raises(InputError, match="holds no 4x4 transform"):
+        read_transform(other)
+
+
 def test_figures_match_open3d_when_it_is_installed():
     o3d = pytest.importorskip("open3d")
     rng = np.random.default_rng(4)

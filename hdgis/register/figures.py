@@ -12,7 +12,7 @@ import pyproj
 from scipy.spatial import cKDTree
 
 from hdgis._atomic import atomic_output
-from hdgis.errors import InputError
+from hdgis._matrix import read_transform  # noqa: F401  (the one transform reader, re-exported)
 from hdgis.register.geometry import apply_transform
 
 
@@ -186,30 +186,3 @@ def _json_default(value):
     if isinstance(value, np.ndarray):
         return value.tolist()
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
-
-
-def read_transform(path: str | Path) -> np.ndarray:
-    """A 4x4 transform from JSON: ``{"transform": [[..]]}``, ``{"composed": "16 numbers"}``,
-    a bare 4x4 list, or a flat list / string of 16 numbers (row-major)."""
-    path = Path(path)
-    try:
-        doc = json.loads(path.read_text("utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (OSError, json.JSONDecodeError) as error:
-        raise InputError(f"{path}: not a readable JSON transform: {error}") from None
-    candidates = [doc]
-    if isinstance(doc, dict):
-        candidates = [doc.get(k) for k in ("transform", "matrix", "composed") if k in doc]
-        candidates += [v for k, v in doc.items() if k not in ("transform", "matrix", "composed")]
-    for value in candidates:
-        try:
-            if isinstance(value, str):
-                value = [float(v) for v in value.replace(",", " ").split()]
-            matrix = np.asarray(value, dtype=np.float64).reshape(4, 4)
-        except (TypeError, ValueError):
-            continue
-        if np.all(np.isfinite(matrix)) and np.allclose(matrix[3], [0, 0, 0, 1]):
-            return matrix
-    raise InputError(f"{path}: holds no 4x4 transform (expected 'transform': [[4x4]] "
-                     "or 'composed': '16 numbers')")

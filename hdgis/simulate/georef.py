@@ -18,7 +18,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from hdgis._atomic import atomic_output
-from hdgis.errors import InputError
+from hdgis._matrix import read_transform  # noqa: F401  (the one transform reader, re-exported)
 
 CONVENTION = ("points_scan = matrix @ points_true (homogeneous column vectors in the map CRS); "
               "matrix = [[R, pivot + translation - R @ pivot], [0, 0, 0, 1]], "
@@ -177,18 +177,3 @@ def write_transform(path: str | Path, info: dict, overwrite: bool = False) -> Pa
     with atomic_output(path, overwrite) as tmp:
         tmp.write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
     return path
-
-
-def read_transform(path: str | Path) -> np.ndarray:
-    """The 4x4 ``matrix`` (points_scan = matrix @ points_true) of a transform sidecar."""
-    path = Path(path)
-    try:
-        info = json.loads(path.read_text("utf-8"))
-        matrix = np.asarray(info["matrix"], float)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (OSError, ValueError, KeyError, TypeError) as error:
-        raise InputError(f"{path}: not a transform file (expected JSON with a 4x4 'matrix'): {error}") from None
-    if matrix.shape != (4, 4):
-        raise InputError(f"{path}: 'matrix' must be 4x4, got shape {matrix.shape}")
-    return matrix
