@@ -1,11 +1,14 @@
-"""Issue 4 acceptance: simulate, annotate and score a few scenes against their known truth.
+"""Registration and label acceptance: simulate, annotate and score scenes against their known truth.
 
 For each scene the scan is simulated once (seeded; cached under ``--cache``), then
 ``hdgis.annotate.annotate`` runs on it and the script prints:
 
-- registration: translation error (mean over the scan's points of |T_est p - T_true p|,
-  and at the scene centre), rotation error (angle of R_est^T R_true), fitness, inlier
-  RMSE, point-to-plane RMSE;
+- registration, against two truths: the sidecar's composite "known error" (``matrix``: the
+  drawn misregistration composed with the rigid part of the drift that the mapped surfaces
+  show) and the drawn misregistration alone (``misregistration.matrix``), which the
+  registration's own observation model had no part in. Each: translation error (mean over
+  the scan's points of |T_est p - T_true p|, and at the scene centre) and rotation error
+  (angle of R_est^T R_true); then fitness, inlier RMSE, point-to-plane RMSE;
 - labels vs the ``truth`` dimension: overall accuracy over all points (unknown included),
   mIoU over the *mapped* classes (every catalog class except unknown that has truth or
   predicted points in the scene; the classes are listed), recall of unknown on
@@ -14,11 +17,17 @@ For each scene the scan is simulated once (seeded; cached under ``--cache``), th
 - with ``--oracle``: the same label scores with the *true* transform, which separates
   what the transfer gets wrong from what the registration gets wrong.
 
-Goals (issue 4): translation <= 0.02 m, rotation <= 0.01 deg, inlier RMSE <= 1.2 x 0.02 m,
-OA >= 0.97, mIoU >= 0.90, unknown recall on clutter >= 0.90.
+Goals. Every scene, against the composite error: translation <= 0.02 m, rotation <= 0.01 deg.
+Drift-free scenes (``perfect`` and the ``*-nodrift`` variant of each shared map: no
+trajectory or road-height drift, so the drawn misregistration is the whole error), against
+the drawn misregistration alone: translation <= 0.02 m, rotation <= 0.01 deg and
+point-to-plane RMSE <= 1.2 x the 0.02 m range noise (this replaces issue 4's inlier-RMSE
+goal, which measures the clouds' spacing). Labels: OA >= 0.97, mIoU >= 0.90, unknown recall
+on clutter >= 0.90. The exit status is 1 when a drift-free scene misses its gate.
 
     python bench/annotate_acceptance.py                 # all scenes
-    python bench/annotate_acceptance.py --scenes town marcel --oracle
+    python bench/annotate_acceptance.py --scenes perfect marcel-nodrift --oracle
+    python bench/annotate_acceptance.py --drift-free    # the drift-free scenes only
 """
 
 from __future__ import annotations
@@ -44,13 +53,22 @@ class Scene:
     scan_path: Path | None = None  # a committed scan (the sample town); else simulated
     settings: tuple = ()  # SimulationConfig overrides
 
+    @property
+    def drift_free(self) -> bool:
+        """No trajectory or road-height drift: the drawn misregistration is the whole error."""
+        given = dict(self.settings)
+        return self.scan_path is None and given.get("drift") == 0.0 and given.get("ground_drift") == 0.0
+
 
 def _survey(max_length: float = 400.0) -> tuple:
     """The simulated drive of the shared maps: 16 beams, one direction, ``max_length`` m."""
     return (("beams", 16), ("lanes", "right"), ("max_length", max_length))
 
 
-SCENES = {
+#: The settings that take the drift out of a survey (the map's object offsets stay).
+NO_DRIFT = (("drift", 0.0), ("ground_drift", 0.0))
+
+_SCENES = {
     "town": Scene("town", ROOT / "sample_data" / "town.xodr", ROOT / "sample_data" / "town_scan.laz"),
     "marcel": Scene("marcel", SHARED / "MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6.xodr", settings=_survey()),
     "ka": Scene("ka", SHARED / "commonroad-scenario-designer__KA-Suedtangente-atlatec.xodr", settings=_survey(300.0)),
@@ -64,10 +82,18 @@ SCENES = {
                      settings=(("lanes", "right"), ("beams", 16), ("ground_drift", 0.0), ("drift", 0.0),
                                ("map_error", 0.0), ("roughness", 0.0))),
 }
+# A drift-free variant of each shared map's survey (the sample town's is ``perfect``),
+# judged against the drawn misregistration alone.
+SCENES = dict(_SCENES)
+for _scene in _SCENES.values():
+    if _scene.scan_path is None and _scene.name != "perfect":
+        SCENES[f"{_scene.name}-nodrift"] = Scene(f"{_scene.name}-nodrift", _scene.map_path,
+                                                 settings=_scene.settings + NO_DRIFT)
 
 
 def load_scene(scene: Scene, cache: Path):
-    """(scan PointCloud, true 4x4 transform points_scan = T @ points_true)."""
+    """(scan PointCloud, composite known error, drawn misregistration alone): 4x4 transforms
+    ``points_scan = T @ points_true``."""
     from hdgis.lasio import read_cloud
     from hdgis.register import read_transform
     from hdgis.simulate import SimulationConfig, run_simulation, transform_path, write_scan
@@ -80,7 +106,8 @@ def load_scene(scene: Scene, cache: Path):
         write_scan(path, sim, overwrite=True)
         print(f"[{scene.name}] simulated {len(sim.cloud):,} points in "
               f"{time.perf_counter() - started:.1f} s -> {path}", file=sys.stderr)
-    return read_cloud(path), read_transform(transform_path(path))
+    sidecar = transform_path(path)
+    return read_cloud(path), read_transform(sidecar), read_transform(sidecar, key="misregistration.matrix")
 
 
 def registration_errors(estimate: np.ndarray, truth: np.ndarray, scan_xyz: np.ndarray) -> dict:
@@ -117,7 +144,7 @@ def run_scene(scene: Scene, cache: Path, oracle: bool) -> dict:
 
     from hdgis.errors import RegistrationError
 
-    scan, truth_t = load_scene(scene, cache)
+    scan, truth_t, drawn_t = load_scene(scene, cache)
     started = time.perf_counter()
     try:
         result = annotate(scene.map_path, scan, AnnotateConfig(progress=False))
@@ -130,9 +157,11 @@ def run_scene(scene: Scene, cache: Path, oracle: bool) -> dict:
     reg = result.registration
     row = {"scene": scene.name, "points": len(scan), "wall_s": wall, "timings": result.timings,
            "transform": reg.transform.tolist(), "true_transform": truth_t.tolist(),
+           "drawn_transform": drawn_t.tolist(), "drift_free": scene.drift_free,
            "stages": reg.stages,
            "fitness": reg.fitness, "inlier_rmse": reg.inlier_rmse, "plane_rmse": reg.plane_rmse,
            **registration_errors(reg.transform, truth_t, scan.xyz),
+           "drawn": registration_errors(reg.transform, drawn_t, scan.xyz),
            "labels": label_scores(scan.dims["truth"], result.labelled.dims["class_id"], names)}
     if oracle:
         labelled = transfer_labels(scan, None, result.layers,
@@ -145,6 +174,17 @@ def verdict(ok: bool) -> str:
     return "ok" if ok else "FAIL"
 
 
+def drift_free_gate(row: dict) -> bool | None:
+    """A drift-free scene's gate against the drawn misregistration alone (None: not drift-free)."""
+    if not row.get("drift_free"):
+        return None
+    if "failed" in row:
+        return False
+    drawn = row["drawn"]
+    return (drawn["mean_3d"] <= 0.02 and drawn["rotation_deg"] <= 0.01
+            and row["plane_rmse"] <= 1.2 * NOISE)
+
+
 def print_row(row: dict) -> None:
     if "failed" in row:
         print(f"\n== {row['scene']}: {row['points']:,} points: FAILED after {row['wall_s']:.1f} s: {row['failed']}")
@@ -152,13 +192,20 @@ def print_row(row: dict) -> None:
     c = row["centre"]
     print(f"\n== {row['scene']}: {row['points']:,} points, annotate {row['wall_s']:.1f} s "
           f"({', '.join(f'{k} {v:.1f}' for k, v in row['timings'].items())})")
-    print(f"registration: mean error {row['mean_3d'] * 100:.2f} cm (xy {row['mean_xy'] * 100:.2f}, "
+    print(f"registration vs the known error: mean error {row['mean_3d'] * 100:.2f} cm (xy {row['mean_xy'] * 100:.2f}, "
           f"z {row['mean_z'] * 100:.2f}) [{verdict(row['mean_3d'] <= 0.02)}]; at centre "
           f"{c[0] * 100:+.2f} {c[1] * 100:+.2f} {c[2] * 100:+.2f} cm; rotation {row['rotation_deg']:.4f} deg "
           f"[{verdict(row['rotation_deg'] <= 0.01)}]")
-    print(f"  fitness {row['fitness']:.3f}, inlier RMSE {row['inlier_rmse']:.4f} m "
-          f"[{verdict(row['inlier_rmse'] <= 1.2 * NOISE)}], point-to-plane RMSE {row['plane_rmse']:.4f} m "
-          f"[{verdict(row['plane_rmse'] <= 1.2 * NOISE)}]")
+    d, dc = row["drawn"], row["drawn"]["centre"]
+    print(f"registration vs the drawn misregistration alone: mean error {d['mean_3d'] * 100:.2f} cm "
+          f"(xy {d['mean_xy'] * 100:.2f}, z {d['mean_z'] * 100:.2f}); at centre "
+          f"{dc[0] * 100:+.2f} {dc[1] * 100:+.2f} {dc[2] * 100:+.2f} cm; rotation {d['rotation_deg']:.4f} deg")
+    print(f"  fitness {row['fitness']:.3f}, inlier RMSE {row['inlier_rmse']:.4f} m, "
+          f"point-to-plane RMSE {row['plane_rmse']:.4f} m (1.2 x noise = {1.2 * NOISE:.3f} m)")
+    gate = drift_free_gate(row)
+    if gate is not None:
+        print(f"  drift-free gate (drawn error <= 2 cm, <= 0.01 deg, point-to-plane RMSE <= 1.2 x noise): "
+              f"[{verdict(gate)}]")
     print("  stages: " + "; ".join(f"{s.get('kind', s['stage'])} {s['seconds']:.1f} s"
                                    for s in row["stages"]))
     for s in row["stages"]:
@@ -185,10 +232,13 @@ def main(argv: list[str] | None = None) -> int:
                         help="folder of the simulated scans (made once)")
     parser.add_argument("--oracle", action="store_true",
                         help="also score the transfer with the true transform")
+    parser.add_argument("--drift-free", action="store_true",
+                        help="run the drift-free scenes only (perfect and the *-nodrift variants)")
     parser.add_argument("--json", type=Path, help="write the rows as JSON")
     args = parser.parse_args(argv)
     rows = []
-    for name in args.scenes:
+    names = [n for n in args.scenes if SCENES[n].drift_free] if args.drift_free else args.scenes
+    for name in names:
         scene = SCENES[name]
         if not scene.map_path.exists():
             print(f"[{name}] skipped: {scene.map_path} not found", file=sys.stderr)
@@ -199,15 +249,19 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1, default=float) + "\n")
-    print("\nscene      err cm  rot deg  inlRMSE   OA      mIoU    unk rec  wall s")
+    print("\n                  known error       drawn alone")
+    print("scene             err cm  rot deg   err cm  rot deg  p2plRMSE  gate  OA      mIoU    unk rec  wall s")
     for r in rows:
+        gate = drift_free_gate(r)
+        mark = "-" if gate is None else verdict(gate)
         if "failed" in r:
-            print(f"{r['scene']:<10} registration failed")
+            print(f"{r['scene']:<17} registration failed{'':>34}{mark:<4}")
             continue
-        lab = r["labels"]
-        print(f"{r['scene']:<10} {r['mean_3d'] * 100:6.2f}  {r['rotation_deg']:7.4f}  {r['inlier_rmse']:.4f}  "
+        lab, d = r["labels"], r["drawn"]
+        print(f"{r['scene']:<17} {r['mean_3d'] * 100:6.2f}  {r['rotation_deg']:7.4f}   {d['mean_3d'] * 100:6.2f}  "
+              f"{d['rotation_deg']:7.4f}  {r['plane_rmse']:.4f}    {mark:<4}  "
               f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {r['wall_s']:6.1f}")
-    return 0
+    return 1 if any(drift_free_gate(r) is False for r in rows) else 0
 
 
 if __name__ == "__main__":
