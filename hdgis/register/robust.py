@@ -227,8 +227,11 @@ def _balance_objects(weight: np.ndarray, key: np.ndarray) -> np.ndarray:
     dozens of poles, signs and trees each get a say and their errors average out, while
     an object too small to be trusted keeps its smaller natural weight.
 
-    >>> _balance_objects(np.ones(7), np.array([-1, 4, 4, 4, 4, 9, 9])).tolist()
-    [1.0, 0.5, 0.5, 0.5, 0.5, 1.0, 1.0]
+    Three objects of 4, 2 and 2 points: the median is 2, so the first is halved; the
+    point of no object (key -1) keeps its weight.
+
+    >>> _balance_objects(np.ones(9), np.array([-1, 4, 4, 4, 4, 9, 9, 7, 7])).tolist()
+    [1.0, 0.5, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0]
     """
     obj = np.flatnonzero(key >= 0)
     if len(obj) == 0:
