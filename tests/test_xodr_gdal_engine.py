@@ -230,3 +230,54 @@ def test_read_with_gdal_without_gdal_is_a_clear_error(tiny_xodr: Path) -> None:
     gdal_engine.gdal_available.cache_clear()
     with pytest.raises(InputError, match="XODR driver is not available"):
         read_with_gdal(tiny_xodr)
+
+
+# ------------------------------------------------------------- engine selection: GDAL only when asked
+
+def test_auto_engine_is_native_even_where_gdal_has_the_driver(fake_gdal, tiny_xodr: Path, monkeypatch) -> None:
+    """GDAL cannot give the native defaults, so finding it installed must not switch to it."""
+    import hdgis.xodr as xodr
+
+    # the old rule switched to GDAL wherever osgeo was importable: make it so here
+    monkeypatch.setattr(xodr, "_gdal_engine_present", lambda: True, raising=False)
+    for engine in ("auto", "native"):
+        native = xodr.read_xodr(tiny_xodr, engine=engine)
+        assert fake_gdal == [], f"engine {engine!r} opened the file with GDAL"
+        assert list(native) == list(xodr.LAYER_ORDER)
+    assert list(xodr.read_xodr(tiny_xodr)) == list(xodr.LAYER_ORDER) and fake_gdal == []
+
+
+def test_gdal_engine_refuses_the_native_defaults_instead_of_ignoring_them(fake_gdal, tiny_xodr: Path) -> None:
+    from hdgis.xodr import read_xodr
+
+    with pytest.raises(InputError, match="only GDAL's own output.*--compat gdal"):
+        read_xodr(tiny_xodr, engine="gdal")
+    with pytest.raises(InputError, match="only GDAL's own output"):
+        read_with_gdal(tiny_xodr, compat=None)
+    assert fake_gdal == []  # refused before GDAL opened anything
+    assert list(read_xodr(tiny_xodr, engine="gdal", compat="gdal")) == ["ReferenceLine", "LaneBorder", "RoadMark",
+                                                                         "RoadObject", "Lane", "RoadSignal"]
+
+
+REAL_GDAL_REASON = ("no GDAL with the XODR driver is importable (neither Debian nor PyPI ship GDAL "
+                    "built with libOpenDRIVE); this test runs where one is")
+
+
+@pytest.mark.skipif(not gdal_available(), reason=REAL_GDAL_REASON)
+def test_real_gdal_engine_writes_the_same_file_as_native_compat(tmp_path: Path) -> None:
+    """With a real GDAL: ``--engine gdal --compat gdal`` and ``--engine native --compat gdal``
+    write the same layers (the README's claim), at the parity tolerance of 1e-6 m."""
+    import pyogrio
+
+    from hdgis.xodr import LAYER_ORDER, convert
+    from hdgis.xodr.parity import compare_layer
+
+    town = Path(__file__).resolve().parents[1] / "sample_data" / "town.xodr"
+    files = {engine: convert(town, tmp_path / f"{engine}.gpkg", engine=engine, compat="gdal", styles=False)
+             for engine in ("gdal", "native")}
+    for layer in LAYER_ORDER:
+        gdal_frame, native_frame = (pyogrio.read_dataframe(files[e], layer=layer) for e in ("gdal", "native"))
+        result = compare_layer(native_frame, gdal_frame, layer, 1e-6)
+        assert result.n_ours == result.n_ref and result.attributes_equal, layer
+        assert list(native_frame.columns) == list(gdal_frame.columns), layer
+        assert len(result.over) == 0, f"{layer}: max {result.max_hausdorff:.3g} m"

@@ -77,10 +77,11 @@ def _crs(ctx: click.Context, param: click.Parameter, value: str | None):
 @click.option("--apply-offset/--no-apply-offset", "apply_offset", default=None,
               help="Apply the header <offset> (OpenDRIVE >= 1.6). Default: applied, "
                    "except with --compat gdal.")
-@click.option("--engine", type=click.Choice(["auto", "native", "gdal"]), default="auto",
+@click.option("--engine", type=click.Choice(["native", "gdal", "auto"]), default="native",
               show_default=True,
               help="native: hdgis' own engine; gdal: GDAL's XODR driver (needs a GDAL built "
-                   "with libOpenDRIVE); auto: GDAL where it has the XODR driver, else native.")
+                   "with libOpenDRIVE, and --compat gdal: it gives only GDAL's output); "
+                   "auto: the same as native.")
 @click.option("--styles/--no-styles", default=True, show_default=True,
               help="Store QGIS layer styles (class colours) in the GeoPackage.")
 @click.option("--overwrite", is_flag=True, help="Replace OUT.gpkg if it exists.")

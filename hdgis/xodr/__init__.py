@@ -3,8 +3,10 @@
 Contract: ../shared/specs/xodr-layers.md (layer names, order, fields, types).
 
 Two engines produce the layers: ``"native"`` (this package: numpy + lxml, following
-libOpenDRIVE's algorithms) and ``"gdal"`` (GDAL's own XODR driver, where a GDAL
-built with it is importable). ``"auto"`` takes GDAL when available, else native.
+libOpenDRIVE's algorithms, the default) and ``"gdal"`` (GDAL's own XODR driver, where a
+GDAL built with it is importable), used only when asked for: it can only give GDAL's
+own output, so it needs ``compat="gdal"``. ``"auto"`` is the native engine (kept for old
+scripts; it once switched to GDAL where GDAL was installed, changing the output).
 
 The native engine has two modes:
 
@@ -67,7 +69,7 @@ def _check_options(epsilon, layers, compat, engine) -> list[str] | None:
 def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | None = None,
               dissolve_tin: bool = False, compat: str | None = None,
               apply_offset: bool | None = None, crs: "str | pyproj.CRS | None" = None,
-              engine: str = "auto") -> dict[str, "gpd.GeoDataFrame"]:
+              engine: str = "native") -> dict[str, "gpd.GeoDataFrame"]:
     """The map's layers as GeoDataFrames, in GDAL's layer order.
 
     Parameters
@@ -80,7 +82,8 @@ def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | Non
     compat : ``"gdal"`` to reproduce GDAL/libOpenDRIVE 0.6 (see the module docstring).
     apply_offset : apply the header ``<offset>``; ``None`` means yes unless ``compat="gdal"``.
     crs : CRS to set instead of the one from ``<geoReference>``.
-    engine : ``"native"``, ``"gdal"`` or ``"auto"`` (GDAL when it has the XODR driver).
+    engine : ``"native"`` (also ``"auto"``) or ``"gdal"`` (GDAL's XODR driver; needs
+        ``compat="gdal"``, the only output it can give).
 
     Returns
     -------
@@ -92,30 +95,21 @@ def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | Non
     return {name: to_frame(t) if isinstance(t, LayerTable) else t for name, t in tables.items()}
 
 
-def _gdal_engine_present() -> bool:
-    """Whether GDAL's Python bindings are installed (checked without importing them)."""
-    import importlib.util
-
-    return importlib.util.find_spec("osgeo") is not None
-
-
 def _read_tables(path: str | Path, *, epsilon: float, layers: list[str] | None, dissolve_tin: bool,
                  compat: str | None, apply_offset: bool | None, crs: "str | pyproj.CRS | None",
                  engine: str) -> dict:
     """Native :class:`LayerTable` per layer, or GeoDataFrames where GDAL's engine ran."""
     wanted = _check_options(epsilon, layers, compat, engine)
-    if engine == "gdal" or (engine == "auto" and _gdal_engine_present()):
-        try:
-            from hdgis.xodr import gdal_engine
-        except ImportError:
-            gdal_engine = None
-        available = gdal_engine is not None and gdal_engine.gdal_available()
-        if engine == "gdal" and not available:
+    # GDAL only when asked: it cannot give the native defaults, so picking it because it
+    # happens to be installed would change the output
+    if engine == "gdal":
+        from hdgis.xodr import gdal_engine
+
+        if not gdal_engine.gdal_available():
             raise InputError("engine 'gdal' requested but no GDAL with the XODR driver is importable")
-        if available:
-            return gdal_engine.read_with_gdal(path, epsilon=epsilon, layers=wanted,
-                                              dissolve_tin=dissolve_tin, compat=compat,
-                                              apply_offset=apply_offset, crs=crs)
+        return gdal_engine.read_with_gdal(path, epsilon=epsilon, layers=wanted,
+                                          dissolve_tin=dissolve_tin, compat=compat,
+                                          apply_offset=apply_offset, crs=crs)
     gdal_mode = compat == "gdal"
     if apply_offset is None:
         apply_offset = not gdal_mode
@@ -157,7 +151,7 @@ def convert(path: str | Path, output: str | Path, *, overwrite: bool = False,
 
 
 _READ_DEFAULTS = {"epsilon": 0.1, "layers": None, "dissolve_tin": False, "compat": None,
-                  "apply_offset": None, "crs": None, "engine": "auto"}
+                  "apply_offset": None, "crs": None, "engine": "native"}
 
 
 def _write_tables(tmp: Path, tables: dict[str, LayerTable], dissolve: bool) -> None:

@@ -64,7 +64,8 @@ def gdal_available() -> bool:
 
 def read_with_gdal(path: str | Path, *, epsilon: float = 0.1, layers: Iterable[str] | None = None,
                    dissolve_tin: bool = False, crs: str | pyproj.CRS | None = None,
-                   apply_offset: bool | None = None, **ignored) -> dict[str, gpd.GeoDataFrame]:
+                   apply_offset: bool | None = None, compat: str | None = "gdal"
+                   ) -> dict[str, gpd.GeoDataFrame]:
     """The map's layers read by GDAL's XODR driver, in the native engine's form.
 
     Parameters
@@ -82,8 +83,10 @@ def read_with_gdal(path: str | Path, *, epsilon: float = 0.1, layers: Iterable[s
         Overrides the CRS the driver derives from ``<geoReference>``.
     apply_offset
         GDAL never applies the header ``<offset>``; ``True`` warns that it is ignored.
-    **ignored
-        Options of the native engine that do not apply here (``compat``, ...).
+    compat
+        Must be ``"gdal"``: the driver gives GDAL's own output, the native engine's
+        ``compat="gdal"`` one. ``None`` (the native defaults: ``<offset>`` applied,
+        broken marks dashed, every curve to ``epsilon``) is refused rather than ignored.
 
     Returns
     -------
@@ -94,6 +97,9 @@ def read_with_gdal(path: str | Path, *, epsilon: float = 0.1, layers: Iterable[s
     if not (epsilon > 0 and np.isfinite(epsilon)):
         raise InputError(f"epsilon must be a finite number > 0, got {epsilon}")
     wanted = check_layer_names(layers)
+    if compat != "gdal":
+        raise InputError(f"GDAL's XODR driver gives only GDAL's own output (compat 'gdal'), not "
+                         f"compat {compat!r}: pass --compat gdal, or use the native engine")
     if not gdal_available():
         raise InputError("GDAL's XODR driver is not available (osgeo.ogr is missing or was "
                          "built without libOpenDRIVE); use the native engine")
