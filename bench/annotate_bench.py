@@ -175,7 +175,9 @@ def main(argv: list[str] | None = None) -> int:
             print("open3d not importable: no comparison (pip install open3d-cpu)")
             return 0
         ours = table[1][1]
-        keep_src = ~np.isin(synthetic.dims["class_id"], config.exclude_classes)
+        from hdgis.catalog import load_catalog
+
+        keep_src = ~np.isin(synthetic.dims["class_id"], load_catalog().class_ids(config.exclude_classes))
         transform, seconds = open3d_icp(synthetic.xyz[keep_src] - scene.origin,
                                         decimated.xyz - scene.origin, config.stages,
                                         _centred(truth_t @ np.linalg.inv(truth_t), scene.origin),

@@ -159,6 +159,18 @@ class Catalog:
             raise InputError(f"{self.source}: no remapping named {name!r} "
                              f"(have: {', '.join(sorted(self.remaps)) or 'none'})") from None
 
+    def class_ids(self, classes: Sequence[str | int]) -> tuple[int, ...]:
+        """This catalog's ids of ``classes``, named (an int is taken as an id already).
+
+        A name this catalog lacks names nothing in it and is left out: a copy of the
+        catalog without crosswalks simply has none to treat as paint.
+
+        >>> load_catalog().class_ids(["roadmark", "crosswalk", "no such class"])
+        (0, 16)
+        """
+        return tuple(c if isinstance(c, int) else self.by_name[c].id
+                     for c in classes if isinstance(c, int) or c in self.by_name)
+
     def lookup_table(self) -> dict[int, str]:
         """ASPRS code -> description, for the LAS classification lookup VLR."""
         table: dict[int, str] = {}
@@ -267,3 +279,15 @@ def _load_cached(path: str | None) -> Catalog:
 def load_catalog(path: str | Path | None = None) -> Catalog:
     """The shipped catalog, or the one in ``path``."""
     return _load_cached(None if path is None else str(path))
+
+
+def with_class_ids(config, catalog: Catalog):
+    """``config`` (a frozen dataclass) with each ``*_classes`` field's names as ``catalog``'s ids.
+
+    Configurations name classes; ids are the catalog's business, so a renumbered
+    ``--classes FILE`` changes nothing but the numbers. Idempotent (ids stay ids).
+    """
+    import dataclasses
+
+    names = [f.name for f in dataclasses.fields(config) if f.name.endswith("_classes")]
+    return dataclasses.replace(config, **{n: catalog.class_ids(getattr(config, n)) for n in names})

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -207,3 +208,35 @@ def test_annotate_cli_end_to_end(files):
     assert "overall accuracy" in result.output
     assert read_cloud(out).dims["class_id"].dtype == np.int16
     assert (folder / "report" / "index.html").exists() and (folder / "T.json").exists()
+
+
+def _renumbered_catalog(path):
+    """The shipped catalog with every class but unknown given another id (reversed order)."""
+    import re
+    from importlib import resources
+
+    text = resources.files("hdgis.data").joinpath("classes.toml").read_text("utf-8")
+    renumbered = re.sub(r"(?m)^id = (\d+)$", lambda m: f"id = {40 - int(m.group(1))}", text)
+    assert renumbered != text
+    path.write_text(renumbered, "utf-8")
+    return path
+
+
+def test_a_renumbered_catalog_gives_the_same_labels_by_name(tmp_path):
+    """register and transfer name their classes: other ids in --classes change only the numbers."""
+    from hdgis.catalog import load_catalog
+
+    scene, scan, _, truth = _data()
+    path = _renumbered_catalog(tmp_path / "renumbered.toml")
+    shipped, other = load_catalog(), load_catalog(path)
+    assert shipped.by_name["roadmark"].id != other.by_name["roadmark"].id
+    a, b = (annotate(scene.layers, scan, replace(_config(), catalog=catalog)) for catalog in (None, str(path)))
+    np.testing.assert_allclose(b.registration.transform, a.registration.transform, rtol=0, atol=1e-9)
+    assert _error(scene, a.registration.transform, truth) < 0.03
+    def names(catalog, ids):
+        known, where = np.unique(ids, return_inverse=True)
+        return np.array([catalog.by_id[int(c)].name for c in known])[where]
+
+    names_a, names_b = names(shipped, a.labelled.dims["class_id"]), names(other, b.labelled.dims["class_id"])
+    assert len(set(names_a)) > 4  # roads, marks, poles, buildings and unknown at least
+    np.testing.assert_array_equal(names_b, names_a)

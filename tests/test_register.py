@@ -11,6 +11,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
+from hdgis.catalog import load_catalog
 from hdgis.errors import HdgisWarning, InputError, OutputError, RegistrationError
 from hdgis.lasio import PointCloud
 from hdgis.register import (RegistrationConfig, alignment_figures, Stage, apply_transform, composed, harmonise_crs,
@@ -94,7 +95,7 @@ def test_register_reports_the_figures_of_its_final_stage():
     scene, synthetic, scan, truth = _scene()
     result = _registered()
     final = FAST[-1]
-    keep = ~np.isin(synthetic.dims["class_id"], RegistrationConfig().exclude_classes)
+    keep = ~np.isin(synthetic.dims["class_id"], load_catalog().class_ids(RegistrationConfig().exclude_classes))
     src = synthetic.xyz[keep]
     origin = np.round((scan.xyz.min(axis=0) + scan.xyz.max(axis=0)) / 2.0)
     s = src[voxel_decimate(src - origin, final.voxel)]

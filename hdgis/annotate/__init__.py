@@ -182,7 +182,7 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
     reg_stages = len(config.registration.stages)
     with stages.stage("register", total=reg_stages) as bar:
         registration = register(synthetic, decimated, config.registration,
-                                progress=lambda entry: bar.update(1))
+                                progress=lambda entry: bar.update(1), catalog=catalog)
         rows = per_class_rmse(registration, synthetic.dims["class_id"],
                               {c.id: c.name for c in catalog.classes})
     with stages.stage("transfer"):

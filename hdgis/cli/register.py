@@ -60,7 +60,7 @@ def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, m
     catalog = load_catalog(classes)
     source = read_cloud(synthetic)
     target = read_cloud(scan)
-    result = run(source, target, config, assume_crs=assume_crs,
+    result = run(source, target, config, assume_crs=assume_crs, catalog=catalog,
                  progress=lambda s: click.echo(
                      f"stage {s['stage']}: voxel {s['voxel']:g} m, max distance {s['max_distance']:g} m, "
                      f"{s['iterations']} iterations, {s['inlier_fraction']:.3f} inliers, "

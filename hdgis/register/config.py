@@ -70,17 +70,21 @@ class RegistrationConfig:
         tell a failure from a small survey of a large map.
     overlap_voxel : float
         Cube size (m) of the scan's footprint for ``min_fitness``.
-    exclude_classes : tuple of int
-        Source ``class_id`` values kept out of the registration (unknown, vegetation, tree).
-    flat_classes : tuple of int
+    exclude_classes : tuple of str
+        Classes kept out of the registration (unknown, vegetation, tree). Every
+        ``*_classes`` option names classes of the catalog :func:`register` is given (an
+        int is taken as a class id); :func:`hdgis.catalog.with_class_ids` resolves them.
+    flat_classes : tuple of str
         Map classes painted on the road (roadmark, parking, crosswalk): only their points
         at road level take part (see :func:`hdgis.register.geometry._lowest_layer`); maps
         that give parking spaces a height would otherwise add walls and lids no scanner sees.
     rotation_epsilon_deg, translation_epsilon : float
         Convergence thresholds of each ICP stage (the aim is 0.01 deg / 2 cm).
-    planar_classes : tuple of int
+    planar_classes : tuple of str
         Map classes whose surfaces are planar enough for ``plane_rmse`` (roadmark,
         parking, lanes, building, barrier).
+    standing_classes : tuple of str
+        The planar classes that stand up (barrier, building): not ground.
     normal_space_bins : int
         Azimuth bins of the normal-space sampling of the source in the coarse stages (0 =
         off): keeps the ground from outweighing the vertical structures that fix the
@@ -154,16 +158,19 @@ class RegistrationConfig:
     normal_max_nn: int = 30
     min_fitness: float = 0.15
     overlap_voxel: float = 1.0
-    exclude_classes: tuple[int, ...] = (-1, 3, 4)
-    flat_classes: tuple[int, ...] = (0, 1, 16)
+    exclude_classes: tuple[str | int, ...] = ("unknown", "vegetation", "tree")
+    flat_classes: tuple[str | int, ...] = ("roadmark", "parking", "crosswalk")
     rotation_epsilon_deg: float = 1e-4
     translation_epsilon: float = 1e-4
-    planar_classes: tuple[int, ...] = (0, 1, 6, 8, 11, 12, 13, 14, 15, 16, 18, 19, 20, 21, 22)
+    planar_classes: tuple[str | int, ...] = ("roadmark", "parking", "barrier", "building", "driving", "sidewalk",
+                                             "shoulder", "biking", "restricted", "crosswalk", "median",
+                                             "otherLane", "bidirectional", "border", "curb")
+    standing_classes: tuple[str | int, ...] = ("barrier", "building")
     normal_space_bins: int = 8
     object_cap: int = 0
     object_balance: bool = True
     mark_refinement: bool = True
-    mark_classes: tuple[int, ...] = (0, 16)
+    mark_classes: tuple[str | int, ...] = ("roadmark", "crosswalk")
     mark_search_radius: float = 4.0
     mark_search_yaw_deg: float = 2.5
     mark_search_margin: float = 0.05
@@ -194,7 +201,8 @@ class RegistrationConfig:
         if self.init is not None:
             object.__setattr__(self, "init", frozen_matrix4(self.init, "initial transform"))
         object.__setattr__(self, "schedule", tuple(self.schedule))
-        object.__setattr__(self, "exclude_classes", tuple(int(c) for c in self.exclude_classes))
+        for name in ("exclude_classes", "flat_classes", "planar_classes", "standing_classes", "mark_classes"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
 
     @property
     def stages(self) -> tuple[Stage, ...]:

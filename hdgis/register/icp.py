@@ -10,7 +10,9 @@ import numpy as np
 import pyproj
 from scipy.spatial import cKDTree
 
+from hdgis.catalog import Catalog, load_catalog, with_class_ids
 from hdgis.errors import RegistrationError
+from hdgis.layers import LAYER_ORDER
 from hdgis.lasio import PointCloud
 from hdgis.register.config import METHODS, RegistrationConfig
 from hdgis.register.crs import harmonise_crs
@@ -24,7 +26,7 @@ from hdgis.register.robust import _balanced_sample, _robust_levels, _robust_refi
 def register(source: PointCloud, target: PointCloud,
              config: RegistrationConfig | None = None,
              assume_crs: str | pyproj.CRS | None = None,
-             progress=None) -> RegistrationResult:
+             progress=None, catalog: Catalog | None = None) -> RegistrationResult:
     """Find the rigid transform mapping ``source`` (synthetic/map cloud) onto ``target`` (scan).
 
     Parameters
@@ -36,6 +38,9 @@ def register(source: PointCloud, target: PointCloud,
         The CRS of a cloud that has none (see :func:`harmonise_crs`).
     progress : callable, optional
         Called with each stage's log entry (the CLI's progress bar).
+    catalog : Catalog, optional
+        Resolves the config's class names to the source's ``class_id`` values (the
+        shipped catalog when omitted).
 
     Raises
     ------
@@ -44,7 +49,7 @@ def register(source: PointCloud, target: PointCloud,
     """
     import small_gicp
 
-    config = config or RegistrationConfig()
+    config = with_class_ids(config or RegistrationConfig(), catalog or load_catalog())
     if len(source) < 3 or len(target) < 3:
         raise RegistrationError(f"registration needs points in both clouds "
                                 f"(source {len(source)}, target {len(target)})")
@@ -158,7 +163,8 @@ def register(source: PointCloud, target: PointCloud,
         # between two schedule stages: numbered after the one before it
         entry = {"stage": f"{len(log)}+", "kind": "road-mark search (2D, intensity)", "applied": False}
         if is_mark.sum() >= 50:
-            ground_classes = np.isin(used_classes, config.planar_classes) & ~np.isin(used_classes, (6, 8))
+            ground_classes = np.isin(used_classes, config.planar_classes) & ~np.isin(used_classes,
+                                                                                    config.standing_classes)
             share = float(is_mark.sum() / max(ground_classes.sum(), 1))
             paint = _bright_ground(tgt, np.asarray(target.dims["intensity"], dtype=np.float64), share)
             if paint.sum() >= 50:
@@ -302,7 +308,7 @@ _MIN_HORIZONTAL = 100
 
 
 #: ``layer_id`` codes (:data:`hdgis.layers.LAYER_ORDER`) of RoadObject and RoadSignal.
-_OBJECT_LAYERS = (3, 5)
+_OBJECT_LAYERS = tuple(LAYER_ORDER.index(name) for name in ("RoadObject", "RoadSignal"))
 
 
 def _cap_per_object(key: np.ndarray, cap: int) -> np.ndarray:

@@ -9,6 +9,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hdgis.catalog import Catalog, load_catalog, with_class_ids
 from hdgis.register.config import RegistrationConfig
 from hdgis.register.geometry import apply_transform
 
@@ -28,8 +29,8 @@ def _umeyama_2d(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def _refine_on_marks(source: np.ndarray, classes: np.ndarray, target: np.ndarray,
-                     intensity: np.ndarray, transform_c: np.ndarray, config: RegistrationConfig
-                     ) -> tuple[np.ndarray | None, dict]:
+                     intensity: np.ndarray, transform_c: np.ndarray, config: RegistrationConfig,
+                     catalog: Catalog | None = None) -> tuple[np.ndarray | None, dict]:
     """Refine x, y and heading by fitting the scan's bright ground points to the map's marks.
 
     Geometry cannot see road marks (they are coplanar with the lane), yet on a straight
@@ -39,11 +40,13 @@ def _refine_on_marks(source: np.ndarray, classes: np.ndarray, target: np.ndarray
     matches the map's share of mark area there, and a trimmed 2D ICP (x, y, heading)
     moves those bright points onto the synthetic mark points. The refinement is kept
     only when it concentrates the bright points on the marks (``mark_min_overlap``) and
-    stays small (``mark_max_shift``).
+    stays small (``mark_max_shift``). ``catalog`` gives the ids of the config's classes
+    (the shipped one when omitted).
     """
+    config = with_class_ids(config, catalog or load_catalog())
     info: dict = {"applied": False}
     marks = np.isin(classes, config.mark_classes)
-    ground = np.isin(classes, config.planar_classes) & ~np.isin(classes, (6, 8))
+    ground = np.isin(classes, config.planar_classes) & ~np.isin(classes, config.standing_classes)
     if marks.sum() < 50 or ground.sum() < 100:
         info["reason"] = "the map has no road marks here"
         return None, info

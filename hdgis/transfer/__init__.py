@@ -54,7 +54,7 @@ from pathlib import Path
 import geopandas as gpd
 import numpy as np
 
-from hdgis.catalog import UNKNOWN, Catalog, load_catalog
+from hdgis.catalog import UNKNOWN, Catalog, load_catalog, with_class_ids
 from hdgis.errors import InputError
 from hdgis.lasio import PointCloud
 from hdgis.transfer.config import TransferConfig, with_transform  # noqa: F401
@@ -79,9 +79,9 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
     With ``layers`` None (or ``config.method == "knn"``) the k-NN baseline on the
     ``synthetic`` cloud is used.
     """
-    config = config or TransferConfig()
     if not isinstance(catalog, Catalog):
         catalog = load_catalog(catalog)
+    config = with_class_ids(config or TransferConfig(), catalog)
     to_map = None if config.transform is None else np.linalg.inv(np.asarray(config.transform))
     method = "knn" if layers is None else config.method
     if method == "knn":
@@ -113,6 +113,7 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
 
     Memory: one shifted float64 copy of the coordinates, dropped once the ground is done
     (1.3 GB on a 54 M point scan), plus a few bytes per point of labels and heights."""
+    config = with_class_ids(config, catalog)
     n = len(xyz)
     label = np.full(n, UNKNOWN, np.int16)
     conf = np.zeros(n, np.float32)

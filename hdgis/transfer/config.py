@@ -44,9 +44,11 @@ class TransferConfig:
         Trees: the footprint buffer is at least ``crown_ratio`` x the tree's height (maps
         often model a tree as its trunk), and beyond ``object_buffer`` of the trunk only
         points above ``crown_base`` x its height count (the crown, not what stands under it).
-    vegetation_classes, thin_classes : tuple of int
-        Catalog ids treated as vegetation / thin vertical objects (RoadSignal features are
-        always thin).
+    vegetation_classes, thin_classes : tuple of str
+        Classes treated as vegetation / thin vertical objects (RoadSignal features are
+        always thin). Every ``*_classes`` option names classes of the catalog the transfer
+        is given (an int is taken as a class id); :func:`hdgis.catalog.with_class_ids`
+        resolves them.
     signal_penalty : float
         Added (m) to a signal's footprint distance when objects compete for a point: a
         sign plate's footprint contains the post it hangs on (0: off; 0.1 helped a
@@ -75,7 +77,7 @@ class TransferConfig:
         a ``mark_background_cell`` (m) grid cell (intensity falls with range and
         incidence), thresholded halfway (geometrically) between the marks' and the
         lanes' typical ratios away from the edges.
-    raised_classes : tuple of int
+    raised_classes : tuple of str
         Ground classes that stand a kerb above the road (curb, sidewalk). Their step's
         face belongs to them; see :mod:`hdgis.transfer.relief`.
     raised_margin : float
@@ -122,20 +124,20 @@ class TransferConfig:
     thin_core: float = 0.1
     thin_cluster_eps: float = 0.15
     thin_min_cover: float = 0.8
-    vegetation_classes: tuple[int, ...] = (3, 4)
-    tree_classes: tuple[int, ...] = (4,)
+    vegetation_classes: tuple[str | int, ...] = ("vegetation", "tree")
+    tree_classes: tuple[str | int, ...] = ("tree",)
     crown_ratio: float = 0.5
     crown_base: float = 0.25
-    thin_classes: tuple[int, ...] = (5, 7, 9, 10)
+    thin_classes: tuple[str | int, ...] = ("streetLamp", "trafficSign", "pole", "trafficLight")
     signal_penalty: float = 0.0
     signal_bottom_margin: float = 0.05
     flat_height: float = 0.05
-    flat_classes: tuple[int, ...] = (0, 1, 16)
-    painted_classes: tuple[int, ...] = (0, 16)
+    flat_classes: tuple[str | int, ...] = ("roadmark", "parking", "crosswalk")
+    painted_classes: tuple[str | int, ...] = ("roadmark", "crosswalk")
     mark_intensity: bool = True
     mark_edge_band: float = 0.2
     mark_background_cell: float = 1.0
-    raised_classes: tuple[int, ...] = (22, 12)
+    raised_classes: tuple[str | int, ...] = ("curb", "sidewalk")
     raised_margin: float = 0.15
     step_min: float = 0.04
     step_depth: float = 0.3

@@ -8,7 +8,7 @@ import geopandas as gpd
 import numpy as np
 import shapely
 
-from hdgis.catalog import SURFACE, UNKNOWN, UNMAPPED, Catalog
+from hdgis.catalog import SURFACE, UNKNOWN, UNMAPPED, Catalog, with_class_ids
 from hdgis.transfer.config import TransferConfig
 
 
@@ -75,7 +75,7 @@ class MapIndex:
         from hdgis.layers import is_draped_surface, is_filler_lane, level_faces, triangles
 
         self.origin = np.asarray(origin, dtype=np.float64)
-        self.config = config
+        self.config = config = with_class_ids(config, catalog)
         ground_tris, ground_cls, ground_pri = [], [], []
         self.features: list[_Feature] = []
         for name in ("RoadMark", "Lane", "RoadObject", "RoadSignal"):
