@@ -28,11 +28,10 @@ import shapely.affinity
 from hdgis.catalog import UNKNOWN, UNMAPPED, load_catalog
 from hdgis.xodr.styles import STYLED_LAYERS, embed_styles, layer_categories
 
+from conftest import IN_CI, REFERENCE_XODR, REPO, SHARED
+
 pytestmark = pytest.mark.qgis
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-REFERENCE_XODR = SHARED / "reference" / "xodr"
 SCRIPT = REPO / "tools" / "qgis_render.py"
 SYSTEM_PYTHON = "/usr/bin/python3"
 VALIDATOR = Path("/usr/lib/python3/dist-packages/osgeo_utils/samples/validate_gpkg.py")
@@ -65,6 +64,8 @@ def pyqgis_missing() -> str | None:
 @pytest.fixture
 def pyqgis():
     reason = pyqgis_missing()
+    if reason and IN_CI:  # .ci/run installs PyQGIS: its absence there is a failure
+        pytest.fail(f"CI=true: {reason}")
     if reason:
         pytest.skip(reason)
 
@@ -212,10 +213,7 @@ def test_qgis_on_hdgis_own_conversion(pyqgis, tmp_path):
     if source is None:
         pytest.skip("no OpenDRIVE sample (sample_data/town.xodr or ../shared) to convert")
     gpkg = tmp_path / "converted.gpkg"
-    try:
-        convert(source, gpkg)
-    except NotImplementedError:
-        pytest.skip("hdgis.xodr.convert is not implemented yet")
+    convert(source, gpkg)
     check_styled_map(gpkg, tmp_path / "converted.png")
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import laspy
 import numpy as np
@@ -17,7 +18,7 @@ from hdgis.layers import read_layers
 from hdgis.synth import LAYER_CODES, SynthConfig, sample, synthesize
 from synth_helpers import small_map
 
-from conftest import REFERENCE_XODR, SAMPLE_DATA
+from conftest import REFERENCE_XODR, SAMPLE_DATA, as_unprivileged
 
 PARKING = REFERENCE_XODR / "esmini__parking_demo.gpkg"
 
@@ -80,21 +81,43 @@ def test_cli_keeps_an_existing_output_without_overwrite(map_gpkg, tmp_path):
     assert result.exit_code == 0 and len(read_cloud(out)) > 0
 
 
-def test_cli_unwritable_folder_leaves_nothing(map_gpkg, tmp_path):
+def test_cli_missing_folder_leaves_nothing(map_gpkg, tmp_path):
     missing = tmp_path / "no" / "such" / "synth.laz"
     result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(missing)])
     assert result.exit_code == 1 and "does not exist" in result.output
-    locked = tmp_path / "locked"
-    locked.mkdir()
-    locked.chmod(0o500)
+
+
+@pytest.mark.permissions
+def test_cli_unwritable_folder_leaves_nothing(map_gpkg, tmp_path):
+    """As nobody (root may write anywhere): a folder it cannot write is refused, exit 1."""
+    import shutil
+    import tempfile
+
+    # a folder nobody can reach, holding the map and a folder nobody may not write in
+    # (pytest's tmp_path is root's alone)
+    shared = Path(tempfile.mkdtemp(prefix="hdgis-permissions-"))
     try:
-        if os.access(locked, os.W_OK):
-            pytest.skip("running as a user who can write anywhere")
-        result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(locked / "s.laz")])
-        assert result.exit_code == 1 and "not writable" in result.output
-        assert os.listdir(locked) == []
+        shared.chmod(0o755)
+        source = Path(shutil.copy(map_gpkg, shared / "map.gpkg"))
+        source.chmod(0o644)
+        locked = shared / "locked"
+        locked.mkdir(mode=0o555)
+        locked.chmod(0o555)
+        args = ["synth", str(source), "-o", str(locked / "s.laz")]
+        warm = CliRunner().invoke(cli, ["synth", str(source), "-o", str(tmp_path / "warm.laz")])
+        assert warm.exit_code == 0, warm.output  # every module the command needs is loaded now
+
+        def attempt() -> dict:
+            result = CliRunner().invoke(cli, args)
+            return {"writable": os.access(locked, os.W_OK), "exit_code": result.exit_code,
+                    "output": result.output, "left": os.listdir(locked)}
+
+        seen = as_unprivileged(attempt)
+        assert seen["writable"] is False
+        assert seen["exit_code"] == 1 and "not writable" in seen["output"], seen["output"]
+        assert seen["left"] == []
     finally:
-        locked.chmod(0o700)
+        shutil.rmtree(shared)
 
 
 def test_cli_missing_map_is_an_input_error(tmp_path):

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import warnings
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,9 +19,10 @@ from hdgis.errors import XodrWarning
 from hdgis.xodr import LAYER_ORDER, parse_xodr, read_xodr
 from hdgis.xodr.parity import compare_layer
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-DATA = SHARED / "data" / "xodr"
-REFERENCE = SHARED / "reference" / "xodr"
+from conftest import REFERENCE_XODR as REFERENCE
+from conftest import SHARED
+from conftest import SHARED_XODR as DATA
+
 FILES = sorted(p.stem for p in DATA.glob("*.xodr")) if DATA.is_dir() else []
 TOL = 1e-6  # the README's claim: every vertex within 1e-6 m of GDAL's
 
@@ -96,7 +96,7 @@ def test_layer_parity_with_gdal(stem, layer):
 def test_poly3_file_is_evaluated_where_gdal_gives_nothing():
     """Spec: GDAL gives an empty reference line and NaN borders; ours must be right."""
     if POLY3_FILE not in FILES:
-        pytest.skip("file absent")
+        pytest.skip(f"{DATA / POLY3_FILE}.xodr absent")
     mine = ours(POLY3_FILE)
     ref_line = reference(POLY3_FILE, "ReferenceLine").geometry.iloc[0]
     assert ref_line is None or ref_line.is_empty or not np.isfinite(np.array(ref_line.coords)).all()
@@ -118,7 +118,7 @@ def test_poly3_file_is_evaluated_where_gdal_gives_nothing():
 def test_duplicate_signal_ids_dropped_in_compat_kept_by_default():
     stem = "esmini__multi_intersections"
     if stem not in FILES:
-        pytest.skip("file absent")
+        pytest.skip(f"{DATA / stem}.xodr absent")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", XodrWarning)
         n_all = sum(len(r.signals) for r in parse_xodr(DATA / f"{stem}.xodr").roads)
