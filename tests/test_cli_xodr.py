@@ -275,43 +275,38 @@ def test_unknown_element_warns_exactly_once_per_kind(tmp_path: Path) -> None:
     assert result.stderr.count("fancyThing") == 1 and result.stderr.count("otherThing") == 1
 
 
-def _error_or_warning_names(tmp_path: Path, text: str, road_id: str, element: str) -> None:
-    """The map is refused (exit 2) or converted with a warning; either way the message
-    names the road and the element at fault, and a refusal leaves nothing behind."""
+def _warning_names(tmp_path: Path, text: str, road_id: str, element: str) -> None:
+    """The map is converted (exit 0) with a warning naming the road and the element at
+    fault (what the README promises for these flaws: the road is dropped or the flaw
+    reported, never a traceback)."""
     src = write(tmp_path, text)
     out = tmp_path / "o.gpkg"
     result = invoke(src, out)
     assert "Traceback" not in result.output
-    assert result.exit_code in (0, 2), result.output
+    assert result.exit_code == 0, result.output
     message = result.stderr
-    if result.exit_code == 2:
-        assert message.startswith("hdgis: error:")
-        assert not out.exists()
-    else:
-        assert "hdgis: warning:" in message
+    assert message.startswith("hdgis: warning:") and out.exists(), message
     assert road_id in message and element in message, message
 
 
 @pytest.mark.parametrize("length", ["-5", "nan", "NaN"])
 def test_negative_or_nan_geometry_length(tmp_path: Path, length: str) -> None:
-    _error_or_warning_names(tmp_path, make_map(length=length, road_id="r42"), "r42", "geometry")
+    _warning_names(tmp_path, make_map(length=length, road_id="r42"), "r42", "geometry")
 
 
 def test_huge_geometry_length_does_not_hang_or_crash(tmp_path: Path) -> None:
-    # A geometry far longer than its road: refused, or sampled no further than the road.
+    # A geometry far longer than its road: clamped to the road's end, with a warning.
     out = tmp_path / "o.gpkg"
     result = invoke(write(tmp_path, make_map(length="1e300", road_id="r43")), out)
     assert "Traceback" not in result.output
-    assert result.exit_code in (0, 2), result.output
-    if result.exit_code == 2:
-        assert "r43" in result.stderr and not out.exists()
-    else:
-        line = pyogrio.read_dataframe(out, layer="ReferenceLine").geometry.iloc[0]
-        assert line.length <= 20 + 1e-6
+    assert result.exit_code == 0, result.output
+    assert "r43" in result.stderr and "clamped to the road's end" in result.stderr
+    line = pyogrio.read_dataframe(out, layer="ReferenceLine").geometry.iloc[0]
+    assert line.length <= 20 + 1e-6
 
 
 def test_unknown_geometry_element(tmp_path: Path) -> None:
-    _error_or_warning_names(tmp_path, make_map(geometry="<hyperbola k='1'/>", road_id="r7"),
+    _warning_names(tmp_path, make_map(geometry="<hyperbola k='1'/>", road_id="r7"),
                             "r7", "hyperbola")
 
 
@@ -321,7 +316,7 @@ def test_lane_width_making_borders_cross(tmp_path: Path) -> None:
         'a="3.5" b="0" c="0" d="0"/>\n            <roadMark sOffset="0" type="solid"',
         'a="3.5" b="-0.35" c="0" d="0"/>\n            <roadMark sOffset="0" type="solid"', 1)
     assert 'b="-0.35"' in text
-    _error_or_warning_names(tmp_path, text, "r9", "width")
+    _warning_names(tmp_path, text, "r9", "width")
 
 
 # ------------------------------------------------------------------ the real executable

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hdgis.errors import PipelineError
+from hdgis.errors import OutputError, PipelineError
 from hdgis.lasio import PointCloud, write_cloud
 from hdgis.pdal import engines, run_pipeline
 
@@ -114,7 +114,7 @@ def test_pdal_path_still_refuses_to_destroy_outputs(monkeypatch, small_las, tmp_
     monkeypatch.setattr(engines, "_import_pdal", lambda: FakePdalModule)
     out = tmp_path / "exists.las"
     out.write_bytes(b"keep")
-    with pytest.raises(Exception, match="exists"):
+    with pytest.raises(OutputError, match="exists"):
         run_pipeline([str(small_las), str(out)])
     assert out.read_bytes() == b"keep"
 

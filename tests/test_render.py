@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 from hdgis.catalog import load_catalog
 from hdgis.cli.main import cli
-from hdgis.errors import InputError
+from hdgis.errors import InputError, OutputError
 from hdgis.lasio import PointCloud, write_cloud
 from hdgis.render import colour_points, rasterise, render_cloud, render_side_by_side
 
@@ -65,7 +65,7 @@ def test_render_cloud_writes_a_png_with_both_views(tmp_path):
     out = render_cloud(_two_layers(), tmp_path / "view.png", width=300)
     image = matplotlib.image.imread(out)
     assert image.shape[1] >= 2 * 300 * 0.9  # two panels side by side
-    with pytest.raises(Exception, match="--overwrite"):
+    with pytest.raises(OutputError, match="--overwrite"):
         render_cloud(_two_layers(), out, width=300)
     assert render_cloud(_two_layers(), out, color_by="z", views=("oblique",), overwrite=True).exists()
 

@@ -385,10 +385,7 @@ def layers():
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        try:
-            result = read_xodr(TOWN)
-        except NotImplementedError:
-            pytest.skip("hdgis.xodr.read_xodr is not implemented yet")
+        result = read_xodr(TOWN)
     return result, caught
 
 

@@ -13,6 +13,7 @@ import shapely
 from click.testing import CliRunner
 
 from hdgis.cli.main import cli
+from hdgis.errors import OutputError
 from hdgis.lasio import read_cloud, write_cloud
 from hdgis.simulate import SimulationConfig, georef, read_transform, run_simulation, simulate, transform_path, write_scan
 from hdgis.simulate.scanner import trajectory_drift
@@ -322,7 +323,7 @@ def test_las_round_trip_is_identical(with_cars, tmp_path):
         np.testing.assert_array_equal(back.dims[name], values, err_msg=name)
     assert back.dims["truth"].dtype == np.int16
     assert back.crs is not None and back.crs.to_epsg() == 25832
-    with pytest.raises(Exception, match="exists"):
+    with pytest.raises(OutputError, match="exists"):
         write_scan(laz, sim)
 
 
