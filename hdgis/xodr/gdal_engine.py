@@ -1,7 +1,9 @@
 """GDAL's own XODR driver as an alternative engine, where one is importable.
 
 Neither Debian nor PyPI ship a GDAL built with libOpenDRIVE, so on most
-machines :func:`gdal_available` is False and the native engine is used. Where a
+machines :func:`gdal_available` is False and ``engine="gdal"`` is refused; the
+native engine is the default everywhere (GDAL is used only when asked for, with
+``compat="gdal"``, the only output it can give). Where a
 GDAL >= 3.10 with the XODR driver *is* importable (``osgeo.ogr``), this module
 reads the six layers through it and returns them in exactly the form of the
 native engine: one GeoDataFrame per layer in GDAL's layer order, the driver's
