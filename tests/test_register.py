@@ -11,6 +11,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
+from hdgis.catalog import load_catalog
 from hdgis.errors import HdgisWarning, InputError, OutputError, RegistrationError
 from hdgis.lasio import PointCloud
 from hdgis.register import (RegistrationConfig, alignment_figures, Stage, apply_transform, composed, harmonise_crs,
@@ -94,7 +95,7 @@ def test_register_reports_the_figures_of_its_final_stage():
     scene, synthetic, scan, truth = _scene()
     result = _registered()
     final = FAST[-1]
-    keep = ~np.isin(synthetic.dims["class_id"], RegistrationConfig().exclude_classes)
+    keep = ~np.isin(synthetic.dims["class_id"], load_catalog().class_ids(RegistrationConfig().exclude_classes))
     src = synthetic.xyz[keep]
     origin = np.round((scan.xyz.min(axis=0) + scan.xyz.max(axis=0)) / 2.0)
     s = src[voxel_decimate(src - origin, final.voxel)]
@@ -169,6 +170,39 @@ def test_transform_files_round_trip(tmp_path):
         read_transform(tmp_path / "bad.json")
     with pytest.raises(OutputError, match="exists"):
         write_transform(path, matrix)
+
+
+def test_one_transform_reader_reads_explicit_keys_only(tmp_path):
+    """register's and simulate's readers are one function; ``inverse`` is never the forward one."""
+    import json
+
+    from hdgis.simulate import read_transform as read_sidecar
+
+    assert read_sidecar is read_transform
+    matrix = rigid_transform(12.0, (1.0, 2.0, 3.0))
+    inverse = np.linalg.inv(matrix)
+    only_inverse = tmp_path / "inverse.json"
+    only_inverse.write_text(json.dumps({"inverse": inverse.tolist(), "note": "scan -> true"}))
+    with pytest.raises(InputError, match="holds only 'inverse', not the forward transform"):
+        read_transform(only_inverse)
+    # a sidecar: the forward ``matrix`` beside its ``inverse`` and a nested drawn part
+    sidecar = tmp_path / "scan.transform.json"
+    drawn = rigid_transform(1.0, (0.5, 0.0, 0.0))
+    sidecar.write_text(json.dumps({"inverse": inverse.tolist(), "matrix": matrix.tolist(),
+                                   "misregistration": {"matrix": drawn.tolist()}}))
+    np.testing.assert_array_equal(read_transform(sidecar), matrix)
+    np.testing.assert_array_equal(read_transform(sidecar, key="misregistration.matrix"), drawn)
+    with pytest.raises(InputError, match="has no 'drift.matrix'"):
+        read_transform(sidecar, key="drift.matrix")
+    # a ``matrix`` that its ``inverse`` contradicts is refused, not trusted
+    sidecar.write_text(json.dumps({"matrix": matrix.tolist(), "inverse": matrix.tolist()}))
+    with pytest.raises(InputError, match="not inverses of each other"):
+        read_transform(sidecar)
+    # no key of the forward transform: refused, even if some other value is a 4x4
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"initial_guess": matrix.tolist()}))
+    with pytest.raises(InputError, match="holds no 4x4 transform"):
+        read_transform(other)
 
 
 def test_figures_match_open3d_when_it_is_installed():

@@ -1,7 +1,9 @@
 """GDAL's own XODR driver as an alternative engine, where one is importable.
 
 Neither Debian nor PyPI ship a GDAL built with libOpenDRIVE, so on most
-machines :func:`gdal_available` is False and the native engine is used. Where a
+machines :func:`gdal_available` is False and ``engine="gdal"`` is refused; the
+native engine is the default everywhere (GDAL is used only when asked for, with
+``compat="gdal"``, the only output it can give). Where a
 GDAL >= 3.10 with the XODR driver *is* importable (``osgeo.ogr``), this module
 reads the six layers through it and returns them in exactly the form of the
 native engine: one GeoDataFrame per layer in GDAL's layer order, the driver's
@@ -64,7 +66,8 @@ def gdal_available() -> bool:
 
 def read_with_gdal(path: str | Path, *, epsilon: float = 0.1, layers: Iterable[str] | None = None,
                    dissolve_tin: bool = False, crs: str | pyproj.CRS | None = None,
-                   apply_offset: bool | None = None, **ignored) -> dict[str, gpd.GeoDataFrame]:
+                   apply_offset: bool | None = None, compat: str | None = "gdal"
+                   ) -> dict[str, gpd.GeoDataFrame]:
     """The map's layers read by GDAL's XODR driver, in the native engine's form.
 
     Parameters
@@ -82,8 +85,10 @@ def read_with_gdal(path: str | Path, *, epsilon: float = 0.1, layers: Iterable[s
         Overrides the CRS the driver derives from ``<geoReference>``.
     apply_offset
         GDAL never applies the header ``<offset>``; ``True`` warns that it is ignored.
-    **ignored
-        Options of the native engine that do not apply here (``compat``, ...).
+    compat
+        Must be ``"gdal"``: the driver gives GDAL's own output, the native engine's
+        ``compat="gdal"`` one. ``None`` (the native defaults: ``<offset>`` applied,
+        broken marks dashed, every curve to ``epsilon``) is refused rather than ignored.
 
     Returns
     -------
@@ -94,6 +99,9 @@ def read_with_gdal(path: str | Path, *, epsilon: float = 0.1, layers: Iterable[s
     if not (epsilon > 0 and np.isfinite(epsilon)):
         raise InputError(f"epsilon must be a finite number > 0, got {epsilon}")
     wanted = check_layer_names(layers)
+    if compat != "gdal":
+        raise InputError(f"GDAL's XODR driver gives only GDAL's own output (compat 'gdal'), not "
+                         f"compat {compat!r}: pass --compat gdal, or use the native engine")
     if not gdal_available():
         raise InputError("GDAL's XODR driver is not available (osgeo.ogr is missing or was "
                          "built without libOpenDRIVE); use the native engine")
