@@ -9,11 +9,14 @@ per-point arrays named as laspy names them (``intensity``, ``classification``,
 from __future__ import annotations
 
 from collections.abc import Iterator
+import math
+import struct
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import laspy
+import lazrs
 import numpy as np
 import pyproj
 
@@ -61,19 +64,117 @@ class PointCloud:
         return PointCloud(self.xyz[index], {k: v[index] for k, v in self.dims.items()}, self.crs)
 
 
+#: Smallest record length of each LAS point format (LAS 1.4 R15, tables 7-16).
+MIN_POINT_SIZE = {0: 20, 1: 28, 2: 26, 3: 34, 4: 57, 5: 63, 6: 30, 7: 36, 8: 38, 9: 59, 10: 67}
+#: Sizes of a VLR header and an extended VLR header, bytes.
+VLR_HEADER_SIZE, EVLR_HEADER_SIZE = 54, 60
+#: The public header block up to the 1.2 fields, as ``struct`` reads it (little-endian).
+_HEADER = struct.Struct("<4sHH16sBB32s32sHHHIIBHI5I3d3d6d")
+_HEADER_14 = struct.Struct("<QQIQ")  # waveform start, first EVLR, EVLR count, point count
+
+
+def check_las_header(path: str | Path) -> None:
+    """Refuse a LAS/LAZ file whose header contradicts its size, before laspy reads it.
+
+    laspy trusts the header: a VLR count of 0xFFFFFFFF, VLRs running past the
+    point data, or a point count larger than the file makes it loop or allocate
+    without bound. Here every count and offset is checked against the file's
+    size, which bounds the work of reading to the size of the file; scales must be
+    finite and > 0 and offsets finite, so that no coordinate reads as NaN or inf.
+
+    >>> import tempfile, os
+    >>> with tempfile.NamedTemporaryFile(suffix=".las", delete=False) as f:
+    ...     _ = f.write(b"LASF" + bytes(400))
+    >>> try:
+    ...     check_las_header(f.name)
+    ... except InputError as error:
+    ...     print(str(error).split(": ", 1)[1])
+    not a readable LAS/LAZ file: version 0.0 (expected 1.0-1.4)
+    >>> os.unlink(f.name)
+    """
+    path = Path(path)
+
+    def bad(message: str) -> InputError:
+        return InputError(f"{path}: not a readable LAS/LAZ file: {message}")
+
+    size = path.stat().st_size
+    with open(path, "rb") as handle:
+        head = handle.read(_HEADER.size + _HEADER_14.size)
+        if len(head) < _HEADER.size or head[:4] != b"LASF":
+            raise bad(f"no LASF signature and {_HEADER.size}-byte header ({size} bytes)")
+        (_, _, _, _, major, minor, _, _, _, _, header_size, point_offset, vlr_count, fmt, record,
+         legacy_count, *rest) = _HEADER.unpack_from(head)
+        scales, offsets = rest[5:8], rest[8:11]
+        if major != 1 or minor > 4:
+            raise bad(f"version {major}.{minor} (expected 1.0-1.4)")
+        needed = 375 if minor >= 4 else 235 if minor == 3 else _HEADER.size
+        if not needed <= header_size <= point_offset <= size:
+            raise bad(f"header size {header_size} and offset to point data {point_offset} must satisfy "
+                      f"{needed} <= header size <= offset <= file size {size}")
+        if vlr_count * VLR_HEADER_SIZE > point_offset - header_size:
+            raise bad(f"{vlr_count} VLRs do not fit in the {point_offset - header_size} bytes "
+                      "before the point data")
+        position = header_size
+        for number in range(vlr_count):  # bounded: vlr_count * 54 fits before the points
+            handle.seek(position + 2 + 16 + 2)  # reserved, user id, record id
+            (length,) = struct.unpack("<H", handle.read(2))
+            position += VLR_HEADER_SIZE + length
+            if position > point_offset:
+                raise bad(f"VLR {number} declares {length} bytes, past the start of the point data "
+                          f"at {point_offset}")
+        count = legacy_count
+        if minor >= 4:
+            _, evlr_start, evlr_count, count14 = _HEADER_14.unpack_from(head, _HEADER.size)
+            count = count14 or legacy_count
+            if evlr_count and not (point_offset <= evlr_start
+                                   and evlr_start + evlr_count * EVLR_HEADER_SIZE <= size):
+                raise bad(f"{evlr_count} extended VLRs at byte {evlr_start} do not fit in {size} bytes")
+        compressed = bool(fmt & 0x80)
+        fmt &= 0x3F
+        if fmt not in MIN_POINT_SIZE or record < MIN_POINT_SIZE[fmt]:
+            raise bad(f"point format {fmt} with {record}-byte records (formats 0-10, records of at "
+                      f"least {MIN_POINT_SIZE.get(fmt, 20)} bytes)")
+        if compressed:
+            handle.seek(point_offset)
+            table = handle.read(8)
+            (chunk_table,) = struct.unpack("<q", table) if len(table) == 8 else (-1,)
+            if not point_offset + 8 <= chunk_table <= size - 8:
+                raise bad(f"LAZ chunk table at byte {chunk_table} lies outside the file ({size} bytes)")
+        elif point_offset + count * record > size:
+            raise bad(f"{count:,} points of {record} bytes need {point_offset + count * record:,} bytes, "
+                      f"the file has {size:,} (truncated?)")
+    for axis, scale, offset in zip("xyz", scales, offsets):
+        # the largest stored integer times the scale plus the offset must stay finite
+        if not (math.isfinite(scale) and scale > 0 and math.isfinite(offset)
+                and math.isfinite(abs(offset) + scale * 2.0**31)):
+            raise bad(f"{axis} scale {scale!r} and offset {offset!r} (scale finite and > 0, "
+                      "offset finite)")
+
+
 @contextmanager
 def las_errors(path: str | Path) -> Iterator[None]:
-    """Turn laspy's failures on ``path`` into an :class:`InputError` naming the file.
+    """Check ``path``'s header, then turn laspy's failures into an :class:`InputError`.
 
     Shared by every LAS reader (:func:`read_cloud`, ``readers.las``, ``hdgis
-    info``) so that a missing or corrupt file reads the same everywhere.
+    info``) so that a missing, corrupt or hostile file reads the same everywhere
+    and in time bounded by its size (see :func:`check_las_header`).
     """
     try:
+        check_las_header(path)
         yield
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
-    except (laspy.errors.LaspyException, ValueError, OSError) as error:
-        raise InputError(f"{path}: not a readable LAS/LAZ file: {error}") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory") from None
+    except (laspy.errors.LaspyException, lazrs.LazrsError, ValueError, OSError,
+            struct.error, EOFError) as error:
+        raise InputError(f"{path}: not a readable LAS/LAZ file: {_one_line(error)}") from None
+
+
+def _one_line(error: BaseException) -> str:
+    """The first line of an exception's message, shortened: errors stay one line."""
+    text = str(error).strip().splitlines()
+    return (text[0] if text else type(error).__name__)[:200]
 
 
 def header_crs(header: laspy.LasHeader) -> pyproj.CRS | None:
@@ -92,7 +193,7 @@ def read_cloud(path: str | Path) -> PointCloud:
     path = Path(path)
     with las_errors(path):
         las = laspy.read(path)
-    xyz = np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)])
+        xyz = np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)])
     dims: dict[str, np.ndarray] = {}
     for name in las.point_format.dimension_names:
         if name in ("X", "Y", "Z"):
