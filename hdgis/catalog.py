@@ -31,6 +31,9 @@ UNMAPPED = -999
 #: Class id of features a rule marks ``surface = true``: part of the surface they lie
 #: on (an oil stain, a patch of new asphalt), not sampled, so what is below keeps its class.
 SURFACE = -998
+#: Class ids a catalog may use: class_id is stored as int16, and the catalog's lookup
+#: tables are sized by the span of its ids.
+CLASS_ID_RANGE = (-32768, 32767)
 #: The class id of points that no map element explains.
 UNKNOWN = -1
 
@@ -205,7 +208,11 @@ def parse_catalog(text: str, source: str = "<catalog>") -> Catalog:
             asprs = int(entry["asprs"])
             if not 0 <= asprs <= 255:
                 raise ValueError(f"asprs {asprs} is not in 0..255")
-            classes.append(SemanticClass(int(entry["id"]), str(entry["name"]), asprs, color.lower()))
+            class_id = int(entry["id"])
+            if not CLASS_ID_RANGE[0] <= class_id <= CLASS_ID_RANGE[1]:  # tables are sized by the id span
+                raise ValueError(f"id {class_id} is not in {CLASS_ID_RANGE[0]}..{CLASS_ID_RANGE[1]} "
+                                 "(class_id is stored as int16)")
+            classes.append(SemanticClass(class_id, str(entry["name"]), asprs, color.lower()))
         except KeyError as missing:
             raise InputError(f"{where}: missing key {missing}") from None
         except (TypeError, ValueError) as error:
@@ -243,13 +250,25 @@ def parse_catalog(text: str, source: str = "<catalog>") -> Catalog:
         unknown = sorted(set(mapping) - set(by_name))
         if unknown:
             raise InputError(f"{where}: unknown classes {', '.join(unknown)}")
-        default = int(entry.get("default", 0))
+        try:  # model ids size tables too (evaluate's per-class table): same bound
+            default = _model_id(entry.get("default", 0))
+            mapping = {k: _model_id(v) for k, v in mapping.items()}
+            version = int(entry.get("version", 1))
+        except (TypeError, ValueError) as error:
+            raise InputError(f"{where}: {error}") from None
         lut = np.full(max(c.id for c in classes) - min_id + 1, default, np.int64)
         for cls, model_id in mapping.items():
-            lut[by_name[cls].id - min_id] = int(model_id)
-        remaps[name] = Remap(name, int(entry.get("version", 1)), default,
-                             {k: int(v) for k, v in mapping.items()}, -min_id, lut)
+            lut[by_name[cls].id - min_id] = model_id
+        remaps[name] = Remap(name, version, default, mapping, -min_id, lut)
     return Catalog(classes, rules, remaps, source)
+
+
+def _model_id(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"model id {value!r} is not an integer")
+    if not CLASS_ID_RANGE[0] <= value <= CLASS_ID_RANGE[1]:
+        raise ValueError(f"model id {value} is not in {CLASS_ID_RANGE[0]}..{CLASS_ID_RANGE[1]}")
+    return value
 
 
 @lru_cache(maxsize=8)

@@ -37,6 +37,7 @@ import pyproj
 from scipy.spatial import cKDTree
 
 from hdgis._atomic import check_output
+from hdgis._budget import check_memory
 from hdgis.errors import PipelineError, RegistrationError
 from hdgis.lasio import PointCloud
 from hdgis.pdal import expr
@@ -670,6 +671,8 @@ def normals(xyz: np.ndarray, knn: int = 8, viewpoint: np.ndarray | None = None,
             always_up: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """PDAL's filters.normal: (N, 3) normals and curvature λ0/Σλ of the knn neighbourhood."""
     k = min(knn, len(xyz))
+    # distances, indices, the neighbourhood and its centred copy: 64 bytes per neighbour
+    check_memory(64.0 * len(xyz) * k, f"filters.normal: knn {knn} over {len(xyz):,} points")
     _, nearest = cKDTree(xyz).query(xyz, k=k)
     neighbourhood = xyz[nearest.reshape(len(xyz), k)]
     centred = neighbourhood - neighbourhood.mean(axis=1, keepdims=True)

@@ -12,6 +12,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import cKDTree
 
+from hdgis._budget import check_memory
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError
 from hdgis.lasio import PointCloud, write_cloud
@@ -67,6 +68,8 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
         if isinstance(map_path_or_layers, (str, Path)):
             raise InputError(f"{map_path_or_layers}: {error}") from None
         raise
+    check_scan_budget(sum(p.length for p in passes), config,
+                      f"{map_path_or_layers}: " if isinstance(map_path_or_layers, (str, Path)) else "")
     timings["trajectory"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     builder = WorldBuilder(layers, passes, config, catalog, config.seed)
@@ -124,6 +127,29 @@ def run_simulation(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
         returns, xyz, dims = returns.take(order), xyz[order], {k: v[order] for k, v in dims.items()}
     cloud = PointCloud(xyz, dims, _crs(layers))
     return Simulation(cloud, matrix, info, world, local, returns, timings)
+
+
+#: Bytes a firing costs until the scan is written (up to two echoes in the
+#: returns, the cloud and laspy's record copy, the batch temporaries).
+BYTES_PER_RAY = 200
+#: Bytes of the world per metre of street at clutter density 1 (candidate spots,
+#: cars, people, bushes, furniture as triangles), a generous upper estimate.
+CLUTTER_BYTES_PER_METRE = 40_000
+
+
+def check_scan_budget(driven: float, config: SimulationConfig, where: str = "") -> None:
+    """Refuse, before any world is built, a scan whose firings or clutter would not fit in memory.
+
+    >>> check_scan_budget(100.0, SimulationConfig())
+    """
+    columns = max(round(360.0 / config.horizontal_resolution), 1)
+    rays = driven / config.speed * config.rotation_rate * columns * config.beams
+    check_memory(rays * BYTES_PER_RAY,
+                 f"{where}scanning {rays:.3g} firings ({driven:.0f} m driven at speed {config.speed:g} m/s, "
+                 f"rate {config.rotation_rate:g} Hz, h-res {config.horizontal_resolution:g} deg, "
+                 f"{config.beams} beams)")
+    check_memory(config.clutter_density * max(driven, 10.0) * CLUTTER_BYTES_PER_METRE,
+                 f"{where}clutter {config.clutter_density:g} over {driven:.0f} m driven")
 
 
 #: Points (spatially thinned) over which the rigid part of the drifts is fitted.

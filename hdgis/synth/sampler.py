@@ -31,6 +31,7 @@ import geopandas as gpd
 import numpy as np
 import pandas as pd
 
+from hdgis._budget import check_memory
 from hdgis.catalog import SURFACE, UNMAPPED, Catalog, load_catalog
 from hdgis.errors import HdgisWarning, InputError
 from hdgis.lasio import PointCloud
@@ -183,7 +184,7 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
         st.area = float(area[chosen].sum())
         _add(class_area, tri_class[chosen], area[chosen])
         plans.append(_LayerPlan(name, tris[chosen], area[chosen], tri_class[chosen], row[chosen],
-                                int(round(config.density * st.area))))
+                                round(min(config.density * st.area, 2.0**62))))  # capped: inf must not overflow int
         if name != "Lane":
             overlay_tris.append(tris[usable & np.isin(tri_class, overlay_ids)])
         if config.volume_density > 0 and is_volumetric.any():
@@ -210,11 +211,12 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
         flat = np.concatenate(overlay_tris) if overlay_tris else np.zeros((0, 3, 3))
         return overlay.TriangleIndex(flat) if len(flat) else None
 
+    capacity = sum(p.total for p in plans) + sum(_volume_bound(job, config.volume_density) for job in fills)
+    _check_capacity(capacity, plans, config)
     pool = ThreadPoolExecutor(workers) if workers > 1 else None
     try:
         index = pool.submit(overlay_index) if pool else overlay_index()
         filling = pool.submit(fill_volumes) if pool and fills else None
-        capacity = sum(p.total for p in plans) + sum(_volume_bound(job, config.volume_density) for job in fills)
         out = _Output(capacity)
         class_points: dict[int, int] = {}
         jobs, job_layer = [], []
@@ -256,6 +258,24 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
                 class_points[cid] = class_points.get(cid, 0) + len(part["xyz"])
     cloud = out.cloud(crs)
     return SynthResult(cloud, SynthSummary(stats, _class_stats(class_points, catalog, class_area, class_volume)))
+
+
+#: Bytes a sampled point costs until it is written: the output arrays, the
+#: PointCloud and laspy's record copy, and the sampling temporaries of a chunk.
+BYTES_PER_POINT = 120
+
+
+def _check_capacity(capacity: int, plans: list[_LayerPlan], config: SynthConfig) -> None:
+    """Refuse, before sampling, a cloud that would not fit in memory, naming its cause."""
+    largest = max((p for p in plans if len(p.area)), key=lambda p: p.area.max(), default=None)
+    where = ""
+    if largest is not None:
+        i = int(np.argmax(largest.area))
+        where = (f"; largest triangle: layer {largest.layer} feature {int(largest.row[i])}, "
+                 f"{largest.area[i]:.3g} m²")
+    check_memory(float(capacity) * BYTES_PER_POINT,
+                 f"sampling {capacity:.3g} points (density {config.density:g} /m², volume density "
+                 f"{config.volume_density:g} /m³{where})")
 
 
 @dataclass
@@ -416,7 +436,8 @@ def _volume_bound(job: tuple, density: float) -> int:
     features, starts = np.unique(row[order], return_index=True)
     low = np.minimum.reduceat(tris[order].min(axis=1), starts, axis=0)
     high = np.maximum.reduceat(tris[order].max(axis=1), starts, axis=0)
-    return int(np.ceil(density * np.prod(high - low, axis=1)).sum()) + len(chosen)
+    per_body = np.minimum(np.ceil(density * np.prod(high - low, axis=1)), 2.0**62)  # inf-safe
+    return int(min(per_body.sum(), 2.0**62)) + len(chosen)
 
 
 def _fill(tris, row, tri_class, is_volumetric, config, rng, layer, class_volume, catalog):

@@ -5,12 +5,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hdgis._budget import check_memory
 from hdgis.catalog import UNKNOWN, UNMAPPED
 from hdgis.errors import InputError
 from hdgis.lasio import PointCloud
 
 
 # ---------------------------------------------------------------------------- baseline
+
+#: Bytes of the pairwise vote of one chunk of points (see :func:`knn_labels`).
+_VOTE_BYTES = 200_000_000
 
 def knn_labels(points: np.ndarray, synthetic: PointCloud, k: int, max_distance: float
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -31,8 +35,12 @@ def knn_labels(points: np.ndarray, synthetic: PointCloud, k: int, max_distance: 
     origin = synthetic.xyz.min(axis=0)
     tree = cKDTree(synthetic.xyz - origin)
     k = min(k, len(synthetic))
-    for start in range(0, n, 2_000_000):
-        stop = min(n, start + 2_000_000)
+    # the vote compares every pair of a row's k neighbours: k² bytes a row, so the
+    # chunk shrinks as k grows, down to one row
+    chunk = max(1, min(2_000_000, _VOTE_BYTES // (k * k)))
+    check_memory(float(min(chunk, n)) * k * (k + 64), f"k-NN transfer with k = {k}")
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
         dist, idx = tree.query(points[start:stop] - origin, k=k, distance_upper_bound=max_distance,
                                workers=-1)
         dist = dist.reshape(stop - start, k)
