@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hdgis.errors import PipelineError
 from hdgis.lasio import PointCloud
 from hdgis.pdal.las import View
@@ -90,10 +92,37 @@ def load_spec(spec_or_path: str | Path | list | dict) -> tuple[list, str]:
         spec = spec["pipeline"]
     if not isinstance(spec, list) or not spec:
         raise PipelineError(f"{name}: a pipeline is a non-empty JSON array of stages")
+    if len(spec) > MAX_STAGES:
+        raise PipelineError(f"{name}: {len(spec):,} stages; a pipeline may have at most {MAX_STAGES:,}")
     return spec, name
 
 
+#: Deepest nesting of arrays and objects a pipeline may have (PDAL's need 4: a
+#: pipeline, a stage, an option's list, a list in it); deeper JSON is refused
+#: before it is parsed, as the parser recurses once per level.
+MAX_DEPTH = 64
+#: Most stages in one pipeline: each keeps its view of the points, so memory grows
+#: with the count; real pipelines have a handful.
+MAX_STAGES = 1000
+_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def json_depth(text: str) -> int:
+    """How deep arrays and objects nest in JSON ``text`` (brackets in strings not counted).
+
+    >>> json_depth('[{"type": "filters.range", "limits": "Z[0:1]"}]')
+    2
+    """
+    brackets = np.frombuffer(_JSON_STRING.sub('""', text).encode("utf-8", "replace"), np.uint8)
+    step = np.isin(brackets, (ord("["), ord("{"))).astype(np.int64) \
+        - np.isin(brackets, (ord("]"), ord("}")))
+    return int(np.cumsum(step).max(initial=0))
+
+
 def _loads(text: str, name: str) -> Any:
+    depth = json_depth(text)
+    if depth > MAX_DEPTH:
+        raise PipelineError(f"{name}: JSON nested {depth} deep; a pipeline nests at most {MAX_DEPTH} deep")
     try:
         return json.loads(text)
     except json.JSONDecodeError as error:
