@@ -12,6 +12,7 @@ import pyproj
 from scipy.spatial import cKDTree
 
 from hdgis._atomic import atomic_output
+from hdgis._matrix import check_invertible
 from hdgis.errors import InputError
 from hdgis.register.geometry import apply_transform
 
@@ -210,6 +211,7 @@ def read_transform(path: str | Path) -> np.ndarray:
         except (TypeError, ValueError):
             continue
         if np.all(np.isfinite(matrix)) and np.allclose(matrix[3], [0, 0, 0, 1]):
+            check_invertible(matrix, str(path))
             return matrix
     raise InputError(f"{path}: holds no 4x4 transform (expected 'transform': [[4x4]] "
                      "or 'composed': '16 numbers')")
