@@ -6,8 +6,10 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, epsilon_option
+from hdgis.cli._options import classes_option, epsilon_option, limited
 from hdgis.register import METHODS
+from hdgis.register.config import LIMITS as REGISTER_LIMITS
+from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 
 
 @click.command()
@@ -21,12 +23,12 @@ from hdgis.register import METHODS
               help="Also write the registration as a transform JSON.")
 @click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
               help="ICP variant.")
-@click.option("--max-distance", type=float, help="Final ICP correspondence distance (m).  [default: 0.1]")
-@click.option("--min-fitness", type=float, default=0.15, show_default=True,
+@click.option("--max-distance", type=limited(REGISTER_LIMITS, "max_distance"), help="Final ICP correspondence distance (m).  [default: 0.1]")
+@click.option("--min-fitness", type=limited(REGISTER_LIMITS, "min_fitness"), default=0.15, show_default=True,
               help="Refuse a registration whose fitness is lower.")
 @click.option("--transfer", "transfer_method", type=click.Choice(["map", "knn"]), default="map",
               show_default=True, help="Label transfer method.")
-@click.option("--density", type=float, default=100.0, show_default=True,
+@click.option("--density", type=limited(SYNTH_LIMITS, "density"), default=100.0, show_default=True,
               help="Synthetic cloud: surface points per m².")
 @click.option("--assume-crs", help="CRS of the scan or the map when it has none (EPSG code, WKT, PROJ).")
 @classes_option()

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option
+from hdgis.cli._options import NumberList, classes_option
 
 
 @click.command()
@@ -16,14 +16,14 @@ from hdgis.cli._options import classes_option
 @click.option("--pred", default="class_id", show_default=True, help="Dimension with the predictions.")
 @classes_option()
 @click.option("--remap", help="Score in a model's class set, e.g. thesis9 (its id 0 is ignored).")
-@click.option("--ignore", default="", help="Comma-separated truth ids left out (after --remap).")
+@click.option("--ignore", type=NumberList(int), default="", help="Comma-separated truth ids left out (after --remap).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write the report as JSON.")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write the per-class table as CSV.")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap: str | None,
-             ignore: str, json_path: Path | None, csv_path: Path | None, overwrite: bool) -> None:
+             ignore: tuple[int, ...], json_path: Path | None, csv_path: Path | None, overwrite: bool) -> None:
     """Score the labels of LABELLED against a truth dimension or file.
 
     Prints per-class precision, recall, F1, IoU and support, overall accuracy, macro
@@ -65,7 +65,7 @@ def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap:
         raise InputError(f"--truth {truth!r}: neither a dimension of {labelled} "
                          f"({', '.join(sorted(cloud.dims))}) nor a .las/.laz file")
     predicted = cloud.dims[pred]
-    ignored = [int(v) for v in ignore.split(",") if v.strip()]
+    ignored = list(ignore)
     if remap:
         mapping = catalog.remap(remap)
         truth_values, predicted = mapping(truth_values), mapping(predicted)

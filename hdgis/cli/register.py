@@ -6,8 +6,9 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option
+from hdgis.cli._options import classes_option, limited
 from hdgis.register import METHODS
+from hdgis.register.config import LIMITS
 
 
 @click.command()
@@ -19,10 +20,10 @@ from hdgis.register import METHODS
               help="Also write SYNTH moved onto SCAN to this .las/.laz.")
 @click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
               help="ICP variant.")
-@click.option("--max-distance", type=float, help="Final maximum correspondence distance (m); "
+@click.option("--max-distance", type=limited(LIMITS, "max_distance"), help="Final maximum correspondence distance (m); "
               "fitness and inlier RMSE are measured at it.  [default: 0.1]")
-@click.option("--max-iterations", type=int, help="Iteration cap of the final stage.  [default: 60]")
-@click.option("--min-fitness", type=float, default=0.15, show_default=True,
+@click.option("--max-iterations", type=limited(LIMITS, "max_iterations", int), help="Iteration cap of the final stage.  [default: 60]")
+@click.option("--min-fitness", type=limited(LIMITS, "min_fitness"), default=0.15, show_default=True,
               help="Refuse a registration whose fitness is lower.")
 @click.option("--init", "init_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Initial guess: a transform JSON (default identity).")

@@ -6,7 +6,10 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, epsilon_option
+from hdgis.cli._options import classes_option, epsilon_option, limited
+
+#: Where the ranges of the settings live (imported when an option is parsed, not for --help).
+LIMITS = "hdgis.transfer.config"
 
 
 @click.command()
@@ -20,10 +23,10 @@ from hdgis.cli._options import classes_option, epsilon_option
               help="Transform JSON from `hdgis register` (synthetic -> scan).")
 @click.option("--method", type=click.Choice(["map", "knn"]), help="Force a method "
               "[default: map with --map, else knn].")
-@click.option("--max-distance", type=float, default=0.3, show_default=True,
+@click.option("--max-distance", type=limited(LIMITS, "max_distance"), default=0.3, show_default=True,
               help="k-NN: beyond this distance (m) a point stays unknown.")
-@click.option("--k", type=int, default=5, show_default=True, help="k-NN: neighbours that vote.")
-@click.option("--ground-tolerance", type=float, default=0.12, show_default=True,
+@click.option("--k", type=limited(LIMITS, "k", int), default=5, show_default=True, help="k-NN: neighbours that vote.")
+@click.option("--ground-tolerance", type=limited(LIMITS, "ground_tolerance"), default=0.12, show_default=True,
               help="Map: |height above mapped ground| (m) of ground-class points.")
 @click.option("--assume-crs", help="CRS of the scan or the map when it has none (EPSG code, WKT, PROJ).")
 @classes_option()

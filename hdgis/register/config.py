@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from hdgis._matrix import frozen_matrix4
@@ -40,6 +41,13 @@ DEFAULT_SCHEDULE: tuple[Stage, ...] = (
     Stage(0.1, 0.2, 30),
     Stage(0.1, 0.1, 60),
 )
+
+
+#: Range of the settings the CLI offers: (lowest, lowest excluded, highest or None),
+#: checked by the config and offered by the CLI's option types (``hdgis.cli._options.limited``).
+LIMITS: dict[str, tuple[float, bool, float | None]] = {
+    "max_distance": (0, True, None), "max_iterations": (1, False, None), "min_fitness": (0, False, 1),
+}
 
 
 @dataclass(frozen=True)
@@ -189,8 +197,14 @@ class RegistrationConfig:
             if stage.voxel <= 0 or stage.max_distance <= 0 or stage.max_iterations < 1:
                 raise InputError(f"registration stage {stage}: voxel, max_distance and "
                                  "max_iterations must be positive")
-        if self.max_distance is not None and self.max_distance <= 0:
-            raise InputError(f"max correspondence distance {self.max_distance}: must be > 0")
+        for name, (low, strict, high) in LIMITS.items():
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if not (value > low if strict else value >= low) or (high is not None and not value <= high) \
+                    or (isinstance(value, float) and not math.isfinite(value)):
+                raise InputError(f"registration setting {name} = {value}: must be "
+                                 f"{'>' if strict else '>='} {low}{'' if high is None else f' and <= {high}'}")
         if self.init is not None:
             object.__setattr__(self, "init", frozen_matrix4(self.init, "initial transform"))
         object.__setattr__(self, "schedule", tuple(self.schedule))

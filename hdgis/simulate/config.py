@@ -2,7 +2,32 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
+
+#: Range of each numeric setting: (lowest, lowest excluded, highest or None), checked by
+#: the config and offered by the CLI's option types (``hdgis.cli._options.limited``).
+LIMITS: dict[str, tuple[float, bool, float | None]] = {
+    **dict.fromkeys(("beams", "workers", "horizontal_resolution", "rotation_rate", "speed", "sensor_height",
+                     "trajectory_spacing", "max_range", "max_length"), (0, True, None)),
+    **dict.fromkeys(("min_range", "range_noise", "angular_noise", "drift", "detection_falloff",
+                     "roughness", "ground_drift", "map_error", "curb_height",
+                     "terrain_margin", "clutter_density", "min_pass_length", "seed"), (0, False, None)),
+    **dict.fromkeys(("removed_objects", "second_return_probability", "mixed_pixels"), (0, False, 1)),
+    "intensity_bits": (8, False, 16),
+}
+
+
+def describe_limit(name: str) -> str:
+    """A setting's range in words, e.g. ``'> 0'`` or ``'in 0..1'``.
+
+    >>> describe_limit("speed"), describe_limit("mixed_pixels")
+    ('> 0', 'in 0..1')
+    """
+    low, strict, high = LIMITS[name]
+    if high is not None:
+        return f"in {low}..{high}"
+    return f"{'>' if strict else '>='} {low}"
 
 
 @dataclass(frozen=True)
@@ -134,20 +159,14 @@ class SimulationConfig:
     def __post_init__(self) -> None:
         from hdgis.errors import InputError
 
-        def positive(name: str, strict: bool = True) -> None:
+        for name, (low, strict, high) in LIMITS.items():
             value = getattr(self, name)
-            if not (value > 0 if strict else value >= 0):
-                raise InputError(f"simulation setting {name} must be {'> 0' if strict else '>= 0'}, got {value}")
-
-        for name in ("beams", "workers", "horizontal_resolution", "rotation_rate", "speed", "sensor_height",
-                     "trajectory_spacing", "max_range"):
-            positive(name)
-        for name in ("min_range", "range_noise", "angular_noise", "drift", "detection_falloff",
-                     "roughness", "ground_drift", "map_error", "removed_objects", "curb_height",
-                     "terrain_margin", "clutter_density", "min_pass_length",
-                     "second_return_probability", "mixed_pixels"):
-            positive(name, strict=False)
-        if not (isinstance(self.intensity_bits, int) and 8 <= self.intensity_bits <= 16):
+            if value is None and name == "max_length":
+                continue
+            if not (value > low if strict else value >= low) or (high is not None and not value <= high) \
+                    or (isinstance(value, float) and not math.isfinite(value)):
+                raise InputError(f"simulation setting {name} must be {describe_limit(name)}, got {value}")
+        if not isinstance(self.intensity_bits, int):
             raise InputError(f"simulation setting intensity_bits must be an integer in 8..16, got {self.intensity_bits}")
         low, high = self.fov
         if not -90 <= low < high <= 90:
@@ -156,14 +175,9 @@ class SimulationConfig:
             raise InputError(f"simulation setting point_order must be time or frame, got {self.point_order!r}")
         if self.lanes not in ("outer", "right", "all"):
             raise InputError(f"simulation setting lanes must be outer, right or all, got {self.lanes!r}")
-        if len(self.misregistration) != 2 or min(self.misregistration) < 0:
+        if len(self.misregistration) != 2 or not all(0 <= v < math.inf for v in self.misregistration):
             raise InputError("simulation setting misregistration must be (metres >= 0, degrees >= 0), "
                              f"got {self.misregistration}")
-        if self.max_length is not None and self.max_length <= 0:
-            raise InputError(f"simulation setting max_length must be > 0, got {self.max_length}")
-        if max(self.removed_objects, self.second_return_probability, self.mixed_pixels) > 1:
-            raise InputError("simulation settings removed_objects, second_return_probability and mixed_pixels "
-                             "are fractions 0..1")
 
     def replace(self, **changes) -> SimulationConfig:
         """A copy with some settings changed."""

@@ -12,6 +12,17 @@ from hdgis.layers import MESH_LAYERS
 SAMPLING_METHODS = ("uniform", "random", "gaussian")
 
 
+#: Range of each numeric setting: (lowest, lowest excluded, what it is), checked by
+#: the config and offered by the CLI's option types (``hdgis.cli._options.limited``).
+LIMITS: dict[str, tuple[float, bool, str]] = {
+    "density": (0, True, "density (points per m²)"),
+    "volume_density": (0, False, "volume density (points per m³)"),
+    "gaussian_sigma": (0, True, "gaussian sigma (m)"),
+    "overlay_tolerance": (0, False, "overlay tolerance (m)"),
+    "seed": (0, False, "seed"),
+}
+
+
 @dataclass(frozen=True)
 class SynthConfig:
     """How a map's triangles become labelled points.
@@ -72,15 +83,12 @@ class SynthConfig:
     def __post_init__(self) -> None:
         if self.sampling not in SAMPLING_METHODS:
             raise InputError(f"sampling {self.sampling!r} is not one of {', '.join(SAMPLING_METHODS)}")
-        if not (isinstance(self.density, (int, float)) and math.isfinite(self.density)
-                and self.density > 0):
-            raise InputError(f"density must be a number of points per m² > 0, got {self.density!r}")
-        if not (math.isfinite(self.volume_density) and self.volume_density >= 0):
-            raise InputError(f"volume density must be points per m³ >= 0, got {self.volume_density!r}")
-        if not (math.isfinite(self.gaussian_sigma) and self.gaussian_sigma > 0):
-            raise InputError(f"gaussian sigma must be > 0 m, got {self.gaussian_sigma!r}")
-        if not (math.isfinite(self.overlay_tolerance) and self.overlay_tolerance >= 0):
-            raise InputError(f"overlay tolerance must be >= 0 m, got {self.overlay_tolerance!r}")
+        for name, (low, strict, what) in LIMITS.items():
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                    and (value > low if strict else value >= low)
+                    and (isinstance(value, int) or math.isfinite(value))):
+                raise InputError(f"{what} must be {'>' if strict else '>='} {low}, got {value!r}")
         for name in ("layers", "volumetric_classes", "overlay_classes", "skip_mark_types"):
             value = getattr(self, name)
             if isinstance(value, str):

@@ -2,12 +2,23 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from hdgis._matrix import frozen_matrix4
 from hdgis.errors import InputError
+
+
+#: Range of each numeric setting: (lowest, lowest excluded, highest or None), checked by
+#: the config and offered by the CLI's option types (``hdgis.cli._options.limited``).
+LIMITS: dict[str, tuple[float, bool, float | None]] = {
+    "k": (1, False, None), "ground_window": (0, False, None),
+    **dict.fromkeys(("max_distance", "ground_tolerance", "grid_cell", "ground_cell", "thin_gate",
+                     "thin_cluster_eps", "step_band", "foot_radius", "relief_cell", "terrain_cell"),
+                    (0, True, None)),
+}
 
 
 @dataclass(frozen=True)
@@ -152,14 +163,11 @@ class TransferConfig:
     def __post_init__(self) -> None:
         if self.method not in ("map", "knn"):
             raise InputError(f"transfer method {self.method!r}: expected 'map' or 'knn'")
-        if not self.ground_window >= 0:
-            raise InputError(f"ground_window = {self.ground_window}: must be >= 0")
-        if self.k < 1:
-            raise InputError(f"k = {self.k}: must be >= 1")
-        for name in ("max_distance", "ground_tolerance", "grid_cell", "ground_cell", "thin_gate", "thin_cluster_eps",
-                     "step_band", "foot_radius", "relief_cell", "terrain_cell"):
-            if not getattr(self, name) > 0:
-                raise InputError(f"{name} = {getattr(self, name)}: must be > 0")
+        for name, (low, strict, _) in LIMITS.items():
+            value = getattr(self, name)
+            if not (value > low if strict else value >= low) or (isinstance(value, float)
+                                                                 and not math.isfinite(value)):
+                raise InputError(f"{name} = {value}: must be {'>' if strict else '>='} {low}")
         if self.transform is not None:
             object.__setattr__(self, "transform", frozen_matrix4(self.transform, "transfer transform"))
 
