@@ -32,6 +32,7 @@ import numpy as np
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError, OutputError, RegistrationError
 from hdgis.lasio import PointCloud, read_cloud
+from hdgis.render.figure import plain_text
 from hdgis.register import (RegistrationConfig, RegistrationResult, apply_transform, map_in_scan_crs,
                             per_class_rmse, register, voxel_decimate)
 from hdgis.transfer import TransferConfig, transfer_labels, with_transform
@@ -261,8 +262,9 @@ def _confusion_png(result: AnnotationResult, path: Path) -> Path:
     fig = _figure(1.2 + 0.45 * n, 1.0 + 0.45 * n)
     ax = fig.add_subplot(1, 1, 1)
     image = ax.imshow(rows, cmap="Blues", vmin=0, vmax=1)
-    ax.set_xticks(range(n), [f"{i} {m}" for i, m in zip(ev.labels, ev.names)], rotation=90)
-    ax.set_yticks(range(n), [f"{i} {m}" for i, m in zip(ev.labels, ev.names)])
+    names = [plain_text(f"{i} {m}") for i, m in zip(ev.labels, ev.names)]
+    ax.set_xticks(range(n), names, rotation=90)
+    ax.set_yticks(range(n), names)
     for i in range(n):
         for j in range(n):
             if cm[i, j]:
@@ -278,8 +280,8 @@ def _confusion_png(result: AnnotationResult, path: Path) -> Path:
 def _rmse_heatmap(rows: list[dict], path: Path, scenes: list[str] | None = None) -> Path:
     """Per-class RMSE heatmap (thesis Figure 5.19): classes down, scenes across."""
     values = np.array([[r["rmse"]] for r in rows])
-    labels = [f"{r['class']} ({r['name']})" for r in rows]
-    scenes = scenes or ["this scan"]
+    labels = [plain_text(f"{r['class']} ({r['name']})") for r in rows]
+    scenes = [plain_text(s) for s in scenes or ["this scan"]]
     fig = _figure(2.5 + 1.2 * len(scenes), 1.0 + 0.35 * len(rows))
     ax = fig.add_subplot(1, 1, 1)
     masked = np.ma.masked_invalid(values)

@@ -14,6 +14,19 @@ from hdgis.lasio import PointCloud
 from hdgis.render.raster import check_view, colour_points, rasterise, view_bounds
 
 
+def plain_text(text: str) -> str:
+    """``text`` escaped so that matplotlib draws it as written, never as mathtext.
+
+    Class names and titles come from the user: ``$x^$`` would otherwise be parsed
+    (and fail). With every ``$`` escaped matplotlib sees no math and draws ``\\$``
+    as ``$``; backslashes outside math are drawn as they are.
+
+    >>> plain_text("lane $a_1$ \\foo")
+    'lane \\\\$a_1\\\\$ \\\\foo'
+    """
+    return str(text).replace("$", r"\$")
+
+
 def render_cloud(cloud: PointCloud, path: str | Path, color_by: str = "class",
                  views: Sequence[str] = ("top", "oblique"), width: int = 1200,
                  catalog: Catalog | None = None, title: str | None = None,
@@ -57,15 +70,15 @@ def _save(path, panels, legend, title, overwrite) -> Path:
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
     for ax, (name, img) in zip(axes, panels):
         ax.imshow(img, interpolation="nearest")
-        ax.set_title(name, color="white")
+        ax.set_title(plain_text(name), color="white")
         ax.set_axis_off()
     if legend:
-        handles = [Patch(facecolor=np.array(c) / 255, edgecolor="#888888", label=label)
+        handles = [Patch(facecolor=np.array(c) / 255, edgecolor="#888888", label=plain_text(label))
                    for label, c in legend]
         fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), frameon=False,
                    labelcolor="white", fontsize=9)
     if title:
-        fig.suptitle(title, color="white")
+        fig.suptitle(plain_text(title), color="white")
     fig.subplots_adjust(left=0.01, right=0.99, top=0.9 if title else 0.95, bottom=0.12, wspace=0.03)
     path = Path(path)
     with atomic_output(path, overwrite) as tmp:
