@@ -15,14 +15,14 @@ from hdgis.render.raster import check_view, colour_points, rasterise, view_bound
 
 
 def plain_text(text: str) -> str:
-    """``text`` escaped so that matplotlib draws it as written, never as mathtext.
+    r"""``text`` escaped so that matplotlib draws it as written, never as mathtext.
 
     Class names and titles come from the user: ``$x^$`` would otherwise be parsed
-    (and fail). With every ``$`` escaped matplotlib sees no math and draws ``\\$``
+    (and fail). With every ``$`` escaped matplotlib sees no math and draws ``\$``
     as ``$``; backslashes outside math are drawn as they are.
 
-    >>> plain_text("lane $a_1$ \\foo")
-    'lane \\\\$a_1\\\\$ \\\\foo'
+    >>> print(plain_text(r"lane $a_1$ \foo"))
+    lane \$a_1\$ \foo
     """
     return str(text).replace("$", r"\$")
 
