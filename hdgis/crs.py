@@ -2,12 +2,35 @@
 
 from __future__ import annotations
 
+import re
 from typing import TYPE_CHECKING, Any
 
 from hdgis.errors import InputError
 
 if TYPE_CHECKING:
     import pyproj
+
+
+#: PROJ parameters that make PROJ open a file or a URL: ``+init=`` reads an init file,
+#: a grid parameter naming a URL (``@http://...``) would fetch it when the CRS is used.
+_INIT = re.compile(r"(?:^|\s)\+init\s*=", re.IGNORECASE)
+_REMOTE_GRID = re.compile(r"(?:nadgrids|geoidgrids|grids|file)\s*=\s*[^\s]*(?:https?|ftp|file)://",
+                          re.IGNORECASE)
+
+
+def refuse_unsafe(text: str, what: str = "CRS") -> None:
+    """Refuse a CRS text that would make PROJ read an init file or fetch a remote grid.
+
+    >>> refuse_unsafe("+proj=utm +zone=32 +ellps=GRS80")
+    >>> try:
+    ...     refuse_unsafe("+proj=longlat +nadgrids=@http://example.com/g.tif", "<geoReference>")
+    ... except InputError as error:
+    ...     print(str(error)[:45])
+    <geoReference> '+proj=longlat +nadgrids=@http
+    """
+    if _INIT.search(text) or _REMOTE_GRID.search(text):
+        raise InputError(f"{what} {text[:80]!r}: names a remote grid or an init file, which hdgis "
+                         "does not let PROJ open; give an EPSG code, WKT or a PROJ string without them")
 
 
 def parse_crs(value: Any, what: str = "CRS") -> pyproj.CRS:
@@ -25,6 +48,7 @@ def parse_crs(value: Any, what: str = "CRS") -> pyproj.CRS:
     if isinstance(value, pyproj.CRS):
         return value
     text = str(value).strip()
+    refuse_unsafe(text, what)
     if text.lower().startswith("epsg:"):
         text = text.upper()
     try:

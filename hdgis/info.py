@@ -141,7 +141,7 @@ def describe_xodr(path: Path, *, layers: bool = False, **xodr_options) -> dict[s
         "header": header_attrs,
         "revision": f"{header_attrs.get('revMajor', '?')}.{header_attrs.get('revMinor', '?')}",
         "geo_reference": geo_text or None,
-        "crs": _xodr_crs(geo_text),
+        "crs": _xodr_crs(geo_text, path),
         "offset": dict(offset.attrib) if offset is not None else None,
         "counts": counts,
         "total_road_length_m": round(length, 3),
@@ -156,11 +156,14 @@ def describe_xodr(path: Path, *, layers: bool = False, **xodr_options) -> dict[s
     return out
 
 
-def _xodr_crs(text: str | None) -> dict[str, Any] | None:
+def _xodr_crs(text: str | None, path: Path) -> dict[str, Any] | None:
     if not text:
         return None
     import pyproj
 
+    from hdgis.crs import refuse_unsafe
+
+    refuse_unsafe(text, f"{path}: <geoReference>")
     try:
         return _crs_summary(pyproj.CRS.from_user_input(text))
     except pyproj.exceptions.CRSError as error:

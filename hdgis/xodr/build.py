@@ -51,11 +51,12 @@ def map_crs(odr: OpenDriveMap, override: pyproj.CRS | str | None = None) -> pypr
         return None  # without pyproj: its import alone costs ~0.1 s
     import pyproj
 
-    from hdgis.crs import parse_crs
+    from hdgis.crs import parse_crs, refuse_unsafe
     from hdgis.errors import InputError
 
     if override is not None:
         return parse_crs(override, "crs")
+    refuse_unsafe(text, f"{odr.path}: <geoReference>")  # before the from_proj4 fallback below
     try:
         return parse_crs(text, "<geoReference>")
     except InputError:
