@@ -300,3 +300,44 @@ def test_corpus_covers_every_command() -> None:
     commands = set(SUBCOMMANDS) - {"pipeline"} | {"pipeline run", "pipeline validate"}
     assert commands <= set(counts), commands - set(counts)
     print(", ".join(f"{command} {n}" for command, n in sorted(counts.items())), f"(total {len(CASES)})")
+
+
+# ----------------------------------------------------------------------------- in-process checks
+
+#: simulate's parameters that are not SimulationConfig fields of the same name.
+_SIMULATE_NOT_SETTINGS = {"map_path", "output", "no_second_returns", "classes_path", "overwrite"}
+
+
+def test_every_simulate_option_reaches_the_config() -> None:
+    """An option the CLI offers must name a config field (``--rate`` once did not)."""
+    from dataclasses import fields
+
+    from hdgis.cli.simulate import simulate
+    from hdgis.simulate.config import SimulationConfig
+
+    settings = {f.name for f in fields(SimulationConfig)}
+    offered = {p.name for p in simulate.params} - _SIMULATE_NOT_SETTINGS
+    assert offered - settings == set()
+
+
+def test_memory_budget_override(monkeypatch) -> None:
+    from hdgis._budget import BUDGET_ENV, check_memory, memory_budget
+    from hdgis.errors import InputError
+
+    monkeypatch.setenv(BUDGET_ENV, "1M")
+    assert memory_budget() == 2**20
+    check_memory(2**20, "exactly the budget")
+    with pytest.raises(InputError, match=r"density 5 would need 2\.0 MiB, more than the memory budget of 1\.0 MiB"):
+        check_memory(2**21, "density 5")
+    monkeypatch.setenv(BUDGET_ENV, "lots")
+    with pytest.raises(InputError, match="HDGIS_MEMORY_BUDGET='LOTS'"):
+        memory_budget()
+
+
+def test_budget_default_follows_the_address_space_limit() -> None:
+    """Under RLIMIT_AS the budget is a fraction of that limit, not of the machine's memory."""
+    code = ("import resource; resource.setrlimit(resource.RLIMIT_AS, (2**31, 2**31)); "
+            "from hdgis._budget import SAFETY, memory_budget; print(memory_budget() <= SAFETY * 2**31)")
+    env = {k: v for k, v in os.environ.items() if k != "HDGIS_MEMORY_BUDGET"}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert result.stdout.strip() == "True"
