@@ -110,8 +110,8 @@ def inputs(tmp_path_factory) -> dict[str, Path]:
         "remote_grid.xodr": _xodr(geo="+proj=tmerc +lat_0=0 +nadgrids=@http://example.com/grid.tif +type=crs"),
         "init.xodr": _xodr(geo="+init=epsg:25832"),
         "deep.json": "[" * 100_000 + "]" * 100_000,
-        "many.json": json.dumps([str(paths["good.las"])] + [{"type": "filters.range", "limits": "Z[-1:1]"}]
-                                * 10_000),
+        "many.json": json.dumps([str(paths["big.las"])] + [{"type": "filters.decimation", "step": 1}]
+                                * 10_000 + ["OUT/out.las"]),
         "normal.json": json.dumps([str(paths["big.las"]), {"type": "filters.normal", "knn": 10**9},
                                    "OUT/normals.las"]),
         "read_vlr.json": json.dumps([str(paths["vlr_count.las"]), "OUT/out.las"]),
@@ -178,8 +178,8 @@ CASES: list[Case] = [
                                             "--transform", "{singular.json}"), "singular.json"),
     *_las_cases("evaluate", ("evaluate", "{las}", "--truth", "truth"), ("vlr_count.las", "nan_scale.las",
                                                                          "bad_chunk.laz")),
-    Case("evaluate", "corrupt LAS/LAZ truncated.las", ("evaluate", "{good.las}", "--truth", "{truncated.las}"),
-         "truncated.las"),
+    Case("evaluate", "corrupt LAS/LAZ junk.las", ("evaluate", "{good.las}", "--truth", "{junk.las}"),
+         "junk.las"),
     Case("evaluate", "list option", ("evaluate", "{good.las}", "--truth", "truth", "--ignore", "a,b"),
          "--ignore"),
     Case("annotate", "corrupt LAS/LAZ vlr_count.las", ("annotate", "{road.xodr}", "{vlr_count.las}", "-o",
@@ -244,7 +244,7 @@ def _run(case: Case, inputs: dict[str, Path], out: Path) -> subprocess.Completed
     if pipeline:  # pipelines name their outputs as OUT/...: rewrite them into this case's folder
         text = Path(pipeline[0]).read_text()
         if "OUT/" in text:
-            local = out.parent / f"{out.name}.json"
+            local = out.parent / f"{out.name}_{Path(pipeline[0]).name}"
             local.write_text(text.replace("OUT/", f"{out}/"))
             args[args.index(pipeline[0])] = str(local)
     env = {k: v for k, v in os.environ.items() if k != "HDGIS_MEMORY_BUDGET"}
@@ -258,9 +258,11 @@ def _case_id(case: Case) -> str:
 
 
 @pytest.fixture(scope="module")
-def results(inputs: dict[str, Path], tmp_path_factory) -> dict[Case, tuple[Path, object]]:
-    """Every case run once, two at a time (the commands mostly wait on their imports)."""
+def results(inputs: dict[str, Path], tmp_path_factory, request) -> dict[Case, tuple[Path, object]]:
+    """Every selected case run once, two at a time (the commands mostly wait on their imports)."""
     root = tmp_path_factory.mktemp("hostile_runs")
+    selected = [item.callspec.params["case"] for item in request.session.items
+                if hasattr(item, "callspec") and "case" in item.callspec.params]
 
     def run(numbered: tuple[int, Case]) -> tuple[Case, tuple[Path, object]]:
         number, case = numbered
@@ -272,7 +274,7 @@ def results(inputs: dict[str, Path], tmp_path_factory) -> dict[Case, tuple[Path,
             return case, (out, None)
 
     with ThreadPoolExecutor(2) as pool:
-        return dict(pool.map(run, enumerate(CASES)))
+        return dict(pool.map(run, enumerate(selected)))
 
 
 @pytest.mark.parametrize("case", CASES, ids=[_case_id(c) for c in CASES])
