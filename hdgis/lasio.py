@@ -21,6 +21,7 @@ import numpy as np
 import pyproj
 
 from hdgis._atomic import atomic_output
+from hdgis._budget import check_memory
 from hdgis.errors import InputError
 
 #: Dimensions of LAS point format 6 that map onto laspy's own names.
@@ -66,6 +67,9 @@ class PointCloud:
 
 #: Smallest record length of each LAS point format (LAS 1.4 R15, tables 7-16).
 MIN_POINT_SIZE = {0: 20, 1: 28, 2: 26, 3: 34, 4: 57, 5: 63, 6: 30, 7: 36, 8: 38, 9: 59, 10: 67}
+#: Bytes a point costs in memory when read, besides its record: float64 x, y, z and
+#: the copies laspy and :class:`PointCloud` make of the dimensions.
+BYTES_PER_POINT_READ = 64
 #: Sizes of a VLR header and an extended VLR header, bytes.
 VLR_HEADER_SIZE, EVLR_HEADER_SIZE = 54, 60
 #: The public header block up to the 1.2 fields, as ``struct`` reads it (little-endian).
@@ -73,7 +77,7 @@ _HEADER = struct.Struct("<4sHH16sBB32s32sHHHIIBHI5I3d3d6d")
 _HEADER_14 = struct.Struct("<QQIQ")  # waveform start, first EVLR, EVLR count, point count
 
 
-def check_las_header(path: str | Path) -> None:
+def check_las_header(path: str | Path) -> int:
     """Refuse a LAS/LAZ file whose header contradicts its size, before laspy reads it.
 
     laspy trusts the header: a VLR count of 0xFFFFFFFF, VLRs running past the
@@ -81,6 +85,7 @@ def check_las_header(path: str | Path) -> None:
     without bound. Here every count and offset is checked against the file's
     size, which bounds the work of reading to the size of the file; scales must be
     finite and > 0 and offsets finite, so that no coordinate reads as NaN or inf.
+    Returns the bytes reading every point takes (see :data:`BYTES_PER_POINT_READ`).
 
     >>> import tempfile, os
     >>> with tempfile.NamedTemporaryFile(suffix=".las", delete=False) as f:
@@ -137,7 +142,10 @@ def check_las_header(path: str | Path) -> None:
         if compressed:
             handle.seek(point_offset)
             table = handle.read(8)
-            (chunk_table,) = struct.unpack("<q", table) if len(table) == 8 else (-1,)
+            (chunk_table,) = struct.unpack("<q", table) if len(table) == 8 else (-2,)
+            if chunk_table == -1:  # written while streaming: the offset is the file's last 8 bytes
+                handle.seek(max(size - 8, 0))
+                (chunk_table,) = struct.unpack("<q", handle.read(8).rjust(8, b"\0"))
             if not point_offset + 8 <= chunk_table <= size - 8:
                 raise bad(f"LAZ chunk table at byte {chunk_table} lies outside the file ({size} bytes)")
         elif point_offset + count * record > size:
@@ -149,19 +157,20 @@ def check_las_header(path: str | Path) -> None:
                 and math.isfinite(abs(offset) + scale * 2.0**31)):
             raise bad(f"{axis} scale {scale!r} and offset {offset!r} (scale finite and > 0, "
                       "offset finite)")
+    return count * (record + BYTES_PER_POINT_READ)
 
 
 @contextmanager
-def las_errors(path: str | Path) -> Iterator[None]:
+def las_errors(path: str | Path) -> Iterator[int]:
     """Check ``path``'s header, then turn laspy's failures into an :class:`InputError`.
 
     Shared by every LAS reader (:func:`read_cloud`, ``readers.las``, ``hdgis
     info``) so that a missing, corrupt or hostile file reads the same everywhere
-    and in time bounded by its size (see :func:`check_las_header`).
+    and in time bounded by its size (see :func:`check_las_header`). Yields the bytes
+    reading all of its points would take, for readers to check against the budget.
     """
     try:
-        check_las_header(path)
-        yield
+        yield check_las_header(path)
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -191,7 +200,8 @@ def header_crs(header: laspy.LasHeader) -> pyproj.CRS | None:
 def read_cloud(path: str | Path) -> PointCloud:
     """Read a LAS/LAZ file: coordinates, every dimension, and the CRS."""
     path = Path(path)
-    with las_errors(path):
+    with las_errors(path) as needed:
+        check_memory(needed, f"{path}: reading its points")  # LAZ: the header's count, unchecked
         las = laspy.read(path)
         xyz = np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)])
     dims: dict[str, np.ndarray] = {}

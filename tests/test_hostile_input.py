@@ -100,6 +100,8 @@ def inputs(tmp_path_factory) -> dict[str, Path]:
         # the compressed points overwritten with zeros after the chunk table offset
         "bad_chunk.laz": laz[:laz_offset + 16] + bytes(400) + laz[laz_offset + 416:],
         "chunk_table.laz": _patched(laz, "<q", laz_offset, 2**40),
+        # a LAS 1.4 point count of 2^40 in a LAZ (whose size does not bound the count)
+        "huge_count.laz": _patched(laz, "<Q", 247, 2**40),
     }
     for name, data in hostile.items():
         (folder / name).write_bytes(data)
@@ -154,8 +156,8 @@ def _las_cases(command: str, template: tuple[str, ...], files: tuple[str, ...]) 
 
 
 ALL_LAS = ("vlr_count.las", "vlr_size.las", "junk.las", "truncated.las", "nan_scale.las", "zero_scale.las",
-           "inf_offset.las", "bad_chunk.laz", "chunk_table.laz")
-SOME_LAS = ("vlr_count.las", "junk.las", "truncated.las", "nan_scale.las", "bad_chunk.laz")
+           "inf_offset.las", "bad_chunk.laz", "chunk_table.laz", "huge_count.laz")
+SOME_LAS = ("vlr_count.las", "junk.las", "truncated.las", "nan_scale.las", "bad_chunk.laz", "huge_count.laz")
 
 CASES: list[Case] = [
     *_las_cases("info", ("info", "{las}"), ALL_LAS),

@@ -21,6 +21,7 @@ import pyproj
 
 from hdgis import __version__
 from hdgis._atomic import atomic_output
+from hdgis._budget import check_memory
 from hdgis.errors import PipelineError
 from hdgis.lasio import PointCloud, header_crs, las_errors
 from hdgis.pdal.dims import PDAL_TYPES, pdal_name, resolve
@@ -53,7 +54,8 @@ def read_las(path: str | Path, *, start: int = 0, count: int | None = None,
              nosrs: bool = False) -> tuple[View, dict]:
     """Read a LAS/LAZ file as a :class:`View` and PDAL's ``readers.las`` metadata."""
     path = Path(path)
-    with las_errors(path):
+    with las_errors(path) as needed:
+        check_memory(needed, f"readers.las {path}: reading its points")
         las = laspy.read(path)
     header = las.header
     stop = len(las.points) if count is None else min(len(las.points), start + count)
