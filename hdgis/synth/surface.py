@@ -45,6 +45,8 @@ from functools import partial
 
 import numpy as np
 
+from hdgis._budget import check_memory
+
 #: Triangles of less area (m²) are degenerate and never sampled.
 MIN_AREA = 1e-9
 #: The methods, as in :data:`hdgis.synth.config.SAMPLING_METHODS`.
@@ -338,6 +340,10 @@ def _inward_depth(u, base_len, cu, height, left_floor, right_floor):
 
 # ---- uniform ------------------------------------------------------------------
 
+#: Bytes a lattice node costs in :func:`_uniform`: its point, index and temporaries.
+_BYTES_PER_NODE = 64
+
+
 def _uniform(tris, area, density, total, rng, offset=0):
     """Lattice points of ``tris``, corrected to exactly ``total`` (indices from ``offset``)."""
     h = 1.0 / np.sqrt(density)
@@ -359,6 +365,11 @@ def _uniform(tris, area, density, total, rng, offset=0):
     # Node k of a row is origin + k step, one coordinate at a time (1-D
     # repeats and in-place products: two temporary columns, no (n, 3) ones).
     n = int(per_row.sum())
+    # exact in expectation only: a row across a sliver triangle kilometres long holds far
+    # more nodes than its area asks for (the map that made 1.1e14 of them had vertices
+    # 10^10 m off), so its size is checked before it is allocated
+    check_memory(n * _BYTES_PER_NODE, f"a uniform lattice of {n:.3g} nodes (for {total:,} points) on "
+                 f"triangles up to {float(base_len.max()):.3g} m long")
     points = np.empty((n, 3))
     index = np.repeat(row_tri + offset, per_row)
     k = np.arange(n, dtype=np.float64)
