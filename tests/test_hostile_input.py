@@ -345,3 +345,15 @@ def test_budget_default_follows_the_address_space_limit() -> None:
     env = {k: v for k, v in os.environ.items() if k != "HDGIS_MEMORY_BUDGET"}
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert result.stdout.strip() == "True"
+
+
+def test_uniform_lattice_is_checked_before_it_is_allocated(monkeypatch) -> None:
+    """The lattice's node count, not only the triangle's area, is held to the budget."""
+    from hdgis._budget import BUDGET_ENV
+    from hdgis.errors import InputError
+    from hdgis.synth import surface
+
+    tris = np.array([[[0.0, 0.0, 0.0], [1000.0, 0.0, 0.0], [500.0, 20.0, 0.0]]])
+    monkeypatch.setenv(BUDGET_ENV, "1M")
+    with pytest.raises(InputError, match=r"uniform lattice of 1e\+06 nodes .* up to 1e\+03 m long"):
+        surface._uniform(tris, surface.areas(tris), 100.0, 1_000_000, np.random.default_rng(0))
