@@ -118,6 +118,7 @@ def inputs(tmp_path_factory) -> dict[str, Path]:
                                    "OUT/normals.las"]),
         "read_vlr.json": json.dumps([str(paths["vlr_count.las"]), "OUT/out.las"]),
         "read_chunk.json": json.dumps([str(paths["bad_chunk.laz"]), "OUT/out.las"]),
+        "far.json": json.dumps({"matrix": [[1, 0, 0, 1e7], [0, 1, 0, 1e7], [0, 0, 1, 0], [0, 0, 0, 1]]}),
         "singular.json": json.dumps({"matrix": [[0, 0, 0, 1], [0, 0, 0, 2], [0, 0, 0, 3], [0, 0, 0, 1]]}),
     }
     shipped = (REPO / "hdgis" / "data" / "classes.toml").read_text()
@@ -176,6 +177,8 @@ CASES: list[Case] = [
                 ("vlr_size.las", "truncated.las", "bad_chunk.laz")),
     Case("transfer", "option range", ("transfer", "{good.las}", "{good.las}", "-o", "OUT/l.laz", "--k", "0"),
          "--k"),
+    Case("transfer", "far-off transform", ("transfer", "{good.las}", "{good.las}", "-o", "OUT/l.laz",
+                                           "--transform", "{far.json}"), "do not overlap through the transform"),
     Case("transfer", "singular transform", ("transfer", "{good.las}", "{good.las}", "-o", "OUT/l.laz",
                                             "--transform", "{singular.json}"), "singular.json"),
     *_las_cases("evaluate", ("evaluate", "{las}", "--truth", "truth"), ("vlr_count.las", "nan_scale.las",

@@ -84,6 +84,8 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
         catalog = load_catalog(catalog)
     to_map = None if config.transform is None else np.linalg.inv(np.asarray(config.transform))
     method = "knn" if layers is None else config.method
+    _check_overlap(scan, synthetic if method == "knn" else None, layers if method == "map" else None,
+                   to_map)
     if method == "knn":
         if synthetic is None:
             raise InputError("the k-NN transfer needs the synthetic cloud")
@@ -102,6 +104,41 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
     dims["distance"] = dist.astype(np.float32)
     dims["classification"] = catalog.asprs(label).astype(np.uint8)
     return PointCloud(scan.xyz, dims, scan.crs)
+
+
+def _check_overlap(scan: PointCloud, synthetic: PointCloud | None,
+                   layers: dict[str, gpd.GeoDataFrame] | None, to_map: np.ndarray | None) -> None:
+    """Refuse a scan that, through the transform, lies nowhere near the map in plan.
+
+    A far-off transform (or the wrong scan) would otherwise label every point unknown
+    and exit 0. Only the corners of the scan's box are transformed, not its points.
+    """
+    if len(scan) == 0:
+        return
+    lo, hi = scan.xyz.min(axis=0), scan.xyz.max(axis=0)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    if to_map is not None:
+        corners = corners @ to_map[:3, :3].T + to_map[:3, 3]
+    scan_lo, scan_hi = corners.min(axis=0)[:2], corners.max(axis=0)[:2]
+    if synthetic is not None and len(synthetic):
+        map_lo, map_hi = synthetic.xyz.min(axis=0)[:2], synthetic.xyz.max(axis=0)[:2]
+    elif layers:
+        bounds = np.array([gdf.total_bounds for gdf in layers.values() if gdf is not None and len(gdf)])
+        if not len(bounds) or not np.isfinite(bounds).all():
+            return
+        map_lo, map_hi = bounds[:, :2].min(axis=0), bounds[:, 2:].max(axis=0)
+    else:
+        return
+    if np.any(scan_lo > map_hi + _OVERLAP_MARGIN) or np.any(map_lo > scan_hi + _OVERLAP_MARGIN):
+        raise InputError(f"the scan and the map do not overlap{' through the transform' if to_map is not None else ''}"
+                         f": the scan covers x {scan_lo[0]:.2f}..{scan_hi[0]:.2f}, y {scan_lo[1]:.2f}.."
+                         f"{scan_hi[1]:.2f} in the map's frame, the map x {map_lo[0]:.2f}..{map_hi[0]:.2f}, "
+                         f"y {map_lo[1]:.2f}..{map_hi[1]:.2f}")
+
+
+#: Metres by which the scan's and the map's boxes may miss each other and still count
+#: as overlapping (a scan of the street beside a mapped one).
+_OVERLAP_MARGIN = 10.0
 
 
 def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: TransferConfig,
