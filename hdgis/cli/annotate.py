@@ -23,7 +23,8 @@ from hdgis.synth.config import LIMITS as SYNTH_LIMITS
               help="Also write the registration as a transform JSON.")
 @click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
               help="ICP variant.")
-@click.option("--max-distance", type=limited(REGISTER_LIMITS, "max_distance"), help="Final ICP correspondence distance (m).  [default: 0.1]")
+@click.option("--max-distance", type=limited(REGISTER_LIMITS, "max_distance"),
+              help="Final ICP correspondence distance (m).  [default: 0.1]")
 @click.option("--min-fitness", type=limited(REGISTER_LIMITS, "min_fitness"), default=0.15, show_default=True,
               help="Refuse a registration whose fitness is lower.")
 @click.option("--transfer", "transfer_method", type=click.Choice(["map", "knn"]), default="map",

@@ -16,7 +16,8 @@ from hdgis.cli._options import NumberList, classes_option
 @click.option("--pred", default="class_id", show_default=True, help="Dimension with the predictions.")
 @classes_option()
 @click.option("--remap", help="Score in a model's class set, e.g. thesis9 (its id 0 is ignored).")
-@click.option("--ignore", type=NumberList(int), default="", help="Comma-separated truth ids left out (after --remap).")
+@click.option("--ignore", type=NumberList(int), default="",
+              help="Comma-separated truth ids left out (after --remap).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write the report as JSON.")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),

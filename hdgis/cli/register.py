@@ -20,9 +20,11 @@ from hdgis.register.config import LIMITS
               help="Also write SYNTH moved onto SCAN to this .las/.laz.")
 @click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
               help="ICP variant.")
-@click.option("--max-distance", type=limited(LIMITS, "max_distance"), help="Final maximum correspondence distance (m); "
+@click.option("--max-distance", type=limited(LIMITS, "max_distance"),
+              help="Final maximum correspondence distance (m); "
               "fitness and inlier RMSE are measured at it.  [default: 0.1]")
-@click.option("--max-iterations", type=limited(LIMITS, "max_iterations", int), help="Iteration cap of the final stage.  [default: 60]")
+@click.option("--max-iterations", type=limited(LIMITS, "max_iterations", int),
+              help="Iteration cap of the final stage.  [default: 60]")
 @click.option("--min-fitness", type=limited(LIMITS, "min_fitness"), default=0.15, show_default=True,
               help="Refuse a registration whose fitness is lower.")
 @click.option("--init", "init_path", type=click.Path(dir_okay=False, path_type=Path),

@@ -9,11 +9,11 @@ from pathlib import Path
 import click
 
 from hdgis.cli._options import NumberList, classes_option, limited
-#: Where the ranges of the settings live (imported when an option is parsed, not for --help).
-LIMITS = "hdgis.simulate.config"
 from hdgis.errors import InputError
 
 log = logging.getLogger("hdgis.simulate")
+#: Where the ranges of the settings live (imported when an option is parsed, not for --help).
+LIMITS = "hdgis.simulate.config"
 
 
 @click.command("simulate")
@@ -21,30 +21,38 @@ log = logging.getLogger("hdgis.simulate")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
               help="Scan to write (.laz or .las); SCAN.transform.json is written beside it.")
 @click.option("--speed", type=limited(LIMITS, "speed"), default=None, help="Vehicle speed, m/s (default 12).")
-@click.option("--rate", "rotation_rate", type=limited(LIMITS, "rotation_rate"), default=None, help="Scanner revolutions per second (default 10).")
-@click.option("--beams", type=limited(LIMITS, "beams", int), default=None, help="Laser channels (default 32).")
-@click.option("--fov", type=NumberList(float, 2), default=None, metavar="LOW,HIGH", help="Vertical field of view, degrees (default -25,15).")
+@click.option("--rate", "rotation_rate", type=limited(LIMITS, "rotation_rate"), default=None,
+              help="Scanner revolutions per second (default 10).")
+@click.option("--beams", type=limited(LIMITS, "beams", int), default=None,
+              help="Laser channels (default 32).")
+@click.option("--fov", type=NumberList(float, 2), default=None, metavar="LOW,HIGH",
+              help="Vertical field of view, degrees (default -25,15).")
 @click.option("--h-res", "horizontal_resolution", type=limited(LIMITS, "horizontal_resolution"), default=None,
               help="Azimuth step between firings, degrees (default 2.0; real sensors 0.1-0.4).")
-@click.option("--range", "max_range", type=limited(LIMITS, "max_range"), default=None, help="Maximum range, m (default 80).")
-@click.option("--noise", "range_noise", type=limited(LIMITS, "range_noise"), default=None, help="Range noise sigma, m (default 0.02).")
+@click.option("--range", "max_range", type=limited(LIMITS, "max_range"), default=None,
+              help="Maximum range, m (default 80).")
+@click.option("--noise", "range_noise", type=limited(LIMITS, "range_noise"), default=None,
+              help="Range noise sigma, m (default 0.02).")
 @click.option("--spacing", "trajectory_spacing", type=limited(LIMITS, "trajectory_spacing"), default=None,
               help="Trajectory resampling step, m (default 0.5).")
 @click.option("--lanes", type=click.Choice(["outer", "right", "all"]), default=None,
               help="Driving lanes to drive: outermost of each direction (default), one direction, or all.")
-@click.option("--max-length", type=limited(LIMITS, "max_length"), default=None, help="Stop after driving this many metres.")
+@click.option("--max-length", type=limited(LIMITS, "max_length"), default=None,
+              help="Stop after driving this many metres.")
 @click.option("--clutter", "clutter_density", type=limited(LIMITS, "clutter_density"), default=None,
               help="Amount of unmapped clutter (cars, people, bushes, furniture): 1 = default, 0 = none.")
 @click.option("--map-error", type=limited(LIMITS, "map_error"), default=None,
               help="Largest offset of façades, poles, trees and signs from the map, m (default 0.2).")
-@click.option("--misregistration", type=NumberList(float, 2, zero_alone=True), default=None, metavar="METRES,DEGREES",
+@click.option("--misregistration", type=NumberList(float, 2, zero_alone=True),
+              default=None, metavar="METRES,DEGREES",
               help="Georeferencing error applied to the scan (default 1.5,1.0); 0 for none.")
 @click.option("--intensity-bits", type=limited(LIMITS, "intensity_bits", int), default=None,
               help="Intensity resolution, 8-16 bits, scaled to 16-bit LAS (default 16; 8 like a Velodyne).")
 @click.option("--point-order", type=click.Choice(["time", "frame"]), default=None,
               help="Firing order (default), or each revolution ring by ring (smaller LAZ).")
 @click.option("--no-second-returns", is_flag=True, help="Record first returns only.")
-@click.option("--seed", type=limited(LIMITS, "seed", int), default=None, help="Random seed (default 0); same seed, same scan.")
+@click.option("--seed", type=limited(LIMITS, "seed", int), default=None,
+              help="Random seed (default 0); same seed, same scan.")
 @click.option("--workers", type=limited(LIMITS, "workers", int), default=None,
               help="Processes casting rays (default 1); the scan does not depend on it.")
 @classes_option("classes_path")

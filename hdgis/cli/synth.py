@@ -16,12 +16,15 @@ from hdgis.synth.config import LIMITS, SAMPLING_METHODS
               help="Output cloud, .las or .laz.")
 @click.option("--sampling", type=click.Choice(SAMPLING_METHODS), default="uniform", show_default=True,
               help="uniform: lattice; random: i.i.d.; gaussian: dense near triangle edges.")
-@click.option("--density", type=limited(LIMITS, "density"), default=100.0, show_default=True, help="Surface points per m².")
+@click.option("--density", type=limited(LIMITS, "density"), default=100.0, show_default=True,
+              help="Surface points per m².")
 @click.option("--volume-density", type=limited(LIMITS, "volume_density"), default=50.0, show_default=True,
               help="Points per m³ inside trees and vegetation (0: surfaces only).")
-@click.option("--sigma", "gaussian_sigma", type=limited(LIMITS, "gaussian_sigma"), default=0.5, show_default=True,
+@click.option("--sigma", "gaussian_sigma", type=limited(LIMITS, "gaussian_sigma"), default=0.5,
+              show_default=True,
               help="Gaussian sampling: standard deviation (m) of the distance from an edge.")
-@click.option("--seed", type=limited(LIMITS, "seed", int), default=0, show_default=True, help="Random seed (same seed, same cloud).")
+@click.option("--seed", type=limited(LIMITS, "seed", int), default=0, show_default=True,
+              help="Random seed (same seed, same cloud).")
 @click.option("--layers", default="Lane,RoadMark,RoadObject,RoadSignal", show_default=True,
               help="Comma-separated mesh layers to sample.")
 @classes_option()

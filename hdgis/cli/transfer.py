@@ -25,7 +25,8 @@ LIMITS = "hdgis.transfer.config"
               "[default: map with --map, else knn].")
 @click.option("--max-distance", type=limited(LIMITS, "max_distance"), default=0.3, show_default=True,
               help="k-NN: beyond this distance (m) a point stays unknown.")
-@click.option("--k", type=limited(LIMITS, "k", int), default=5, show_default=True, help="k-NN: neighbours that vote.")
+@click.option("--k", type=limited(LIMITS, "k", int), default=5, show_default=True,
+              help="k-NN: neighbours that vote.")
 @click.option("--ground-tolerance", type=limited(LIMITS, "ground_tolerance"), default=0.12, show_default=True,
               help="Map: |height above mapped ground| (m) of ground-class points.")
 @click.option("--assume-crs", help="CRS of the scan or the map when it has none (EPSG code, WKT, PROJ).")
