@@ -529,6 +529,8 @@ def _neighborclassifier_run(stage: Stage, views: list[View], ctx: Context) -> tu
                 selected |= dim_range.passes(get(dim_range.dimension))
         points = np.flatnonzero(selected)
         kk = min(k, len(source))
+        # distances, indices and labels (40 bytes a neighbour), and the vote's k x k table a point
+        check_memory(float(len(points)) * kk * (40 + kk), f"{stage.label}: k {k} over {len(points):,} points")
         if len(points) and kk:
             upper = o.get("hdgis_max_distance") or np.inf
             distance, nearest = cKDTree(source.xyz).query(cloud.xyz[points], k=kk,
