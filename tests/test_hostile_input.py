@@ -271,7 +271,7 @@ def results(inputs: dict[str, Path], tmp_path_factory, request) -> dict[Case, tu
     """Every selected case run once, two at a time (the commands mostly wait on their imports)."""
     root = tmp_path_factory.mktemp("hostile_runs")
     selected = [item.callspec.params["case"] for item in request.session.items
-                if hasattr(item, "callspec") and "case" in item.callspec.params]
+                if hasattr(item, "callspec") and isinstance(item.callspec.params.get("case"), Case)]
 
     def run(numbered: tuple[int, Case]) -> tuple[Case, tuple[Path, object]]:
         number, case = numbered
