@@ -33,7 +33,8 @@ UNMAPPED = -999
 SURFACE = -998
 #: The class id of points that no map element explains.
 UNKNOWN = -1
-#: The ids a class may have: class_id, truth and prediction are stored as int16.
+#: The ids a class may have: class_id, truth and prediction are stored as int16, and the
+#: catalog's lookup tables are sized by the span of its ids.
 CLASS_ID_RANGE = (-32768, 32767)
 
 #: The layers a [[rule]] can name: the triangulated ones, whose features become points.
@@ -261,13 +262,25 @@ def parse_catalog(text: str, source: str = "<catalog>") -> Catalog:
         unknown = sorted(set(mapping) - set(by_name))
         if unknown:
             raise InputError(f"{where}: unknown classes {', '.join(unknown)}")
-        default = int(entry.get("default", 0))
+        try:  # model ids size tables too (evaluate's per-class table): same bound
+            default = _model_id(entry.get("default", 0))
+            mapping = {k: _model_id(v) for k, v in mapping.items()}
+            version = int(entry.get("version", 1))
+        except (TypeError, ValueError) as error:
+            raise InputError(f"{where}: {error}") from None
         lut = np.full(max(c.id for c in classes) - min_id + 1, default, np.int64)
         for cls, model_id in mapping.items():
-            lut[by_name[cls].id - min_id] = int(model_id)
-        remaps[name] = Remap(name, int(entry.get("version", 1)), default,
-                             {k: int(v) for k, v in mapping.items()}, -min_id, lut)
+            lut[by_name[cls].id - min_id] = model_id
+        remaps[name] = Remap(name, version, default, mapping, -min_id, lut)
     return Catalog(classes, rules, remaps, source)
+
+
+def _model_id(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"model id {value!r} is not an integer")
+    if not CLASS_ID_RANGE[0] <= value <= CLASS_ID_RANGE[1]:
+        raise ValueError(f"model id {value} is not in {CLASS_ID_RANGE[0]}..{CLASS_ID_RANGE[1]}")
+    return value
 
 
 @lru_cache(maxsize=8)

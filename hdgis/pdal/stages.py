@@ -37,6 +37,7 @@ import pyproj
 from scipy.spatial import cKDTree
 
 from hdgis._atomic import check_output
+from hdgis._budget import check_memory
 from hdgis.errors import PipelineError, RegistrationError
 from hdgis.lasio import PointCloud
 from hdgis.pdal import expr
@@ -528,6 +529,8 @@ def _neighborclassifier_run(stage: Stage, views: list[View], ctx: Context) -> tu
                 selected |= dim_range.passes(get(dim_range.dimension))
         points = np.flatnonzero(selected)
         kk = min(k, len(source))
+        # distances, indices and labels (40 bytes a neighbour), and the vote's k x k table a point
+        check_memory(float(len(points)) * kk * (40 + kk), f"{stage.label}: k {k} over {len(points):,} points")
         if len(points) and kk:
             upper = o.get("hdgis_max_distance") or np.inf
             distance, nearest = cKDTree(source.xyz).query(cloud.xyz[points], k=kk,
@@ -670,6 +673,8 @@ def normals(xyz: np.ndarray, knn: int = 8, viewpoint: np.ndarray | None = None,
             always_up: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """PDAL's filters.normal: (N, 3) normals and curvature λ0/Σλ of the knn neighbourhood."""
     k = min(knn, len(xyz))
+    # distances, indices, the neighbourhood and its centred copy: 64 bytes per neighbour
+    check_memory(64.0 * len(xyz) * k, f"filters.normal: knn {knn} over {len(xyz):,} points")
     _, nearest = cKDTree(xyz).query(xyz, k=k)
     neighbourhood = xyz[nearest.reshape(len(xyz), k)]
     centred = neighbourhood - neighbourhood.mean(axis=1, keepdims=True)
