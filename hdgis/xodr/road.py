@@ -13,14 +13,17 @@ Meshes are returned as triangle arrays ``(M, 3, 3)`` (float64).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
+from hdgis.errors import XodrWarning
 from hdgis.xodr._poly import MAX_SAMPLES, CubicSpline, TooManySamples
 from hdgis.xodr.model import Lane, LaneSection, Road, RoadObject, RoadSignal
 
-__all__ = ["RoadGeometry", "MarkPiece", "now", "SIGNAL_THICKNESS", "DEFAULT_BROKEN_PATTERN"]
+__all__ = ["RoadGeometry", "MarkPiece", "Envelope", "now", "SIGNAL_THICKNESS", "DEFAULT_BROKEN_PATTERN",
+           "ENVELOPE_TOL"]
 
 #: Thickness of a signal's box (m), as GDAL/libOpenDRIVE model it.
 SIGNAL_THICKNESS = 0.2
@@ -28,6 +31,25 @@ SIGNAL_THICKNESS = 0.2
 #: (the 3 m / 9 m pattern of the OpenDRIVE examples and of many rural centre lines).
 DEFAULT_BROKEN_PATTERN = (3.0, 9.0)
 _STANDARD_WIDTH, _BOLD_WIDTH = 0.12, 0.25
+#: How far (m) a Lane or RoadMark vertex may lie outside its :class:`Envelope` before it is
+#: moved onto it (rounding stays below 1e-9 m even at UTM coordinates).
+ENVELOPE_TOL = 1e-3
+#: In compat mode a lane's height is extrapolated past its border (as libOpenDRIVE does)
+#: only where its cross slope |outer - inner| / width is at most this; elsewhere, and always
+#: outside compat mode, a point past the border takes the border's height.
+MAX_EXTRAPOLATED_SLOPE = 1.0
+
+
+@dataclass
+class Envelope:
+    """Where a feature's surface points may lie: laterally between ``t_lo`` and ``t_hi`` (per
+    point, m) in the road's cross-section at their s; ``lane_id`` and ``element`` name the
+    feature in a warning."""
+
+    t_lo: np.ndarray
+    t_hi: np.ndarray
+    lane_id: int
+    element: str
 
 
 @dataclass
@@ -202,18 +224,29 @@ class RoadGeometry:
         """libOpenDRIVE's LaneSection::get_lane(s, t), vectorised: index into sorted lane ids."""
         ids = np.array(list(sec.lanes), dtype=int)
         borders = np.stack([lane.outer_border(s) for lane in sec.lanes.values()])  # (L, n)
+        if not self.compat:
+            # a lane never reaches back over its inner neighbour: a width that is 0 in the file
+            # and -5e-13 m after rounding would otherwise claim the points of the lane within
+            zero = int(np.searchsorted(ids, 0))
+            borders[zero:] = np.fmax.accumulate(borders[zero:], axis=0)
+            borders[zero::-1] = np.fmin.accumulate(borders[zero::-1], axis=0)
         n = len(s)
         big = np.inf
         ge = borders >= t[None, :]
         key = np.where(ge, borders, big).min(axis=0)
         none = ~np.isfinite(key)
         key[none] = borders.max(axis=0)[none]
-        rank = np.arange(len(ids))[:, None]
+        # lanes sharing a border value: libOpenDRIVE 0.6 keeps the first (lowest id); outside
+        # compat the innermost, so that a point of a lane next to a zero-width one (a lane that
+        # starts at width 0) is that lane's, not the zero-width one's
+        order = np.arange(len(ids)) if self.compat else np.lexsort((ids, np.abs(ids)))
+        rank = np.empty(len(ids), dtype=int)
+        rank[order] = np.arange(len(ids))
 
         def last_with(value):
-            # lanes sharing a border value: libOpenDRIVE 0.6 keeps the first (lowest id)
-            hit = np.where(borders == value[None, :], rank, len(ids)).min(axis=0)
-            return np.minimum(hit, len(ids) - 1)  # NaN borders match nothing
+            hit = np.where(borders == value[None, :], rank[:, None], len(ids)).min(axis=0)
+            # NaN borders match nothing: the last lane, as libOpenDRIVE
+            return np.where(hit < len(ids), order[np.minimum(hit, len(ids) - 1)], len(ids) - 1)
 
         pick = last_with(key)
         bmin = borders.min(axis=0)
@@ -261,9 +294,14 @@ class RoadGeometry:
 
     # Surface points are requested per feature and evaluated in one vectorised pass per
     # road (:meth:`resolve`): the per-call overhead of numpy dominates otherwise.
-    def request(self, index: int, s: np.ndarray, t: np.ndarray) -> int:
-        """Queue surface points (s, t) of section ``index``; returns a handle for :meth:`resolve`."""
-        self._req.append((index, np.asarray(s, dtype=float), np.asarray(t, dtype=float)))
+    def request(self, index: int, s: np.ndarray, t: np.ndarray,
+                envelope: "Envelope | None" = None) -> int:
+        """Queue surface points (s, t) of section ``index``; returns a handle for :meth:`resolve`.
+
+        With an ``envelope``, :meth:`resolve` checks every point against it (see
+        :meth:`_enforce_envelope`); without one, only the height range is checked.
+        """
+        self._req.append((index, np.asarray(s, dtype=float), np.asarray(t, dtype=float), envelope))
         return len(self._req) - 1
 
     def resolve(self) -> list[np.ndarray]:
@@ -282,18 +320,77 @@ class RoadGeometry:
         if self.compat and len(self.road.sections) > 1:
             s0s = np.array([x.s0 for x in self.road.sections])
             which = np.clip(np.searchsorted(s0s, s, side="right") - 1, 0, len(s0s) - 1)
-        h = np.zeros(len(s))
+        h, h_lo, h_hi = np.zeros(len(s)), np.zeros(len(s)), np.zeros(len(s))
         for k in np.unique(which):
             m = which == k
-            h[m] = self._surface_h(self.road.sections[k], s[m], t[m])
-        h += self._shape_h(s, t)
-        pts = self.xyz(s, t, h) if len(s) else np.empty((0, 3))
+            h[m], h_lo[m], h_hi[m] = self._surface_h(self.road.sections[k], s[m], t[m])
+        shape = self._shape_h(s, t)
+        h += shape
+        h_lo += shape
+        h_hi += shape
+        if not len(s):
+            return [np.empty((0, 3)) for _ in reqs]
+        frame = self.frame(s)
+        pts = offset_in_frame(frame, t, h)
+        pts = self._enforce_envelope(reqs, sizes, frame, pts, t, h_lo, h_hi)
         return np.split(pts, np.cumsum(sizes)[:-1])
 
-    def _surface_h(self, sec: LaneSection, s: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """Height above the road plane: level lanes and lane height (inner -> outer)."""
+    def _enforce_envelope(self, reqs: list, sizes: np.ndarray, frame: tuple, pts: np.ndarray,
+                          t: np.ndarray, h_lo: np.ndarray, h_hi: np.ndarray) -> np.ndarray:
+        """Move every point that left its envelope back onto it, with one warning per feature.
+
+        The envelope of a point at ``s`` is a rectangle in the road's cross-section plane
+        there: laterally (along ``e_t``) between its lane's borders, widened by a mark's half
+        width and offset; in height (along ``e_h``) the range of the lane's inner and outer
+        heights, its level correction and lateral shape. The road frame is orthonormal, so
+        the point's coordinates in it are three dot products; what lies farther than
+        :data:`ENVELOPE_TOL` outside is clamped onto the rectangle, and a point that is not
+        finite at all is left NaN (its triangles are dropped).
+        """
+        p0, e_s, e_t, e_h = frame
+        t_lo = np.concatenate([r[3].t_lo if r[3] is not None else r[2] for r in reqs])
+        t_hi = np.concatenate([r[3].t_hi if r[3] is not None else r[2] for r in reqs])
+        d = pts - p0
+        along = np.einsum("ij,ij->i", d, e_s)
+        lateral = np.einsum("ij,ij->i", d, e_t)
+        height = np.einsum("ij,ij->i", d, e_h)
+        with np.errstate(invalid="ignore"):
+            excess = np.maximum.reduce([np.abs(along), t_lo - lateral, lateral - t_hi,
+                                        h_lo - height, height - h_hi])
+        bad = ~(excess <= ENVELOPE_TOL)  # NaN counts as outside
+        if not bad.any():
+            return pts
+        pts = pts.copy()
+        lat = np.clip(np.nan_to_num(lateral[bad], nan=0.0), t_lo[bad], t_hi[bad])
+        hgt = np.clip(np.nan_to_num(height[bad], nan=0.0), h_lo[bad], h_hi[bad])
+        pts[bad] = offset_in_frame((p0[bad], None, e_t[bad], e_h[bad]), lat, hgt)
+        starts = np.cumsum(sizes) - sizes
+        for (index, _, _, env), k0, n in zip(reqs, starts.tolist(), sizes.tolist()):
+            part = bad[k0:k0 + n]
+            if not part.any():
+                continue
+            fixed = np.isfinite(pts[k0:k0 + n][part]).all(axis=1)
+            off = excess[k0:k0 + n][part]
+            finite = np.isfinite(off)
+            size = f"up to {off[finite].max():.3g} m" if finite.any() else "at no finite distance"
+            if not finite.all():
+                size += f", {int((~finite).sum())} of them not finite"
+            sec = self.road.sections[index]
+            what = f"lane {env.lane_id}, {env.element}" if env is not None else "road surface"
+            line = f" (line {self.road.sourceline})" if self.road.sourceline else ""
+            warnings.warn(f"road {self.road.id}{line}: lane section s={sec.s0:g}, {what}: "
+                          f"{int(part.sum())} vertices outside the lane's envelope ({size}): "
+                          f"{int(fixed.sum())} moved onto it, {int((~fixed).sum())} dropped",
+                          XodrWarning, stacklevel=2)
+        return pts
+
+    def _surface_h(self, sec: LaneSection, s: np.ndarray,
+                   t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Height above the road plane (level lanes and lane height, inner -> outer) and its
+        envelope: the lowest and highest height the lane at (s, t) may have there."""
         lanes = list(sec.lanes.values())
         h = np.zeros(len(s))
+        lo, hi = np.zeros(len(s)), np.zeros(len(s))
         need_lane = any(lane.level or lane.heights for lane in lanes)
         if need_lane and len(s):
             pick = self._lane_at(sec, s, t)
@@ -304,8 +401,10 @@ class RoadGeometry:
                     continue
                 m = pick == k
                 t_inner = self.inner_lane(sec, lane).outer_border(s[m])
-                if lane.level:
-                    h[m] = np.tan(theta[m]) * (t[m] - t_inner)
+                # the level correction: a product, never a division (bounded by the lane's and
+                # a mark's width); part of the envelope as it is, a function of t, not a range
+                level = np.tan(theta[m]) * (t[m] - t_inner) if lane.level else np.zeros(int(m.sum()))
+                h[m], lo[m], hi[m] = level, level, level
                 if lane.heights:
                     keys = np.array([hh[0] for hh in lane.heights])
                     j = np.searchsorted(keys, s[m], side="right") - 1
@@ -314,6 +413,7 @@ class RoadGeometry:
                     inner_k = np.array([hh[1] for hh in lane.heights])
                     outer_k = np.array([hh[2] for hh in lane.heights])
                     inner, outer = inner_k[jj], outer_k[jj]
+                    bounds = [inner, outer]
                     if self.compat and len(keys) > 1:
                         # libOpenDRIVE 0.6 ramps heights linearly in s between records
                         nxt = np.clip(jj + 1, 0, len(keys) - 1)
@@ -321,11 +421,28 @@ class RoadGeometry:
                         p = np.where(span > 0, (s[m] - keys[jj]) / np.where(span > 0, span, 1.0), 0.0)
                         inner = inner + p * (inner_k[nxt] - inner)
                         outer = outer + p * (outer_k[nxt] - outer)
+                        bounds += [inner_k[nxt], outer_k[nxt]]
                     t_outer = lane.outer_border(s[m])
                     diff = t_outer - t_inner
                     tn = np.where(diff != 0, (t[m] - t_inner) / np.where(diff != 0, diff, 1.0), 0.0)
+                    # a point beyond the lane (a mark's outer half past the last lane) takes the
+                    # nearest border's height: extrapolated over a width that vanishes (a lane
+                    # starting at width 0 is ~1e-14 m wide there after rounding) it reached 1e12 m.
+                    # libOpenDRIVE extrapolates (in compat mode a point of the next section can
+                    # be evaluated here): compat does too, where the cross slope is a real one
+                    widen = np.zeros(len(tn))
+                    if self.compat:
+                        rise = np.abs(outer - inner)
+                        real = rise <= MAX_EXTRAPOLATED_SLOPE * np.abs(diff)
+                        past = np.maximum(np.abs(tn - np.clip(tn, 0.0, 1.0)) * np.abs(diff), 0.0)
+                        widen = np.where(real, MAX_EXTRAPOLATED_SLOPE * past, 0.0)
+                        tn = np.where(real, tn, np.clip(tn, 0.0, 1.0))
+                    else:
+                        tn = np.clip(tn, 0.0, 1.0)
                     h[m] += np.where(ok, tn * (outer - inner) + inner, 0.0)
-        return h
+                    lo[m] += np.where(ok, np.minimum.reduce(bounds) - widen, 0.0)
+                    hi[m] += np.where(ok, np.maximum.reduce(bounds) + widen, 0.0)
+        return h, lo, hi
 
     def _lane_height_keys(self, lane: Lane) -> np.ndarray:
         return np.array([hh[0] for hh in lane.heights], dtype=float)
@@ -359,7 +476,8 @@ class RoadGeometry:
         s = self.border_samples(lane, s0, s1)
         if not len(s):
             return lambda pts: np.empty((0, 3))
-        handle = self.request(index, s, lane.outer_border(s))
+        border = lane.outer_border(s)
+        handle = self.request(index, s, border, Envelope(border, border, lane.id, "LaneBorder"))
         return lambda pts: pts[handle]
 
     def lane_mesh(self, index: int, lane: Lane):
@@ -381,7 +499,10 @@ class RoadGeometry:
         # libOpenDRIVE 0.6 puts the inner vertex exactly on the neighbour's border (so it
         # takes the neighbour's lane height); we nudge it into the lane, as newer versions do
         t_in = inner.outer_border(s) if self.compat else np.nextafter(inner.outer_border(s), t_out)
-        handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_out, t_in]))
+        t_inner = inner.outer_border(s)
+        lo, hi = np.minimum(t_out, t_inner), np.maximum(t_out, t_inner)
+        envelope = Envelope(np.concatenate([lo, lo]), np.concatenate([hi, hi]), lane.id, "Lane")
+        handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_out, t_in]), envelope)
         n, flip = len(s), lane.id < 0
         return lambda pts: _strip_triangles(pts[handle][:n], pts[handle][n:], flip=flip)
 
@@ -483,9 +604,15 @@ class RoadGeometry:
             s = s[(s >= piece.s0) & (s <= piece.s1)]
         if len(s) < 2:
             return empty
-        t_a = lane.outer_border(s) + piece.width * 0.5 + piece.t
+        border = lane.outer_border(s)
+        t_a = border + piece.width * 0.5 + piece.t
         t_b = t_a - piece.width
-        handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_a, t_b]))
+        # the lane's outer border line, widened by the mark's half width and offset
+        reach = piece.width * 0.5 + abs(piece.t)
+        lo, hi = border - reach, border + reach
+        envelope = Envelope(np.concatenate([lo, lo]), np.concatenate([hi, hi]), lane.id,
+                            f"RoadMark {piece.type!r} s={piece.s0:.6g}..{piece.s1:.6g}")
+        handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_a, t_b]), envelope)
         n = len(s)
         return lambda pts: _strip_triangles(pts[handle][:n], pts[handle][n:], flip=False)
 
