@@ -11,6 +11,7 @@ import importlib
 import importlib.util
 import logging
 import sys
+import traceback
 import warnings
 
 import click
@@ -58,6 +59,32 @@ class LazyGroup(click.Group):
         except HdgisError as error:
             click.echo(f"hdgis: error: {error}", err=True)
             sys.exit(error.exit_code)
+        except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort):
+            raise  # usage errors, --help, Ctrl-C: click reports them
+        except Exception as error:  # noqa: BLE001 - anything else is a bug in hdgis, not bad input
+            if ctx.params.get("verbose"):
+                traceback.print_exc()
+            click.echo(internal_error_message(error), err=True)
+            sys.exit(INTERNAL_ERROR_EXIT)
+
+
+#: Exit status of a bug (an exception that is not an :class:`HdgisError`); bad input exits 2.
+INTERNAL_ERROR_EXIT = 1
+#: Where users report internal errors.
+BUG_REPORTS = "the hdgis issue tracker"
+
+
+def internal_error_message(error: BaseException) -> str:
+    """The one line a user sees for a bug in hdgis (the traceback comes with ``-v``).
+
+    >>> internal_error_message(ValueError("zero-size array"))
+    'hdgis: internal error: ValueError: zero-size array (please report it at the hdgis issue tracker; rerun with -v for the traceback)'
+    """
+    text = " ".join(str(error).split())
+    if len(text) > 200:
+        text = text[:197] + "..."
+    return (f"hdgis: internal error: {type(error).__name__}: {text} "
+            f"(please report it at {BUG_REPORTS}; rerun with -v for the traceback)")
 
 
 def _module_exists(module: str) -> bool:

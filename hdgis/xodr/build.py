@@ -17,6 +17,7 @@ import numpy as np
 
 from hdgis.errors import XodrError, XodrWarning
 from hdgis.layers import LAYER_ORDER
+from hdgis.xodr._poly import TooManySamples
 from hdgis.xodr.model import OpenDriveMap
 from hdgis.xodr.road import RoadGeometry
 
@@ -212,9 +213,9 @@ def build_tables(odr: OpenDriveMap, *, eps: float, compat: bool, layers: Iterabl
         try:
             _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, border_lines, marks,
                            objects, lanes_mesh, signals, signal_points)
-        except (ValueError, IndexError, OverflowError, ZeroDivisionError, FloatingPointError,
-                KeyError, MemoryError) as error:
-            # corrupt numbers inside a well-formed file: name the road, never a traceback
+        except TooManySamples as error:
+            # numbers out of any realistic range (checked before anything is allocated): name
+            # the road. Any other exception here is an engine bug, not bad input: it surfaces.
             raise XodrError(f"road {road.id!r}: cannot evaluate its geometry: {error}", odr.path,
                             road.sourceline) from None
     return _assemble(wanted, rows, ref_lines, border_lines, marks, objects, lanes_mesh, signals,
