@@ -83,33 +83,37 @@ def envelope_violations(odr: OpenDriveMap, layers: dict, compat: bool = False) -
     """Every Lane / RoadMark feature with a vertex outside its envelope (see the module doc)."""
     lanes, marks = _plan(odr, compat)
     problems: list[str] = []
-    frames = {}
+    features = []  # (layer, road, section index, lane, reach, vertices)
     for name, plan in (("Lane", lanes), ("RoadMark", marks)):
         frame = layers[name]
         assert len(frame) == len(plan), f"{name}: {len(frame)} features, {len(plan)} planned"
         for geom, (road, index, lane, reach) in zip(frame.geometry.values, plan):
             pts = shapely.get_coordinates(geom, include_z=True)
-            if not len(pts):
-                continue
             if not np.isfinite(pts).all():
                 problems.append(f"{name} road {road.id} lane {lane.id}: non-finite vertex")
-                continue
-            if road.id not in frames:
-                geo = RoadGeometry(road, 0.1, compat)
-                grid = np.append(np.arange(0.0, road.length, GRID), road.length)
-                p0 = geo.frame(grid)[0]
-                frames[road.id] = (geo, grid, cKDTree(p0))
-            geo, grid, tree = frames[road.id]
-            problem = _check_feature(geo, grid, tree, index, lane, reach, pts, compat)
+            elif len(pts):
+                features.append((name, road, index, lane, reach, pts))
+    for road in odr.roads:
+        mine = [f for f in features if f[1] is road]
+        if not mine:
+            continue
+        geo = RoadGeometry(road, 0.1, compat)
+        pts = np.concatenate([f[5] for f in mine])
+        local = _road_frame_coordinates(geo, pts)
+        bounds = np.cumsum([0] + [len(f[5]) for f in mine])
+        for (name, _, index, lane, reach, _), k0, k1 in zip(mine, bounds[:-1], bounds[1:]):
+            problem = _check_feature(geo, index, lane, reach, pts[k0:k1], local[:, k0:k1], compat)
             if problem:
                 problems.append(f"{name} road {road.id} section {index} lane {lane.id}: {problem}")
     return problems
 
 
-def _check_feature(geo: RoadGeometry, grid, tree, index: int, lane, reach, pts, compat: bool) -> str:
+def _road_frame_coordinates(geo: RoadGeometry, pts: np.ndarray) -> np.ndarray:
+    """(s, along, t, h) of each vertex (4, n): the reference-line point whose cross-section
+    plane holds it, its offset from that plane, and its coordinates in that plane."""
     road = geo.road
-    sec = road.sections[index]
-    _, k = tree.query(pts)
+    grid = np.append(np.arange(0.0, road.length, GRID), road.length)
+    _, k = cKDTree(geo.frame(grid)[0]).query(pts)
     s = grid[k]
     for _ in range(8):  # steps onto the cross-section plane through the vertex, near the grid's
         p0, e_s, e_t, e_h = geo.frame(s)
@@ -117,7 +121,13 @@ def _check_feature(geo: RoadGeometry, grid, tree, index: int, lane, reach, pts, 
         s = np.clip(s + step, 0.0, road.length)
     p0, e_s, e_t, e_h = geo.frame(s)
     d = pts - p0
-    along, t, h = (np.einsum("ij,ij->i", d, e) for e in (e_s, e_t, e_h))
+    return np.stack([s] + [np.einsum("ij,ij->i", d, e) for e in (e_s, e_t, e_h)])
+
+
+def _check_feature(geo: RoadGeometry, index: int, lane, reach, pts, local, compat: bool) -> str:
+    road = geo.road
+    sec = road.sections[index]
+    s, along, t, h = local
     inner = geo.inner_lane(sec, lane).outer_border(s)
     outer = lane.outer_border(s)
     if reach is None:  # a lane: between its borders

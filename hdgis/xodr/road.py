@@ -419,6 +419,7 @@ class RoadGeometry:
                         nxt = np.clip(jj + 1, 0, len(keys) - 1)
                         span = keys[nxt] - keys[jj]
                         p = np.where(span > 0, (s[m] - keys[jj]) / np.where(span > 0, span, 1.0), 0.0)
+                        p = np.clip(p, 0.0, 1.0)  # before the first record: over a vanishing span, huge
                         inner = inner + p * (inner_k[nxt] - inner)
                         outer = outer + p * (outer_k[nxt] - outer)
                         bounds += [inner_k[nxt], outer_k[nxt]]
