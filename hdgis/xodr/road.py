@@ -41,6 +41,17 @@ MAX_EXTRAPOLATED_SLOPE = 1.0
 
 
 @dataclass
+class MarkPiece:
+    """One road-mark strip: [s0, s1] along the lane's outer border, shifted by ``t``."""
+
+    s0: float
+    s1: float
+    t: float
+    width: float
+    type: str
+
+
+@dataclass
 class Envelope:
     """Where a feature's surface points may lie: laterally between ``t_lo`` and ``t_hi`` (per
     point, m) in the road's cross-section at their s; ``lane_id`` and ``element`` name the
@@ -50,17 +61,13 @@ class Envelope:
     t_hi: np.ndarray
     lane_id: int
     element: str
+    piece: MarkPiece | None = None  # a mark's: named in the warning (formatted only then)
 
-
-@dataclass
-class MarkPiece:
-    """One road-mark strip: [s0, s1] along the lane's outer border, shifted by ``t``."""
-
-    s0: float
-    s1: float
-    t: float
-    width: float
-    type: str
+    def describe(self) -> str:
+        if self.piece is None:
+            return f"lane {self.lane_id}, {self.element}"
+        p = self.piece
+        return f"lane {self.lane_id}, {self.element} {p.type!r} s={p.s0:.6g}..{p.s1:.6g}"
 
 
 def _normalize(v: np.ndarray) -> np.ndarray:
@@ -376,7 +383,7 @@ class RoadGeometry:
             if not finite.all():
                 size += f", {int((~finite).sum())} of them not finite"
             sec = self.road.sections[index]
-            what = f"lane {env.lane_id}, {env.element}" if env is not None else "road surface"
+            what = env.describe() if env is not None else "road surface"
             line = f" (line {self.road.sourceline})" if self.road.sourceline else ""
             warnings.warn(f"road {self.road.id}{line}: lane section s={sec.s0:g}, {what}: "
                           f"{int(part.sum())} vertices outside the lane's envelope ({size}): "
@@ -499,8 +506,8 @@ class RoadGeometry:
         t_out = lane.outer_border(s)
         # libOpenDRIVE 0.6 puts the inner vertex exactly on the neighbour's border (so it
         # takes the neighbour's lane height); we nudge it into the lane, as newer versions do
-        t_in = inner.outer_border(s) if self.compat else np.nextafter(inner.outer_border(s), t_out)
         t_inner = inner.outer_border(s)
+        t_in = t_inner if self.compat else np.nextafter(t_inner, t_out)
         lo, hi = np.minimum(t_out, t_inner), np.maximum(t_out, t_inner)
         envelope = Envelope(np.concatenate([lo, lo]), np.concatenate([hi, hi]), lane.id, "Lane")
         handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_out, t_in]), envelope)
@@ -611,8 +618,7 @@ class RoadGeometry:
         # the lane's outer border line, widened by the mark's half width and offset
         reach = piece.width * 0.5 + abs(piece.t)
         lo, hi = border - reach, border + reach
-        envelope = Envelope(np.concatenate([lo, lo]), np.concatenate([hi, hi]), lane.id,
-                            f"RoadMark {piece.type!r} s={piece.s0:.6g}..{piece.s1:.6g}")
+        envelope = Envelope(np.concatenate([lo, lo]), np.concatenate([hi, hi]), lane.id, "RoadMark", piece)
         handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_a, t_b]), envelope)
         n = len(s)
         return lambda pts: _strip_triangles(pts[handle][:n], pts[handle][n:], flip=False)
