@@ -136,19 +136,29 @@ def _check_feature(geo: RoadGeometry, index: int, lane, reach, pts, local, compa
         t_lo, t_hi = outer - reach, outer + reach
     # heights: those of every lane of the section the vertex's lateral range touches (a narrow
     # lane's mark reaches into its neighbours, even across the centre), 0 included; past the
-    # outermost lane, that lane's
+    # outermost lane, that lane's. A point on the border of a lane of zero width there (-5e-13
+    # m after rounding) may be that lane's, as in libOpenDRIVE: its heights count too.
     borders = {ln.id: ln.outer_border(s) for ln in sec.lanes.values()}
-    h_min, h_max = np.zeros(len(s)), np.zeros(len(s))
+    spans = {}
     for ln in sec.lanes.values():
-        if ln.id == 0 or not ln.heights:
+        if ln.id == 0:
             continue
         a, b = borders[ln.id], borders[geo.inner_lane(sec, ln).id]
         outermost = ln.id == max(sec.lanes) or ln.id == min(sec.lanes)
         lo_end = np.minimum(a, b) if not (outermost and ln.id < 0) else -np.inf
         hi_end = np.maximum(a, b) if not (outermost and ln.id > 0) else np.inf
-        # compat mode attributes a point as libOpenDRIVE 0.6 does: to a lane of zero width
-        # (-5e-13 m after rounding) beside the one it lies in, say: any lane of the section
-        touch = (t_hi >= lo_end - TOL) & (t_lo <= hi_end + TOL) | compat
+        spans[ln.id] = (lo_end, hi_end, np.abs(a - b) < 1e-6)
+    touched = {i: (t_hi >= lo - TOL) & (t_lo <= hi + TOL) for i, (lo, hi, _) in spans.items()}
+    reach_lo = np.min([np.where(touched[i], lo, np.inf) for i, (lo, _, _) in spans.items()] or [t_lo], axis=0)
+    reach_hi = np.max([np.where(touched[i], hi, -np.inf) for i, (_, hi, _) in spans.items()] or [t_hi], axis=0)
+    h_min, h_max = np.zeros(len(s)), np.zeros(len(s))
+    for ln in sec.lanes.values():
+        if ln.id == 0 or not ln.heights:
+            continue
+        lo, hi, zero_width = spans[ln.id]
+        touch = touched[ln.id] | (zero_width & (lo >= reach_lo - TOL) & (hi <= reach_hi + TOL))
+        # compat mode evaluates a point in the lane section holding its s: any lane, say
+        touch = touch | compat
         values = [v for _, i, o in ln.heights for v in (i, o)]
         h_min = np.where(touch, np.minimum(h_min, min(values)), h_min)
         h_max = np.where(touch, np.maximum(h_max, max(values)), h_max)

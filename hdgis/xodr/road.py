@@ -231,29 +231,20 @@ class RoadGeometry:
         """libOpenDRIVE's LaneSection::get_lane(s, t), vectorised: index into sorted lane ids."""
         ids = np.array(list(sec.lanes), dtype=int)
         borders = np.stack([lane.outer_border(s) for lane in sec.lanes.values()])  # (L, n)
-        if not self.compat:
-            # a lane never reaches back over its inner neighbour: a width that is 0 in the file
-            # and -5e-13 m after rounding would otherwise claim the points of the lane within
-            zero = int(np.searchsorted(ids, 0))
-            borders[zero:] = np.fmax.accumulate(borders[zero:], axis=0)
-            borders[zero::-1] = np.fmin.accumulate(borders[zero::-1], axis=0)
         n = len(s)
         big = np.inf
         ge = borders >= t[None, :]
         key = np.where(ge, borders, big).min(axis=0)
         none = ~np.isfinite(key)
         key[none] = borders.max(axis=0)[none]
-        # lanes sharing a border value: libOpenDRIVE 0.6 keeps the first (lowest id); outside
-        # compat the innermost, so that a point of a lane next to a zero-width one (a lane that
-        # starts at width 0) is that lane's, not the zero-width one's
-        order = np.arange(len(ids)) if self.compat else np.lexsort((ids, np.abs(ids)))
-        rank = np.empty(len(ids), dtype=int)
-        rank[order] = np.arange(len(ids))
+        rank = np.arange(len(ids))[:, None]
 
         def last_with(value):
-            hit = np.where(borders == value[None, :], rank[:, None], len(ids)).min(axis=0)
-            # NaN borders match nothing: the last lane, as libOpenDRIVE
-            return np.where(hit < len(ids), order[np.minimum(hit, len(ids) - 1)], len(ids) - 1)
+            # lanes sharing a border value: libOpenDRIVE 0.6 keeps the first (lowest id); a
+            # point beside a lane of zero width can be that lane's: its heights stay those of
+            # a lane it touches, within the envelope
+            hit = np.where(borders == value[None, :], rank, len(ids)).min(axis=0)
+            return np.minimum(hit, len(ids) - 1)  # NaN borders match nothing
 
         pick = last_with(key)
         bmin = borders.min(axis=0)
