@@ -1,7 +1,7 @@
 """Fuzzing the native OpenDRIVE engine with mutated real maps.
 
 Property: whatever the bytes, :func:`hdgis.xodr.read_xodr` either returns the
-layers or raises an :class:`hdgis.errors.HdgisError` -- never a bare
+layers or raises an :class:`hdgis.errors.XodrError` naming the place -- never a bare
 ``ValueError``, ``IndexError``, ``MemoryError``, a hang, or a crash.
 
 Mutations of the small public files in ../shared/data/xodr: truncation, byte
@@ -33,7 +33,7 @@ from hypothesis import HealthCheck, given, note, settings
 from hypothesis import strategies as st
 from lxml import etree
 
-from hdgis.errors import HdgisError
+from hdgis.errors import XodrError
 
 SHARED_XODR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "xodr"
 #: Small files only, so that one conversion stays well under a second.
@@ -186,7 +186,7 @@ def run_one(mutation: Mutation) -> tuple[str, str, BaseException | None]:
             try:
                 with bounded():
                     read_xodr(path, engine="native")
-            except HdgisError:
+            except XodrError:  # the only clean refusal: an engine bug is a failure
                 return "refused", what, None
             except (Exception, Hang) as error:  # noqa: BLE001 - exactly what we are looking for
                 return "failed", what, error
@@ -204,7 +204,7 @@ def test_mutated_maps_are_read_or_refused_cleanly(mutation: Mutation) -> None:
     note(f"{mutation.file}: {mutation.describe()}: {what}")
     if error is not None:
         tail = "".join(traceback.format_exception(error)[-6:])
-        pytest.fail(f"{mutation.file}: {what}: {type(error).__name__} instead of an HdgisError\n{tail}")
+        pytest.fail(f"{mutation.file}: {what}: {type(error).__name__} instead of an XodrError\n{tail}")
 
 
 # ----------------------------------------------------------------------------- findings report
@@ -248,7 +248,7 @@ def write_findings(found: dict, out: Path, examples: int, seed: int, all_files: 
              f"Produced by `.venv/bin/python tests/test_xodr_fuzz.py --examples {examples} "
              f"--seed {seed}{' --all-files' if all_files else ''}` (mutations of "
              f"{'all' if all_files else 'the small'} files of ../shared/data/xodr).",
-             "Each section is one distinct failure: an exception other than HdgisError "
+             "Each section is one distinct failure: an exception other than XodrError "
              "(or a hang / memory blow-up). Expected: read the map, or raise XodrError naming "
              "the road and element.", "",
              f"{len(found)} distinct failure(s) in {examples} mutations.", ""]
