@@ -147,16 +147,16 @@ def _check_feature(geo: RoadGeometry, index: int, lane, reach, pts, local, compa
         outermost = ln.id == max(sec.lanes) or ln.id == min(sec.lanes)
         lo_end = np.minimum(a, b) if not (outermost and ln.id < 0) else -np.inf
         hi_end = np.maximum(a, b) if not (outermost and ln.id > 0) else np.inf
-        spans[ln.id] = (lo_end, hi_end, np.abs(a - b) < 1e-6)
-    touched = {i: (t_hi >= lo - TOL) & (t_lo <= hi + TOL) for i, (lo, hi, _) in spans.items()}
-    reach_lo = np.min([np.where(touched[i], lo, np.inf) for i, (lo, _, _) in spans.items()] or [t_lo], axis=0)
-    reach_hi = np.max([np.where(touched[i], hi, -np.inf) for i, (_, hi, _) in spans.items()] or [t_hi], axis=0)
+        spans[ln.id] = (lo_end, hi_end, np.abs(a - b) < 1e-6, a)
+    touched = {i: (t_hi >= lo - TOL) & (t_lo <= hi + TOL) for i, (lo, hi, _, _) in spans.items()}
+    reach_lo = np.min([np.where(touched[i], lo, np.inf) for i, (lo, *_) in spans.items()] or [t_lo], axis=0)
+    reach_hi = np.max([np.where(touched[i], hi, -np.inf) for i, (_, hi, *_) in spans.items()] or [t_hi], axis=0)
     h_min, h_max = np.zeros(len(s)), np.zeros(len(s))
     for ln in sec.lanes.values():
         if ln.id == 0 or not ln.heights:
             continue
-        lo, hi, zero_width = spans[ln.id]
-        touch = touched[ln.id] | (zero_width & (lo >= reach_lo - TOL) & (hi <= reach_hi + TOL))
+        _, _, zero_width, border = spans[ln.id]
+        touch = touched[ln.id] | (zero_width & (border >= reach_lo - TOL) & (border <= reach_hi + TOL))
         # compat mode evaluates a point in the lane section holding its s: any lane, say
         touch = touch | compat
         values = [v for _, i, o in ln.heights for v in (i, o)]
@@ -340,6 +340,8 @@ def test_property_every_lane_and_mark_vertex_within_its_envelope(tmp_path_factor
     note(doc)
     layers, repairs = _read(path, compat)
     _generated["maps"] += 1
+    if EXAMPLES and _generated["maps"] % 50 == 0:  # progress of a long exploratory run
+        print(f"{_generated['maps']} maps", flush=True)
     problems = envelope_violations(_parse(path), layers, compat == "gdal")
     assert problems == [], "\n".join(problems[:5])
     assert repairs == [], "\n".join(repairs[:5])
