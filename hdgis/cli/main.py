@@ -31,6 +31,8 @@ SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
     "transfer": ("hdgis.cli.transfer", "transfer", "Transfer labels from the synthetic cloud to the scan."),
     "annotate": ("hdgis.cli.annotate", "annotate", "The whole chain: map + scan -> labelled scan and report."),
     "evaluate": ("hdgis.cli.evaluate", "evaluate", "Score labels against a truth dimension or file."),
+    "train": ("hdgis.cli.train", "train", "Train a point classifier on labelled scans (TOML config)."),
+    "predict": ("hdgis.cli.predict", "predict", "Label a scan with a trained model (no map needed)."),
 }
 
 

@@ -1,0 +1,361 @@
+"""Training: a TOML configuration in, a checkpoint (and its resolved configuration) out.
+
+The checkpoint is a plain dict of tensors, strings, numbers, lists and dicts, so that
+``torch.load(path, weights_only=True)`` reads it: the model's state_dict, the resolved
+configuration, the class map (the catalog remapping's name, version and class names) and
+the feature columns the model reads.
+"""
+
+from __future__ import annotations
+
+import copy
+import logging
+import math
+import time
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from hdgis._atomic import atomic_output, check_output
+from hdgis.catalog import UNKNOWN, Catalog, Remap, load_catalog
+from hdgis.errors import InputError
+from hdgis.evaluate import evaluate
+from hdgis.lasio import read_cloud
+from hdgis.learn.data import IGNORE, Block, class_names, cloud_blocks, model_labels, n_classes, split_blocks
+from hdgis.learn.features import FEATURES, feature_columns
+from hdgis.learn.models import ContextNet, GeoPointNet, focal_ce_loss
+
+log = logging.getLogger(__name__)
+
+#: Checkpoint format tag; a file without it is not an hdgis model.
+FORMAT = "hdgis.learn/1"
+MODELS = ("context", "geopointnet")
+
+#: The defaults every configuration starts from (a config file overrides any of them).
+DEFAULTS: dict[str, dict] = {
+    "data": {"train": [], "val": [], "val_fraction": 0.2, "label": "class_id", "remap": "thesis9",
+             "features": ["height", "linearity", "planarity", "scattering", "verticality",
+                          "intensity", "number_of_returns"],
+             "scales": [0.1, 0.4, 1.6], "k": 16, "tile": 30.0, "margin": 3.0, "classes": ""},
+    "model": {"name": "context", "widths": [32, 64, 96]},
+    "train": {"epochs": 30, "batch": 4, "lr": 0.004, "weight_decay": 1e-4, "patience": 6,
+              "seed": 0, "device": "auto", "gamma": 2.0, "alpha": 1.0, "n_points": 4096,
+              "output": "build/learn/model.pt", "max_minutes": 0.0},
+}
+
+
+def resolve_config(doc: dict, source: str = "<config>") -> dict:
+    """``doc`` over :data:`DEFAULTS`, each value checked against the default's type."""
+    config = copy.deepcopy(DEFAULTS)
+    for section, values in doc.items():
+        if section not in config or not isinstance(values, dict):
+            raise InputError(f"{source}: unknown section [{section}] (have: {', '.join(config)})")
+        for key, value in values.items():
+            if key not in config[section]:
+                raise InputError(f"{source}: [{section}] has no key {key!r} "
+                                 f"(have: {', '.join(config[section])})")
+            default = config[section][key]
+            ok = (isinstance(value, bool) == isinstance(default, bool)) and (
+                isinstance(value, type(default)) or (isinstance(default, float) and isinstance(value, int)))
+            if not ok:
+                raise InputError(f"{source}: [{section}] {key} = {value!r}: expected a "
+                                 f"{type(default).__name__}")
+            config[section][key] = float(value) if isinstance(default, float) else value
+    if config["model"]["name"] not in MODELS:
+        raise InputError(f"{source}: [model] name = {config['model']['name']!r}: expected one of {MODELS}")
+    for name in config["data"]["features"]:
+        if name not in FEATURES:
+            raise InputError(f"{source}: [data] features: unknown feature {name!r} (have: {', '.join(FEATURES)})")
+    if config["model"]["name"] == "context" and len(config["model"]["widths"]) != len(config["data"]["scales"]):
+        raise InputError(f"{source}: [model] widths needs one width per [data] scale "
+                         f"({len(config['data']['scales'])})")
+    return config
+
+
+def load_config(path: str | Path) -> dict:
+    """Read and resolve a training configuration TOML."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{path}: not valid TOML: {error}") from None
+    return resolve_config(doc, str(path))
+
+
+def pick_device(name: str = "auto") -> torch.device:
+    """``auto``: CUDA when a GPU is present, else the CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+# ---- batches --------------------------------------------------------------------------------
+
+def collate(blocks: Sequence[Block], device: torch.device, rotate: np.random.Generator | None = None) -> dict:
+    """Concatenate blocks into one batch (indices offset per block), optionally rotated about z."""
+    n_levels = len(blocks[0].pyramid.levels)
+    feats, labels = [], []
+    xyz: list[list[np.ndarray]] = [[] for _ in range(n_levels)]
+    nbr: list[list[np.ndarray]] = [[] for _ in range(n_levels)]
+    parent: list[list[np.ndarray]] = [[] for _ in range(n_levels)]
+    offsets = [0] * n_levels
+    for b in blocks:
+        feats.append(b.features)
+        labels.append(b.labels)
+        R = None
+        if rotate is not None:
+            a = rotate.uniform(0, 2 * math.pi)
+            R = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]], np.float32)
+        for i, level in enumerate(b.pyramid.levels):
+            xyz[i].append(level.xyz if R is None else level.xyz @ R.T)
+            nbr[i].append(level.neighbours + offsets[i])
+            nxt = offsets[i + 1] if i + 1 < n_levels else 0
+            parent[i].append(level.parent + nxt)
+        for i, level in enumerate(b.pyramid.levels):
+            offsets[i] += len(level.xyz)
+
+    def t(arrays, dtype):
+        return torch.from_numpy(np.concatenate(arrays)).to(device=device, dtype=dtype)
+
+    return {"features": t(feats, torch.float32), "labels": t(labels, torch.int64),
+            "xyz": [t(a, torch.float32) for a in xyz], "neighbours": [t(a, torch.int64) for a in nbr],
+            "parent": [t(a, torch.int64) for a in parent]}
+
+
+def build_model(config: dict, in_features: int, classes: int) -> torch.nn.Module:
+    if config["model"]["name"] == "geopointnet":
+        return GeoPointNet(in_features, classes)
+    return ContextNet(in_features, classes, config["data"]["scales"], config["model"]["widths"])
+
+
+def forward_blocks(model: torch.nn.Module, name: str, blocks: Sequence[Block], device: torch.device,
+                   rotate: np.random.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """Level-0 logits and labels of a batch of blocks, for either model.
+
+    GeoPointNet sees each block normalised by its own mean and std (the thesis'
+    Algorithm 1, without the downsampling, so every voxel gets a prediction).
+    """
+    if name == "geopointnet":
+        logits, labels = [], []
+        for b in blocks:
+            x = torch.from_numpy(b.features).to(device)
+            x = (x - x.mean(dim=0)) / x.std(dim=0, unbiased=False).clamp_min(1e-6)
+            logits.append(model(x[None])[0])
+            labels.append(torch.from_numpy(b.labels).to(device))
+        return torch.cat(logits), torch.cat(labels)
+    batch = collate(blocks, device, rotate)
+    return model(batch), batch["labels"]
+
+
+# ---- training -------------------------------------------------------------------------------
+
+@dataclass
+class Dataset:
+    blocks: list[Block]
+    columns: list[str]
+    remap: Remap
+    catalog: Catalog
+
+
+def load_blocks(paths: Sequence[str | Path], config: dict, catalog: Catalog, remap: Remap) -> list[Block]:
+    """Every block of every file, labelled by the configured label dimension and remapping."""
+    d = config["data"]
+    blocks: list[Block] = []
+    for path in paths:
+        cloud = read_cloud(path)
+        labels = model_labels(cloud, d["label"], remap, catalog, str(path))
+        blocks += cloud_blocks(cloud, d["features"], d["scales"], d["k"], d["tile"], d["margin"], labels)
+    return blocks
+
+
+def class_weights(blocks: Sequence[Block], classes: int) -> torch.Tensor:
+    """Inverse square-root class frequencies, normalised to mean 1 over the present classes."""
+    counts = np.zeros(classes, np.float64)
+    for b in blocks:
+        y = b.labels[b.labels != IGNORE]
+        counts += np.bincount(y, minlength=classes)[:classes]
+    w = np.where(counts > 0, 1.0 / np.sqrt(np.maximum(counts, 1.0)), 0.0)
+    w = w / w[counts > 0].mean() if (counts > 0).any() else np.ones(classes)
+    return torch.tensor(w, dtype=torch.float32)
+
+
+def score(model: torch.nn.Module, name: str, blocks: Sequence[Block], device: torch.device,
+          classes: int) -> dict[str, float]:
+    """Voxel OA, and macro-F1 / mIoU over the model classes but 0, of ``blocks``."""
+    model.eval()
+    truth, pred = [], []
+    with torch.no_grad():
+        for b in blocks:
+            logits, labels = forward_blocks(model, name, [b], device)
+            truth.append(labels.cpu().numpy())
+            pred.append(logits.argmax(dim=1).cpu().numpy())
+    t, p = np.concatenate(truth), np.concatenate(pred)
+    report = evaluate(t, p, ignore=[IGNORE], score_labels=range(1, classes))
+    return {"oa": report.accuracy, "macro_f1": report.macro["f1"], "miou": report.miou}
+
+
+def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[Block]] | None = None) -> dict:
+    """Train the configured model; write the best checkpoint (by validation macro-F1) and
+    the resolved config beside it; return the checkpoint dict.
+
+    ``blocks`` (train, validation) skips reading the configured files (tests, benchmarks).
+    """
+    from tqdm import tqdm
+
+    d, m, tr = config["data"], config["model"], config["train"]
+    output = Path(tr["output"])
+    catalog = load_catalog(Path(d["classes"]) if d["classes"] else None)
+    remap = catalog.remap(d["remap"])
+    classes = n_classes(remap)
+    torch.manual_seed(tr["seed"])
+    rng = np.random.default_rng(tr["seed"])
+    device = pick_device(tr["device"])
+    if blocks is None:
+        if not d["train"]:
+            raise InputError("[data] train: no training files")
+        all_blocks = load_blocks(d["train"], config, catalog, remap)
+        if d["val"]:
+            train_blocks, val_blocks = all_blocks, load_blocks(d["val"], config, catalog, remap)
+        else:
+            train_blocks, val_blocks = split_blocks(all_blocks, d["val_fraction"], tr["seed"])
+    else:
+        train_blocks, val_blocks = blocks
+    columns = feature_columns(d["features"], d["scales"])
+    model = build_model(config, len(columns), classes).to(device)
+    if isinstance(model, ContextNet):
+        stacked = np.concatenate([b.features for b in train_blocks])
+        model.mean.copy_(torch.from_numpy(stacked.mean(axis=0)))
+        model.std.copy_(torch.from_numpy(np.maximum(stacked.std(axis=0), 1e-6)))
+    weights = class_weights(train_blocks, classes).to(device)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=tr["lr"], weight_decay=tr["weight_decay"])
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, max(tr["epochs"], 1))
+    best, best_state, stale, history = -1.0, None, 0, []
+    started = time.perf_counter()
+    for epoch in range(tr["epochs"]):
+        model.train()
+        order = rng.permutation(len(train_blocks))
+        steps = range(0, len(order), tr["batch"])
+        bar = tqdm(steps, desc=f"epoch {epoch + 1}/{tr['epochs']}", disable=not progress, leave=False)
+        t0, losses = time.perf_counter(), []
+        for s in bar:
+            batch = [train_blocks[i] for i in order[s:s + tr["batch"]]]
+            if m["name"] == "geopointnet":
+                batch = [_thesis_sample(b, tr["n_points"], rng) for b in batch]
+            logits, labels = forward_blocks(model, m["name"], batch, device, rotate=rng)
+            loss = focal_ce_loss(logits, labels, weights, tr["gamma"], tr["alpha"])
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            losses.append(float(loss.detach()))
+            bar.set_postfix(loss=f"{np.mean(losses):.4f}")
+        schedule.step()
+        val = score(model, m["name"], val_blocks or train_blocks, device, classes)
+        seconds = time.perf_counter() - t0
+        history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)) if losses else 0.0,
+                        "seconds": seconds, **val})
+        line = (f"epoch {epoch + 1}: loss {history[-1]['loss']:.4f}, val OA {val['oa']:.4f}, "
+                f"macro-F1 {val['macro_f1']:.4f}, mIoU {val['miou']:.4f} ({seconds:.1f} s)")
+        if progress:
+            tqdm.write(line)
+        log.info(line)
+        if val["macro_f1"] > best:
+            best, stale = val["macro_f1"], 0
+            best_state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
+        else:
+            stale += 1
+            if stale >= tr["patience"]:
+                break
+        if tr["max_minutes"] and time.perf_counter() - started > 60 * tr["max_minutes"]:
+            break
+    checkpoint = {
+        "format": FORMAT, "model": m["name"], "state_dict": best_state or model.state_dict(),
+        "config": config, "features": list(d["features"]), "columns": columns,
+        "classes": {"remap": remap.name, "version": remap.version, "names": class_names(remap)},
+        "history": history,
+    }
+    save_checkpoint(checkpoint, output, overwrite=True)
+    return checkpoint
+
+
+def _thesis_sample(b: Block, n_points: int, rng: np.random.Generator) -> Block:
+    """Algorithm 1's downsampling: at most ``n_points`` labelled voxels of the block."""
+    keep = np.flatnonzero(b.labels != IGNORE)
+    if len(keep) > n_points:
+        keep = np.sort(rng.choice(keep, n_points, replace=False))
+    return Block(b.origin, b.pyramid, b.features[keep], b.labels[keep], b.points, b.core)
+
+
+# ---- checkpoints ----------------------------------------------------------------------------
+
+def save_checkpoint(checkpoint: dict, path: str | Path, overwrite: bool = False) -> Path:
+    """Write the checkpoint and its resolved configuration (``PATH.toml``) beside it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    check_output(path, overwrite)
+    with atomic_output(path, overwrite) as tmp:
+        torch.save(checkpoint, tmp)
+    with atomic_output(path.with_suffix(".toml"), True) as tmp:
+        Path(tmp).write_text(dump_toml(checkpoint["config"]))
+    return path
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    """Read a checkpoint with ``weights_only=True``; a file that is not one is an InputError."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such model file")
+    try:
+        checkpoint = torch.load(path, map_location="cpu", weights_only=True)
+    except (RuntimeError, EOFError, OSError, ValueError) as error:
+        raise InputError(f"{path}: not a readable hdgis model: {str(error).splitlines()[0]}") from None
+    if not isinstance(checkpoint, dict) or checkpoint.get("format") != FORMAT:
+        raise InputError(f"{path}: not an hdgis model (no format {FORMAT!r})")
+    return checkpoint
+
+
+def check_classes(checkpoint: dict, catalog: Catalog, source: str) -> Remap:
+    """The catalog remapping the checkpoint was trained with, refused when it differs."""
+    classes = checkpoint["classes"]
+    remap = catalog.remaps.get(classes["remap"])
+    if remap is None or remap.version != classes["version"] or class_names(remap) != classes["names"]:
+        have = "none" if remap is None else f"version {remap.version}, classes {class_names(remap)}"
+        raise InputError(f"{source}: model classes {classes['remap']!r} version {classes['version']} "
+                         f"{classes['names']} do not match the catalog's ({have})")
+    return remap
+
+
+def model_class_ids(checkpoint: dict, catalog: Catalog) -> np.ndarray:
+    """Catalog class id of each model class (``UNKNOWN`` for class 0, other)."""
+    names = checkpoint["classes"]["names"]
+    return np.array([UNKNOWN if i == 0 else catalog.by_name[n].id for i, n in enumerate(names)], np.int64)
+
+
+def restore_model(checkpoint: dict) -> torch.nn.Module:
+    config = checkpoint["config"]
+    model = build_model(config, len(checkpoint["columns"]), len(checkpoint["classes"]["names"]))
+    model.load_state_dict(checkpoint["state_dict"])
+    return model.eval()
+
+
+def dump_toml(config: dict) -> str:
+    """A two-level dict of str/int/float/bool/lists as TOML (enough for a resolved config)."""
+    def value(v) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (int, float)):
+            return repr(v)
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return "[" + ", ".join(value(x) for x in v) + "]"
+    lines = []
+    for section, values in config.items():
+        lines.append(f"[{section}]")
+        lines += [f"{k} = {value(v)}" for k, v in values.items()]
+        lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,163 @@
+"""hdgis.learn: the loop learns, the loss is the formula, predictions are order-free and
+cover every point once, checkpoints load with weights_only, mismatches exit 2."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch", reason="hdgis.learn needs torch (the `learn` extra)")
+
+from click.testing import CliRunner  # noqa: E402
+
+from hdgis.cli.main import cli  # noqa: E402
+from hdgis.errors import InputError  # noqa: E402
+from hdgis.lasio import PointCloud, write_cloud  # noqa: E402
+from hdgis.learn.data import IGNORE, cloud_blocks, tiles  # noqa: E402
+from hdgis.learn.models import focal_ce_loss  # noqa: E402
+from hdgis.learn.predict import Predictor  # noqa: E402
+from hdgis.learn.train import load_checkpoint, resolve_config, restore_model, save_checkpoint, train  # noqa: E402
+
+FEATURES = ["height", "linearity", "planarity", "scattering", "verticality", "intensity"]
+
+
+def scene(seed: int = 0) -> tuple[PointCloud, np.ndarray]:
+    """A 16 m x 8 m street corner: ground (other, 0), a wall (building, 7), two poles
+    (pole, 8) and a crown (tree, 3), in thesis9 model ids, with catalog ids in ``truth``."""
+    rng = np.random.default_rng(seed)
+    parts, labels = [], []
+    g = np.c_[rng.uniform(0, 16, (5000, 2)), rng.normal(0, 0.01, 5000)]
+    parts.append(g); labels.append(np.full(len(g), -1))
+    w = np.c_[rng.uniform(0, 16, 2500), 7.5 + rng.normal(0, 0.01, 2500), rng.uniform(0, 6, 2500)]
+    parts.append(w); labels.append(np.full(len(w), 8))        # catalog id of building
+    for x in (3.0, 11.0):
+        a = rng.uniform(0, 2 * np.pi, 500)
+        p = np.c_[x + 0.08 * np.cos(a), 3 + 0.08 * np.sin(a), rng.uniform(0, 5, 500)]
+        parts.append(p); labels.append(np.full(len(p), 9))    # pole
+    v = rng.normal(size=(2000, 3))
+    v = v / np.linalg.norm(v, axis=1, keepdims=True) * rng.uniform(1.0, 2.0, (2000, 1))
+    parts.append(v + [7.0, 3.0, 6.0]); labels.append(np.full(2000, 4))  # tree crown
+    xyz = np.concatenate(parts) + [500_000.0, 5_700_000.0, 50.0]
+    truth = np.concatenate(labels).astype(np.int16)
+    dims = {"intensity": rng.integers(1000, 60000, len(xyz)).astype(np.uint16),
+            "number_of_returns": np.ones(len(xyz), np.uint8), "truth": truth}
+    return PointCloud(xyz, dims), truth
+
+
+def config(tmp: Path, **train_options) -> dict:
+    return resolve_config({
+        "data": {"label": "truth", "features": FEATURES, "scales": [0.2, 0.8], "k": 8,
+                 "tile": 10.0, "margin": 2.0},
+        "model": {"widths": [32, 48]},
+        "train": {"epochs": 60, "batch": 4, "lr": 0.01, "patience": 100, "output": str(tmp / "m.pt"),
+                  **train_options}})
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> tuple[dict, Path, PointCloud]:
+    tmp = tmp_path_factory.mktemp("learn")
+    cloud, _ = scene()
+    cfg = config(tmp)
+    from hdgis.catalog import load_catalog
+    from hdgis.learn.data import model_labels
+    catalog = load_catalog()
+    labels = model_labels(cloud, "truth", catalog.remap("thesis9"), catalog)
+    d = cfg["data"]
+    blocks = cloud_blocks(cloud, d["features"], d["scales"], d["k"], d["tile"], d["margin"], labels)
+    checkpoint = train(cfg, progress=False, blocks=(blocks, blocks))
+    return checkpoint, tmp / "m.pt", cloud
+
+
+def test_context_model_overfits_a_tiny_block(trained) -> None:
+    checkpoint, _, _ = trained
+    assert max(h["oa"] for h in checkpoint["history"]) >= 0.99
+
+
+def test_focal_loss_equals_its_formula() -> None:
+    logits = torch.tensor([[2.0, 0.0, -1.0], [0.5, 1.5, 0.0], [0.0, 0.0, 3.0]])
+    target = torch.tensor([0, 0, IGNORE])
+    weight = torch.tensor([2.0, 1.0, 0.5])
+    gamma, alpha = 2.0, 0.5
+    # by hand: softmax probability of the true class of each scored point
+    p0 = math.exp(2.0) / (math.exp(2.0) + 1.0 + math.exp(-1.0))
+    p1 = math.exp(0.5) / (math.exp(0.5) + math.exp(1.5) + 1.0)
+    expected = sum(-2.0 * math.log(p) * (1 + alpha * (1 - p) ** gamma) for p in (p0, p1)) / 2
+    got = float(focal_ce_loss(logits, target, weight, gamma, alpha))
+    assert got == pytest.approx(expected, rel=1e-6)
+    assert expected == pytest.approx(2.0690, abs=1e-4)  # the numbers above, worked out once
+
+
+def test_predictions_do_not_depend_on_point_order(trained) -> None:
+    _, path, cloud = trained
+    predictor = Predictor(path)
+    first = predictor.predict_cloud(cloud)
+    order = np.random.default_rng(1).permutation(len(cloud))
+    again = predictor.predict_cloud(cloud.subset(order))
+    assert np.array_equal(again.class_id, first.class_id[order])
+    np.testing.assert_allclose(again.confidence, first.confidence[order], atol=1e-5)
+
+
+def test_every_point_gets_exactly_one_prediction(trained) -> None:
+    _, path, cloud = trained
+    assert np.all(Predictor(path).predict_cloud(cloud).blocks == 1)
+    xy = np.random.default_rng(2).uniform(-30, 30, (5000, 2))
+    cores, seen = [], np.zeros(len(xy), int)
+    for core, block in tiles(xy, tile=7.0, margin=1.5):
+        assert np.isin(core, block).all()
+        seen[core] += 1
+        cores.append(core)
+    assert np.all(seen == 1)
+
+
+def test_checkpoint_round_trips_with_weights_only(trained, tmp_path) -> None:
+    checkpoint, path, _ = trained
+    loaded = torch.load(path, weights_only=True)
+    assert loaded["classes"] == {"remap": "thesis9", "version": 1, "names": checkpoint["classes"]["names"]}
+    assert loaded["features"] == FEATURES and (path.with_suffix(".toml")).is_file()
+    again = save_checkpoint(loaded, tmp_path / "copy.pt")
+    a, b = restore_model(load_checkpoint(path)), restore_model(load_checkpoint(again))
+    for (k, v), (k2, v2) in zip(a.state_dict().items(), b.state_dict().items()):
+        assert k == k2 and torch.equal(v, v2)
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda c: c["classes"].update(version=99), "do not match the catalog"),
+    (lambda c: c.update(features=[*c["features"], "colour"]), "cannot compute: colour"),
+])
+def test_mismatched_checkpoint_is_refused_with_exit_2(trained, tmp_path, change, message) -> None:
+    _, path, cloud = trained
+    bad = load_checkpoint(path)
+    change(bad)
+    save_checkpoint(bad, tmp_path / "bad.pt")
+    scan = write_cloud(tmp_path / "scan.las", cloud)
+    result = CliRunner().invoke(cli, ["predict", str(scan), "-o", str(tmp_path / "p.las"),
+                                      "--model", str(tmp_path / "bad.pt"), "--no-progress"])
+    assert result.exit_code == 2, result.output
+    assert message in result.output and len(result.output.strip().splitlines()) == 1
+    with pytest.raises(InputError, match=message):
+        Predictor(tmp_path / "bad.pt")
+
+
+def test_predict_cli_writes_labels_that_evaluate_scores(trained, tmp_path) -> None:
+    _, path, cloud = trained
+    scan = write_cloud(tmp_path / "scan.laz", cloud)
+    out = tmp_path / "pred.laz"
+    result = CliRunner().invoke(cli, ["predict", str(scan), "-o", str(out), "--model", str(path),
+                                      "--no-progress", "--chunk", "3000"])
+    assert result.exit_code == 0, result.output
+    from hdgis.lasio import read_cloud
+    pred = read_cloud(out)
+    assert len(pred) == len(cloud) and {"class_id", "confidence", "truth"} <= set(pred.dims)
+    assert np.mean(pred.dims["class_id"] == cloud.dims["truth"]) > 0.95
+    scored = CliRunner().invoke(cli, ["evaluate", str(out), "--truth", "truth", "--remap", "thesis9"])
+    assert scored.exit_code == 0 and "Accuracy" in scored.output
+
+
+def test_a_config_with_an_unknown_key_is_refused(tmp_path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[train]\nepoch = 3\n")
+    result = CliRunner().invoke(cli, ["train", str(bad)])
+    assert result.exit_code == 2 and "has no key 'epoch'" in result.output
