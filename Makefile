@@ -11,7 +11,7 @@ env: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev]'
+	$(BIN)/pip install -q -e '.[dev,learn]'
 	touch $@
 
 demo: env
@@ -23,7 +23,17 @@ demo: env
 	$(BIN)/hdgis render $(DEMO)/town_synth.laz -o $(DEMO)/town_synth.png --overwrite
 	$(BIN)/hdgis annotate sample_data/town.xodr sample_data/town_scan.laz -o $(DEMO)/town_labelled.laz \
 		--report $(DEMO)/report --overwrite
-	@echo "demo outputs in $(DEMO)/ (the annotation report: $(DEMO)/report/index.html)"
+	# learn from those labels, then label the scan without the map (a small training run)
+	$(BIN)/hdgis train hdgis/data/models/context.toml -o $(DEMO)/context.pt --epochs 8 --no-progress
+	$(BIN)/hdgis predict sample_data/town_scan.laz -o $(DEMO)/town_predicted.laz --model $(DEMO)/context.pt \
+		--no-progress --overwrite
+	$(BIN)/hdgis evaluate $(DEMO)/town_predicted.laz --truth truth --remap thesis9
+	$(BIN)/hdgis render $(DEMO)/town_labelled.laz -o $(DEMO)/report/labels_transferred.png --by class_id \
+		--title "labels transferred from the map" --overwrite
+	$(BIN)/hdgis render $(DEMO)/town_predicted.laz -o $(DEMO)/report/labels_predicted.png --by class_id \
+		--title "labels predicted without the map" --overwrite
+	@echo "demo outputs in $(DEMO)/ (the annotation report: $(DEMO)/report/index.html;"
+	@echo "  transferred beside predicted labels: $(DEMO)/report/labels_transferred.png, labels_predicted.png)"
 
 test: env
 	$(BIN)/python -m pytest -q
@@ -32,6 +42,8 @@ bench: env
 	$(BIN)/python bench/xodr_bench.py
 	$(BIN)/python bench/synth_bench.py
 	$(BIN)/python bench/pdal_reference.py
+	$(BIN)/python bench/learn_acceptance.py
+	$(BIN)/python bench/learn_bench.py
 
 clean:
 	rm -rf build $(VENV) .pytest_cache

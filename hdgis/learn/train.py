@@ -44,7 +44,7 @@ DEFAULTS: dict[str, dict] = {
     "model": {"name": "context", "widths": [32, 64, 96]},
     "train": {"epochs": 30, "batch": 4, "lr": 0.004, "weight_decay": 1e-4, "patience": 6,
               "seed": 0, "device": "auto", "gamma": 2.0, "alpha": 1.0, "n_points": 4096,
-              "output": "build/learn/model.pt", "max_minutes": 0.0},
+              "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "inverse"},
 }
 
 
@@ -174,13 +174,17 @@ def load_blocks(paths: Sequence[str | Path], config: dict, catalog: Catalog, rem
     return blocks
 
 
-def class_weights(blocks: Sequence[Block], classes: int) -> torch.Tensor:
-    """Inverse square-root class frequencies, normalised to mean 1 over the present classes."""
+def class_weights(blocks: Sequence[Block], classes: int, kind: str = "inverse") -> torch.Tensor:
+    """Inverse (``inverse``) or inverse square-root (``sqrt``) class frequencies, normalised
+    to mean 1 over the present classes: with ``inverse`` every class weighs the same in all."""
     counts = np.zeros(classes, np.float64)
     for b in blocks:
         y = b.labels[b.labels != IGNORE]
         counts += np.bincount(y, minlength=classes)[:classes]
-    w = np.where(counts > 0, 1.0 / np.sqrt(np.maximum(counts, 1.0)), 0.0)
+    if kind not in ("inverse", "sqrt"):
+        raise InputError(f"[train] weights = {kind!r}: expected 'inverse' or 'sqrt'")
+    power = 1.0 if kind == "inverse" else 0.5
+    w = np.where(counts > 0, np.maximum(counts, 1.0) ** -power, 0.0)
     w = w / w[counts > 0].mean() if (counts > 0).any() else np.ones(classes)
     return torch.tensor(w, dtype=torch.float32)
 
@@ -232,7 +236,7 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
         stacked = np.concatenate([b.features for b in train_blocks])
         model.mean.copy_(torch.from_numpy(stacked.mean(axis=0)))
         model.std.copy_(torch.from_numpy(np.maximum(stacked.std(axis=0), 1e-6)))
-    weights = class_weights(train_blocks, classes).to(device)
+    weights = class_weights(train_blocks, classes, tr["weights"]).to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=tr["lr"], weight_decay=tr["weight_decay"])
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, max(tr["epochs"], 1))
     best, best_state, stale, history = -1.0, None, 0, []
@@ -301,7 +305,9 @@ def save_checkpoint(checkpoint: dict, path: str | Path, overwrite: bool = False)
     with atomic_output(path, overwrite) as tmp:
         torch.save(checkpoint, tmp)
     with atomic_output(path.with_suffix(".toml"), True) as tmp:
-        Path(tmp).write_text(dump_toml(checkpoint["config"]))
+        Path(tmp).write_text(f"# The resolved configuration of {path.name} ({checkpoint['model']} model).\n"
+                             f"# Reproduce it: hdgis train {path.with_suffix('.toml')}\n"
+                             + dump_toml(checkpoint["config"]))
     return path
 
 

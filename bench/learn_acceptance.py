@@ -1,0 +1,195 @@
+"""Issue 13's acceptance experiment: learn from `hdgis annotate` labels, test on a held-out map.
+
+Scans are simulated and auto-labelled once and cached under build/learn/ (gitignored).
+Training maps: sample_data/town.xodr and FourWaySignal; held-out map: MarcelBruckner
+(Muenchen). Models train on `class_id` (the transferred labels, never `truth`) and are
+tested against `truth` on the held-out map:
+
+* 9-class figures: points whose truth is one of the 9 thesis9 classes; a prediction of
+  0 (other) on them counts as wrong; macro-F1 and mIoU over the classes present.
+* all-points figures: every point, 10 classes (other included).
+
+    nice .venv/bin/python bench/learn_acceptance.py            # ~15-25 min on 2 busy cores
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from hdgis.catalog import load_catalog
+from hdgis.evaluate import evaluate
+from hdgis.lasio import read_cloud
+from hdgis.learn.data import Block, cloud_blocks, model_labels, n_classes, split_blocks
+from hdgis.learn.train import forward_blocks, resolve_config, train
+
+REPO = Path(__file__).resolve().parents[1]
+XODR = REPO.parent / "shared" / "data" / "xodr"
+CACHE = REPO / "build" / "learn"
+HDGIS = [sys.executable, "-m", "hdgis.cli.main"]
+MAPS = {
+    "town": REPO / "sample_data" / "town.xodr",
+    "fourway": XODR / "commonroad-scenario-designer__FourWaySignal.xodr",
+    "marcel": XODR / "MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6.xodr",
+}
+TRAIN, TEST = ("town", "fourway"), "marcel"
+#: The other scanner of the robustness test: fewer beams, more noise, 8-bit intensity.
+ROBUST = ["--beams", "24", "--noise", "0.04", "--intensity-bits", "8", "--seed", "7"]
+
+
+def scan(name: str, extra: list[str] = (), tag: str = "", annotate: bool = True) -> Path:
+    """Simulate (and auto-label) a 400 m drive through map ``name``, cached."""
+    raw = CACHE / f"{name}{tag}.laz"
+    labelled = CACHE / f"{name}{tag}.ann.laz"
+    if not raw.exists():
+        subprocess.run([*HDGIS, "simulate", str(MAPS[name]), "-o", str(raw), "--max-length", "400",
+                        *extra, "--overwrite"], check=True)
+    if annotate and not labelled.exists():
+        subprocess.run([*HDGIS, "annotate", str(MAPS[name]), str(raw), "-o", str(labelled),
+                        "--no-progress", "--overwrite"], check=True)
+    return labelled if annotate else raw
+
+
+def relabel(blocks: list[Block], labels_of: dict[int, np.ndarray]) -> list[Block]:
+    """The same blocks with voxel labels recounted from other point labels (majority of core points)."""
+    out = []
+    for b in blocks:
+        y = labels_of[id(b)][b.points]
+        m = len(b.features)
+        votes = np.bincount(b.pyramid.point_voxel[b.core] * 10 + y[b.core], minlength=m * 10).reshape(m, 10)
+        labels = np.where(votes.sum(axis=1) > 0, votes.argmax(axis=1), -100)
+        out.append(Block(b.origin, b.pyramid, b.features, labels, b.points, b.core))
+    return out
+
+
+def geometric(blocks: list[Block]) -> list[Block]:
+    """GeoPointNet's input, xyz + normals, of the same voxels."""
+    return [Block(b.origin, b.pyramid, np.c_[b.pyramid.levels[0].xyz, b.pyramid.levels[0].normals],
+                  b.labels, b.points, b.core) for b in blocks]
+
+
+def point_predictions(blocks: list[Block], n: int, voxel_pred) -> np.ndarray:
+    """Per point of the cloud: the prediction of its voxel in the block whose core holds it."""
+    out = np.full(n, -1, np.int64)
+    for b in blocks:
+        out[b.points[b.core]] = voxel_pred(b)[b.pyramid.point_voxel[b.core]]
+    assert (out >= 0).all()
+    return out
+
+
+def network(checkpoint: dict, config: dict, classes: int):
+    from hdgis.learn.train import restore_model
+    model = restore_model(checkpoint)
+    name = checkpoint["model"]
+
+    def run(b: Block) -> np.ndarray:
+        with torch.no_grad():
+            logits, _ = forward_blocks(model, name, [b], torch.device("cpu"))
+        return logits.argmax(dim=1).numpy()
+    return run
+
+
+def scores(truth9: np.ndarray, pred9: np.ndarray, classes: int) -> dict:
+    nine = evaluate(truth9, pred9, ignore=[0], score_labels=range(1, classes))
+    every = evaluate(truth9, pred9, score_labels=range(classes))
+    return {"oa9": nine.accuracy, "f1_9": nine.macro["f1"], "miou9": nine.miou,
+            "oa_all": every.accuracy, "f1_all": every.macro["f1"], "miou_all": every.miou,
+            "per_class_f1": {c.name: round(c.f1, 4) for c in nine.classes if c.support}}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--minutes", type=float, default=4.0, help="Training budget per network.")
+    parser.add_argument("--epochs", type=int, default=30)
+    parser.add_argument("--json", type=Path, default=CACHE / "acceptance.json")
+    args = parser.parse_args()
+    CACHE.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(0)
+    catalog = load_catalog()
+    remap = catalog.remap("thesis9")
+    classes = n_classes(remap)
+    config = resolve_config({"train": {"epochs": args.epochs, "max_minutes": args.minutes,
+                                       "output": str(CACHE / "acc_context.pt")}})
+    d = config["data"]
+
+    t0 = time.perf_counter()
+    blocks, auto_of, truth_of = [], {}, {}
+    for name in TRAIN:
+        cloud = read_cloud(scan(name))
+        auto = model_labels(cloud, "class_id", remap, catalog)
+        truth = model_labels(cloud, "truth", remap, catalog)
+        for b in cloud_blocks(cloud, d["features"], d["scales"], d["k"], d["tile"], d["margin"], auto):
+            auto_of[id(b)], truth_of[id(b)] = auto, truth
+            blocks.append(b)
+    train_auto, val_auto = split_blocks(blocks, d["val_fraction"], 0)
+    print(f"training blocks: {len(train_auto)} train / {len(val_auto)} validation tiles of "
+          f"{', '.join(TRAIN)} ({time.perf_counter() - t0:.0f} s)", flush=True)
+
+    tests = {}
+    for tag, extra in (("", []), ("_robust", ROBUST)):
+        cloud = read_cloud(scan(TEST, extra, tag, annotate=False))
+        tb = cloud_blocks(cloud, d["features"], d["scales"], d["k"], d["tile"], d["margin"])
+        tests[tag] = (len(cloud), remap(cloud.dims["truth"]), tb)
+
+    results: dict[str, dict] = {}
+
+    def report(label: str, run, geo: bool = False) -> None:
+        for tag, (n, truth9, tb) in tests.items():
+            pred = point_predictions(geometric(tb) if geo else tb, n, run)
+            results[label + tag] = scores(truth9, pred, classes)
+            r = results[label + tag]
+            print(f"{label + tag:<24} OA9 {r['oa9']:.4f}  F1-9 {r['f1_9']:.4f}  mIoU9 {r['miou9']:.4f}  "
+                  f"OA-all {r['oa_all']:.4f}  F1-all {r['f1_all']:.4f}", flush=True)
+
+    timings = {}
+    # 1. the context model on the automatic labels
+    t = time.perf_counter()
+    ck = train(config, progress=False, blocks=(train_auto, val_auto))
+    timings["context"] = time.perf_counter() - t
+    report("context (auto labels)", network(ck, config, classes))
+    # 2. the same on truth
+    truth_blocks = relabel(blocks, truth_of)
+    train_truth, val_truth = split_blocks(truth_blocks, d["val_fraction"], 0)
+    config_t = resolve_config({"train": {"epochs": args.epochs, "max_minutes": args.minutes,
+                                         "output": str(CACHE / "acc_context_truth.pt")}})
+    t = time.perf_counter()
+    ck_t = train(config_t, progress=False, blocks=(train_truth, val_truth))
+    timings["context_truth"] = time.perf_counter() - t
+    report("context (truth labels)", network(ck_t, config_t, classes))
+    # 3. GeoPointNet, the thesis' baseline: xyz + normals, Algorithm 1 batches, focal + CE
+    config_g = resolve_config({"data": {"features": ["xyz", "normals"]}, "model": {"name": "geopointnet"},
+                               "train": {"epochs": args.epochs, "max_minutes": args.minutes / 2,
+                                         "batch": 8, "lr": 0.001, "output": str(CACHE / "acc_geo.pt")}})
+    t = time.perf_counter()
+    ck_g = train(config_g, progress=False, blocks=(geometric(train_auto), geometric(val_auto)))
+    timings["geopointnet"] = time.perf_counter() - t
+    report("GeoPointNet", network(ck_g, config_g, classes), geo=True)
+    # 4. the classic baseline: the same multi-scale features, gradient boosting
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    X = np.concatenate([b.features[b.labels >= 0] for b in train_auto])
+    y = np.concatenate([b.labels[b.labels >= 0] for b in train_auto])
+    keep = np.random.default_rng(0).permutation(len(y))[:400_000]
+    t = time.perf_counter()
+    gb = HistGradientBoostingClassifier(max_iter=150, class_weight="balanced", random_state=0)
+    gb.fit(X[keep], y[keep])
+    timings["boosting"] = time.perf_counter() - t
+    report("eigen-features + boosting", lambda b: gb.predict(b.features))
+
+    base = results["context (auto labels)"]
+    print()
+    print(f"auto / truth mIoU (9 classes): {base['miou9'] / results['context (truth labels)']['miou9']:.3f}")
+    print(f"robustness: OA9 {base['oa9']:.4f} -> {results['context (auto labels)_robust']['oa9']:.4f} "
+          f"({100 * (base['oa9'] - results['context (auto labels)_robust']['oa9']):+.2f} points lost)")
+    print("training seconds:", {k: round(v) for k, v in timings.items()})
+    args.json.write_text(json.dumps({"results": results, "timings": timings}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
