@@ -118,15 +118,18 @@ def predict_file(source: str | Path, output: str | Path, predictor: Predictor, o
         n = header.point_count
         origin = np.asarray(header.mins, np.float64)
         xyz = np.empty((n, 3), np.float32)
-        dims = {d: np.empty(n, header.point_format.dtype()[d]) for d in predictor.dimensions}
+        dims: dict[str, np.ndarray] = {}
         start = 0
         for points in reader.chunk_iterator(chunk):
             m = len(points)
             xyz[start:start + m] = np.column_stack([np.asarray(points.x) - origin[0],
                                                     np.asarray(points.y) - origin[1],
                                                     np.asarray(points.z) - origin[2]])
-            for d in dims:
-                dims[d][start:start + m] = np.asarray(points[d])
+            for d in predictor.dimensions:
+                values = np.asarray(points[d])  # bit fields have no dtype of their own in the header
+                if d not in dims:
+                    dims[d] = np.empty(n, values.dtype)
+                dims[d][start:start + m] = values
             start += m
     with tqdm(total=n, desc="predict", unit="pt", unit_scale=True, disable=not progress, leave=False) as bar:
         prediction = predictor.predict(xyz, dims, bar.update)

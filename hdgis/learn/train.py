@@ -40,11 +40,11 @@ DEFAULTS: dict[str, dict] = {
     "data": {"train": [], "val": [], "val_fraction": 0.2, "label": "class_id", "remap": "thesis9",
              "features": ["height", "linearity", "planarity", "scattering", "verticality",
                           "intensity", "number_of_returns"],
-             "scales": [0.1, 0.4, 1.6], "k": 16, "tile": 30.0, "margin": 3.0, "classes": ""},
+             "scales": [0.2, 0.6, 1.8], "k": 16, "tile": 30.0, "margin": 3.0, "classes": ""},
     "model": {"name": "context", "widths": [32, 64, 96]},
-    "train": {"epochs": 30, "batch": 4, "lr": 0.004, "weight_decay": 1e-4, "patience": 6,
+    "train": {"epochs": 30, "batch": 2, "lr": 0.005, "weight_decay": 1e-4, "patience": 6,
               "seed": 0, "device": "auto", "gamma": 2.0, "alpha": 1.0, "n_points": 4096,
-              "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "inverse"},
+              "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "sqrt"},
 }
 
 
@@ -174,7 +174,7 @@ def load_blocks(paths: Sequence[str | Path], config: dict, catalog: Catalog, rem
     return blocks
 
 
-def class_weights(blocks: Sequence[Block], classes: int, kind: str = "inverse") -> torch.Tensor:
+def class_weights(blocks: Sequence[Block], classes: int, kind: str = "sqrt") -> torch.Tensor:
     """Inverse (``inverse``) or inverse square-root (``sqrt``) class frequencies, normalised
     to mean 1 over the present classes: with ``inverse`` every class weighs the same in all."""
     counts = np.zeros(classes, np.float64)
