@@ -21,7 +21,8 @@ from hdgis.learn.models import focal_ce_loss  # noqa: E402
 from hdgis.learn.predict import Predictor  # noqa: E402
 from hdgis.learn.train import load_checkpoint, resolve_config, restore_model, save_checkpoint, train  # noqa: E402
 
-FEATURES = ["height", "linearity", "planarity", "scattering", "verticality", "intensity"]
+# number_of_returns is a LAS bit field: predict must read it from a file too
+FEATURES = ["height", "linearity", "planarity", "scattering", "verticality", "intensity", "number_of_returns"]
 
 
 def scene(seed: int = 0) -> tuple[PointCloud, np.ndarray]:
@@ -161,3 +162,11 @@ def test_a_config_with_an_unknown_key_is_refused(tmp_path) -> None:
     bad.write_text("[train]\nepoch = 3\n")
     result = CliRunner().invoke(cli, ["train", str(bad)])
     assert result.exit_code == 2 and "has no key 'epoch'" in result.output
+
+
+def test_predict_uses_the_shipped_model_without_model(tmp_path) -> None:
+    cloud, _ = scene(3)
+    scan = write_cloud(tmp_path / "scan.laz", cloud)
+    result = CliRunner().invoke(cli, ["predict", str(scan), "-o", str(tmp_path / "p.laz"), "--no-progress"])
+    assert result.exit_code == 0, result.output
+    assert "labelled by context.pt" in result.output
