@@ -175,9 +175,9 @@ def main() -> None:
     from sklearn.ensemble import HistGradientBoostingClassifier
     X = np.concatenate([b.features[b.labels >= 0] for b in train_auto])
     y = np.concatenate([b.labels[b.labels >= 0] for b in train_auto])
-    keep = np.random.default_rng(0).permutation(len(y))[:400_000]
+    keep = np.random.default_rng(0).permutation(len(y))[:200_000]
     t = time.perf_counter()
-    gb = HistGradientBoostingClassifier(max_iter=150, class_weight="balanced", random_state=0)
+    gb = HistGradientBoostingClassifier(max_iter=60, class_weight="balanced", random_state=0)
     gb.fit(X[keep], y[keep])
     timings["boosting"] = time.perf_counter() - t
     report("eigen-features + boosting", lambda b: gb.predict(b.features))
