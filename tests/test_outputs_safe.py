@@ -484,7 +484,7 @@ def test_simulate_refuses_a_misregistration_that_collapses_the_scan(tmp_path):
     result = run_cli("simulate", TOWN, "-o", tmp_path / "scan.laz", "--misregistration", "1e308,1e308",
                      "--max-length", 10, "--clutter", 0)
     assert result.exit_code == 2, result.output
-    assert "cannot be stored at scale 0.001" in result.output
+    assert "misregistration must be (metres in 0..10000, degrees in 0..180)" in result.output
     assert not (tmp_path / "scan.laz").exists()
 
 

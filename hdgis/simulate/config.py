@@ -17,6 +17,11 @@ LIMITS: dict[str, tuple[float, bool, float | None]] = {
     "intensity_bits": (8, False, 16),
 }
 
+#: Largest georeferencing error the simulator draws: (metres, degrees). A GNSS/INS fix
+#: off by more than 10 km is no misregistration, and 1e308 m would only be refused after
+#: the whole scan, when its coordinates do not fit a LAS file.
+MAX_MISREGISTRATION = (1e4, 180.0)
+
 
 def describe_limit(name: str) -> str:
     """A setting's range in words, e.g. ``'> 0'`` or ``'in 0..1'``.
@@ -175,8 +180,10 @@ class SimulationConfig:
             raise InputError(f"simulation setting point_order must be time or frame, got {self.point_order!r}")
         if self.lanes not in ("outer", "right", "all"):
             raise InputError(f"simulation setting lanes must be outer, right or all, got {self.lanes!r}")
-        if len(self.misregistration) != 2 or not all(0 <= v < math.inf for v in self.misregistration):
-            raise InputError("simulation setting misregistration must be (metres >= 0, degrees >= 0), "
+        if (len(self.misregistration) != 2
+                or not all(0 <= v <= top for v, top in zip(self.misregistration, MAX_MISREGISTRATION))):
+            raise InputError("simulation setting misregistration must be (metres in "
+                             f"0..{MAX_MISREGISTRATION[0]:g}, degrees in 0..{MAX_MISREGISTRATION[1]:g}), "
                              f"got {self.misregistration}")
 
     def replace(self, **changes) -> SimulationConfig:
