@@ -1,7 +1,10 @@
 """Issue 13's acceptance experiment: learn from `hdgis annotate` labels, test on a held-out map.
 
 Scans are simulated and auto-labelled once and cached under build/learn/ (gitignored).
-Training maps: sample_data/town.xodr and FourWaySignal; held-out map: MarcelBruckner
+Training maps: sample_data/town.xodr, FourWaySignal, KA-Suedtangente, esmini's
+multi_intersections and parking_demo (the shared maps whose drives contain barriers, signs,
+poles, lights or trees; with only town and FourWaySignal the training set held 2,307
+barrier and 202 sign voxels, too few for the held-out map); held-out map: MarcelBruckner
 (Muenchen). Models train on `class_id` (the transferred labels, never `truth`) and are
 tested against `truth` on the held-out map:
 
@@ -37,9 +40,12 @@ HDGIS = [sys.executable, "-m", "hdgis.cli.main"]
 MAPS = {
     "town": REPO / "sample_data" / "town.xodr",
     "fourway": XODR / "commonroad-scenario-designer__FourWaySignal.xodr",
+    "ka": XODR / "commonroad-scenario-designer__KA-Suedtangente-atlatec.xodr",
+    "multi": XODR / "esmini__multi_intersections.xodr",
+    "parking": XODR / "esmini__parking_demo.xodr",
     "marcel": XODR / "MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6.xodr",
 }
-TRAIN, TEST = ("town", "fourway"), "marcel"
+TRAIN, TEST = ("town", "fourway", "ka", "multi", "parking"), "marcel"
 #: The other scanner of the robustness test: fewer beams, more noise, 8-bit intensity.
 ROBUST = ["--beams", "24", "--noise", "0.04", "--intensity-bits", "8", "--seed", "7"]
 
