@@ -292,6 +292,8 @@ def _load_cached(path: str | None) -> Catalog:
         text = Path(path).read_text("utf-8")
     except OSError as error:
         raise InputError(f"{path}: cannot read class catalog: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not a UTF-8 TOML file (byte {error.start}: {error.reason})") from None
     return parse_catalog(text, path)
 
 

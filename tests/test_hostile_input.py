@@ -108,6 +108,8 @@ def inputs(tmp_path_factory) -> dict[str, Path]:
         paths[name] = folder / name
     texts = {
         "road.xodr": _xodr(),
+        # a valid OpenDRIVE file without a single road
+        "no_roads.xodr": _xodr(roads=0),
         "many_roads.xodr": _xodr(roads=100, length=2000.0),
         "remote_grid.xodr": _xodr(geo="+proj=tmerc +lat_0=0 +nadgrids=@http://example.com/grid.tif +type=crs"),
         "init.xodr": _xodr(geo="+init=epsg:25832"),
@@ -120,6 +122,9 @@ def inputs(tmp_path_factory) -> dict[str, Path]:
                                                           "dimension": "Classification"}, "OUT/voted.las"]),
         "read_vlr.json": json.dumps([str(paths["vlr_count.las"]), "OUT/out.las"]),
         "read_chunk.json": json.dumps([str(paths["bad_chunk.laz"]), "OUT/out.las"]),
+        # a step past 64 bits (PDAL's options are int64): once an IndexError from numpy
+        "huge_step.json": json.dumps([str(paths["good.las"]), {"type": "filters.decimation", "step": 10**30},
+                                      "OUT/out.las"]),
         "far.json": json.dumps({"matrix": [[1, 0, 0, 1e7], [0, 1, 0, 1e7], [0, 0, 1, 0], [0, 0, 0, 1]]}),
         "singular.json": json.dumps({"matrix": [[0, 0, 0, 1], [0, 0, 0, 2], [0, 0, 0, 3], [0, 0, 0, 1]]}),
     }
@@ -137,7 +142,21 @@ def inputs(tmp_path_factory) -> dict[str, Path]:
     gpd.GeoDataFrame({"Type": ["driving"], "RoadID": ["1"], "LaneID": [-1]}, geometry=[giant],
                      crs="EPSG:25832").to_file(folder / "giant.gpkg", layer="Lane", driver="GPKG")
     paths["giant.gpkg"] = folder / "giant.gpkg"
+    # checkpoints: plain text (torch's legacy unpickler once raised KeyError on it) and a
+    # torch.save archive whose pickle calls os.system (weights_only must refuse it)
+    (folder / "text.pt").write_text("not a model\n")
+    import torch
+
+    torch.save({"format": "hdgis.learn/1", "payload": _Evil()}, folder / "evil.pt")
+    paths.update({name: folder / name for name in ("text.pt", "evil.pt")})
     return paths
+
+
+class _Evil:
+    """Unpickling this runs a shell command: a checkpoint holding it must be refused."""
+
+    def __reduce__(self):
+        return (os.system, ("echo hostile-checkpoint-ran",))
 
 
 # ----------------------------------------------------------------------------- the corpus
@@ -228,11 +247,26 @@ CASES: list[Case] = [
                                                            "native"), "vlr_count.las"),
     Case("pipeline run", "corrupt LAS/LAZ bad_chunk.laz", ("pipeline", "run", "{read_chunk.json}", "--engine",
                                                            "native"), "bad_chunk.laz"),
+    Case("pipeline run", "option range", ("pipeline", "run", "{huge_step.json}", "--engine", "native"),
+         "must fit in 64 bits"),
     Case("pipeline validate", "deep JSON", ("pipeline", "validate", "{deep.json}"), "deep.json"),
     Case("pipeline validate", "10,000 stages", ("pipeline", "validate", "{many.json}"), "many.json"),
     Case("xodr2gpkg", "remote grid", ("xodr2gpkg", "{remote_grid.xodr}", "-o", "OUT/m.gpkg"), "remote_grid.xodr"),
     Case("xodr2gpkg", "init file", ("xodr2gpkg", "{init.xodr}", "-o", "OUT/m.gpkg"), "init.xodr"),
     Case("info", "remote grid", ("info", "{remote_grid.xodr}"), "remote_grid.xodr"),
+    Case("annotate", "map without roads", ("annotate", "{no_roads.xodr}", "{good.las}", "-o", "OUT/l.laz"),
+         "no_roads.xodr"),
+    Case("simulate", "size from input", ("simulate", "{road.xodr}", "-o", "OUT/scan.laz", "--spacing", "1e-9"),
+         "spacing 1e-09"),
+    Case("train", "binary config", ("train", "{good.las}", "-o", "OUT/m.pt"), "good.las: not a UTF-8"),
+    Case("render", "binary catalog", ("render", "{good.las}", "-o", "OUT/pic.png", "--classes", "{good.las}"),
+         "good.las: not a UTF-8"),
+    Case("predict", "checkpoint not a torch file", ("predict", "{good.las}", "-o", "OUT/p.laz", "--model",
+                                                    "{text.pt}"), "text.pt"),
+    Case("predict", "checkpoint with code", ("predict", "{good.las}", "-o", "OUT/p.laz", "--model",
+                                             "{evil.pt}"), "evil.pt: refused"),
+    *[Case("predict", "option range", ("predict", "{good.las}", "-o", "OUT/p.laz", "--device", device),
+           f"device {device!r}") for device in ("bogus", "cuda:99", "meta")],
 ]
 
 
@@ -292,6 +326,7 @@ def test_bad_input_is_one_line_and_exit_code(case: Case, results: dict) -> None:
     if result is None:
         pytest.fail(f"{case.command} ran past {TIME_LIMIT} s (a hang)")
     assert "Traceback" not in result.stderr, result.stderr[-2000:]
+    assert "hostile-checkpoint-ran" not in result.stdout + result.stderr
     assert result.returncode == case.exit_code, result.stderr[-2000:]
     errors = [line for line in result.stderr.splitlines() if line.startswith(("hdgis: error:", "Error:"))]
     if case.exit_code == 0:

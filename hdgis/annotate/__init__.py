@@ -164,6 +164,10 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
         layers = map_path if isinstance(map_path, dict) else read_layers(map_path, epsilon=config.epsilon)
     with stages.stage("synthesize"):
         result = sample(layers, config.synth or SynthConfig(), catalog)
+        if len(result.cloud) == 0:
+            where = "the map" if isinstance(map_path, dict) else str(map_path)
+            raise InputError(f"{where}: no map element yields synthetic points (no Lane, RoadMark, "
+                             "RoadObject or RoadSignal surface): nothing to register the scan to")
         synthetic, scan, layers = map_in_scan_crs(result.cloud, scan, layers, config.assume_crs)
         from hdgis.register.geometry import _bbox_text, within_footprint
 

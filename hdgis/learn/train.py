@@ -11,8 +11,10 @@ from __future__ import annotations
 import copy
 import logging
 import math
+import pickle
 import time
 import tomllib
+import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -80,9 +82,13 @@ def load_config(path: str | Path) -> dict:
     """Read and resolve a training configuration TOML."""
     path = Path(path)
     try:
-        doc = tomllib.loads(path.read_text())
+        doc = tomllib.loads(path.read_text("utf-8"))
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not a UTF-8 TOML file (byte {error.start}: {error.reason})") from None
+    except OSError as error:
+        raise InputError(f"{path}: cannot read: {error.strerror}") from None
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{path}: not valid TOML: {error}") from None
     return resolve_config(doc, str(path))
@@ -92,7 +98,15 @@ def pick_device(name: str = "auto") -> torch.device:
     """``auto``: CUDA when a GPU is present, else the CPU."""
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
+    try:
+        device = torch.device(name)
+    except RuntimeError:
+        raise InputError(f"device {name!r}: expected auto, cpu, cuda or cuda:N") from None
+    if device.type == "cuda" and (device.index or 0) >= torch.cuda.device_count():
+        raise InputError(f"device {name!r}: this machine has {torch.cuda.device_count()} CUDA device(s)")
+    if device.type not in ("cpu", "cuda"):
+        raise InputError(f"device {name!r}: expected auto, cpu, cuda or cuda:N")
+    return device
 
 
 # ---- batches --------------------------------------------------------------------------------
@@ -316,8 +330,16 @@ def load_checkpoint(path: str | Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such model file")
+    # torch.save writes a zip archive; anything else would go to torch's legacy unpickler,
+    # which fails on junk with errors such as KeyError
+    if not zipfile.is_zipfile(path):
+        raise InputError(f"{path}: not a readable hdgis model: not a torch checkpoint (zip archive)")
     try:
         checkpoint = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as error:  # weights_only refused a global: loading it could run code
+        lines = [line.strip() for line in str(error).splitlines() if "global" in line.lower()] or [""]
+        raise InputError(f"{path}: refused: it holds objects other than tensors and plain data, "
+                         f"which could run code on load ({lines[-1][:120]})") from None
     except (RuntimeError, EOFError, OSError, ValueError) as error:
         raise InputError(f"{path}: not a readable hdgis model: {str(error).splitlines()[0]}") from None
     if not isinstance(checkpoint, dict) or checkpoint.get("format") != FORMAT:

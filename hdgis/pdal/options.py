@@ -61,6 +61,8 @@ def as_int(value: Any) -> int:
         raise OptionValueError(f"expected an integer, got {value!r}") from None
     if not number.is_integer():
         raise OptionValueError(f"expected an integer, got {value!r}")
+    if not -2.0**63 <= number < 2.0**63:  # PDAL's options are 64-bit; numpy indexes are too
+        raise OptionValueError(f"must fit in 64 bits, got {value!r}")
     return int(number)
 
 

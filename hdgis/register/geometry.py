@@ -81,6 +81,8 @@ def within_footprint(xyz: np.ndarray, around: np.ndarray, margin: float) -> np.n
 
 
 def _bbox_text(xyz: np.ndarray) -> str:
+    if len(xyz) == 0:
+        return "no points"
     lo, hi = xyz.min(axis=0), xyz.max(axis=0)
     return f"x {lo[0]:.2f}..{hi[0]:.2f}, y {lo[1]:.2f}..{hi[1]:.2f}, z {lo[2]:.2f}..{hi[2]:.2f}"
 

@@ -19,6 +19,7 @@ import shapely
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import cKDTree
 
+from hdgis._budget import check_memory
 from hdgis.catalog import Catalog
 from hdgis.errors import InputError
 
@@ -159,7 +160,10 @@ def chain(lines: list[np.ndarray]) -> list[np.ndarray]:
 def resample(line: np.ndarray, spacing: float, smoothing: float = 3.0) -> Pass:
     """Resample a polyline every ``spacing`` m and smooth it (Gaussian, ``smoothing`` m)."""
     s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(line[:, :2], axis=0), axis=1))]
-    n = max(int(np.ceil(s[-1] / spacing)), 1) + 1
+    nodes = np.ceil(s[-1] / spacing)
+    # ~8 float64 columns per node (stations, xyz, the smoothed copies, headings)
+    check_memory(64.0 * nodes, f"spacing {spacing:g} m over a {s[-1]:.0f} m path ({nodes:.3g} poses)")
+    n = max(int(nodes), 1) + 1
     si = np.linspace(0.0, s[-1], n)
     xyz = np.column_stack([np.interp(si, s, line[:, i]) for i in range(3)])
     sigma = smoothing / max(si[1] - si[0], 1e-9) if n > 1 else 0
