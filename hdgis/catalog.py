@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hdgis.errors import InputError
+from hdgis.errors import InputError, refuse_special_file
 from hdgis.layers import MESH_LAYERS
 
 #: Class id returned for features that no rule of the catalog matches.
@@ -288,6 +288,7 @@ def _load_cached(path: str | None) -> Catalog:
     if path is None:
         text = resources.files("hdgis.data").joinpath("classes.toml").read_text("utf-8")
         return parse_catalog(text, "hdgis/data/classes.toml")
+    refuse_special_file(path)
     try:
         text = Path(path).read_text("utf-8")
     except OSError as error:

@@ -70,3 +70,23 @@ class HdgisWarning(UserWarning):
 
 class XodrWarning(HdgisWarning):
     """Something in an OpenDRIVE file was ignored or repaired."""
+
+
+def refuse_special_file(path: str | Path) -> None:
+    """Refuse a FIFO, socket or device given as an input file: reading one blocks or never ends.
+
+    A missing file or a directory passes: each reader reports those in its own words.
+
+    >>> refuse_special_file("/dev/null")
+    Traceback (most recent call last):
+    ...
+    hdgis.errors.InputError: /dev/null: not a regular file (a FIFO, socket or device)
+    """
+    import stat
+
+    try:
+        mode = Path(path).stat().st_mode
+    except OSError:
+        return
+    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        raise InputError(f"{path}: not a regular file (a FIFO, socket or device)")

@@ -23,7 +23,7 @@ import pyproj
 
 from hdgis._atomic import atomic_output
 from hdgis._budget import check_memory
-from hdgis.errors import InputError
+from hdgis.errors import InputError, refuse_special_file
 
 #: Dimensions of LAS point format 6 that map onto laspy's own names.
 STANDARD_DIMS = {
@@ -99,6 +99,7 @@ def check_las_header(path: str | Path) -> int:
     >>> os.unlink(f.name)
     """
     path = Path(path)
+    refuse_special_file(path)
 
     def bad(message: str) -> InputError:
         return InputError(f"{path}: not a readable LAS/LAZ file: {message}")

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hdgis.errors import InputError
+from hdgis.errors import InputError, refuse_special_file
 
 if TYPE_CHECKING:  # geopandas costs ~0.5 s to import: only where frames are made
     import geopandas as gpd
@@ -55,6 +55,7 @@ def read_layers(path: str | Path, layers: Iterable[str] | None = None,
     wanted = check_layer_names(layers)
     if not path.exists():
         raise InputError(f"{path}: no such file")
+    refuse_special_file(path)
     if path.suffix.lower() not in (".xodr", ".gpkg"):
         raise InputError(f"{path}: expected a map: OpenDRIVE (.xodr) or GeoPackage (.gpkg)")
     if path.suffix.lower() == ".xodr":

@@ -149,6 +149,21 @@ def inputs(tmp_path_factory) -> dict[str, Path]:
 
     torch.save({"format": "hdgis.learn/1", "payload": _Evil()}, folder / "evil.pt")
     paths.update({name: folder / name for name in ("text.pt", "evil.pt")})
+    # a FIFO with no writer: opening it to read blocks for ever
+    for name in ("fifo.las", "fifo.xodr", "fifo.gpkg", "fifo.toml"):
+        os.mkfifo(folder / name)
+        paths[name] = folder / name
+    # training configs with values outside [train]/[data]/[model] limits, and one whose only scan is empty
+    write_cloud(folder / "empty.las", PointCloud(np.zeros((0, 3)), {"class_id": np.zeros(0, np.int16)}))
+    for name, line in (("epochs", "epochs = -3"), ("lr", "lr = nan"), ("k", "k = 0"), ("batch", "batch = 0"),
+                       ("seed", "seed = -1"), ("widths", "widths = [0, -1, 1000000000]"),
+                       ("empty", "")):
+        section = "model" if name == "widths" else "data" if name in ("k", "empty") else "train"
+        scan = folder / ("empty.las" if name == "empty" else "good.las")
+        text = f'[data]\ntrain = ["{scan}"]\nremap = "thesis9"\n'
+        text += f"{line}\n" if section == "data" else f"[{section}]\n{line}\n"
+        (folder / f"learn_{name}.toml").write_text(text)
+        paths[f"learn_{name}.toml"] = folder / f"learn_{name}.toml"
     return paths
 
 
@@ -265,6 +280,16 @@ CASES: list[Case] = [
                                                     "{text.pt}"), "text.pt"),
     Case("predict", "checkpoint with code", ("predict", "{good.las}", "-o", "OUT/p.laz", "--model",
                                              "{evil.pt}"), "evil.pt: refused"),
+    *[Case(command, "FIFO input", args, name) for command, args, name in (
+        ("info", ("info", "{fifo.las}"), "fifo.las"), ("info", ("info", "{fifo.xodr}"), "fifo.xodr"),
+        ("evaluate", ("evaluate", "{fifo.las}", "--truth", "truth"), "fifo.las"),
+        ("synth", ("synth", "{fifo.gpkg}", "-o", "OUT/s.laz"), "fifo.gpkg"),
+        ("render", ("render", "{good.las}", "-o", "OUT/pic.png", "--classes", "{fifo.toml}"), "fifo.toml"),
+        ("train", ("train", "{fifo.toml}", "-o", "OUT/m.pt"), "fifo.toml"))],
+    *[Case("train", "config range", ("train", "{learn_" + name + ".toml}", "-o", "OUT/m.pt", "--no-progress"),
+           text) for name, text in (("epochs", "epochs = -3"), ("lr", "lr = nan"), ("k", "k = 0"),
+                                    ("batch", "batch = 0"), ("seed", "seed = -1"), ("widths", "widths = [0"),
+                                    ("empty", "no training tile"))],
     *[Case("predict", "option range", ("predict", "{good.las}", "-o", "OUT/p.laz", "--device", device),
            f"device {device!r}") for device in ("bogus", "cuda:99", "meta")],
 ]

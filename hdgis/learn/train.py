@@ -24,7 +24,7 @@ import torch
 
 from hdgis._atomic import atomic_output, check_output
 from hdgis.catalog import UNKNOWN, Catalog, Remap, load_catalog
-from hdgis.errors import InputError
+from hdgis.errors import InputError, refuse_special_file
 from hdgis.evaluate import evaluate
 from hdgis.lasio import read_cloud
 from hdgis.learn.data import IGNORE, Block, class_names, cloud_blocks, model_labels, n_classes, split_blocks
@@ -49,6 +49,25 @@ DEFAULTS: dict[str, dict] = {
               "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "sqrt"},
 }
 
+#: Inclusive (low, high) bounds of the numeric settings (None: unbounded); a float must
+#: also be finite. Outside them training fails late (torch, numpy) or silently does nothing.
+LIMITS: dict[tuple[str, str], tuple[float | None, float | None]] = {
+    ("data", "val_fraction"): (0.0, 0.9), ("data", "k"): (1, 256), ("data", "tile"): (1e-3, 1e5),
+    ("data", "margin"): (0.0, 1e4), ("model", "widths"): (1, 4096), ("train", "epochs"): (1, None),
+    ("train", "batch"): (1, 4096), ("train", "lr"): (1e-12, 10.0), ("train", "weight_decay"): (0.0, 10.0),
+    ("train", "patience"): (0, None), ("train", "seed"): (0, 2**32 - 1), ("train", "gamma"): (0.0, 100.0),
+    ("train", "alpha"): (0.0, 100.0), ("train", "n_points"): (0, None), ("train", "max_minutes"): (0.0, None),
+}
+
+
+def _check_limit(source: str, section: str, key: str, value: object) -> None:
+    low, high = LIMITS[section, key]
+    for number in value if isinstance(value, list) else [value]:
+        if not (isinstance(number, int | float) and math.isfinite(number)
+                and (low is None or number >= low) and (high is None or number <= high)):
+            raise InputError(f"{source}: [{section}] {key} = {value!r}: expected numbers in "
+                             f"{'-inf' if low is None else low}..{'inf' if high is None else high}")
+
 
 def resolve_config(doc: dict, source: str = "<config>") -> dict:
     """``doc`` over :data:`DEFAULTS`, each value checked against the default's type."""
@@ -66,6 +85,8 @@ def resolve_config(doc: dict, source: str = "<config>") -> dict:
             if not ok:
                 raise InputError(f"{source}: [{section}] {key} = {value!r}: expected a "
                                  f"{type(default).__name__}")
+            if (section, key) in LIMITS:
+                _check_limit(source, section, key, value)
             config[section][key] = float(value) if isinstance(default, float) else value
     if config["model"]["name"] not in MODELS:
         raise InputError(f"{source}: [model] name = {config['model']['name']!r}: expected one of {MODELS}")
@@ -81,6 +102,7 @@ def resolve_config(doc: dict, source: str = "<config>") -> dict:
 def load_config(path: str | Path) -> dict:
     """Read and resolve a training configuration TOML."""
     path = Path(path)
+    refuse_special_file(path)
     try:
         doc = tomllib.loads(path.read_text("utf-8"))
     except FileNotFoundError:
@@ -244,6 +266,8 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
             train_blocks, val_blocks = split_blocks(all_blocks, d["val_fraction"], tr["seed"])
     else:
         train_blocks, val_blocks = blocks
+    if not train_blocks:
+        raise InputError(f"[data] train {d['train']}: no training tile holds labelled points")
     columns = feature_columns(d["features"], d["scales"])
     model = build_model(config, len(columns), classes).to(device)
     if isinstance(model, ContextNet):

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from hdgis.errors import XodrError
+from hdgis.errors import XodrError, refuse_special_file
 
 __all__ = ["load_xml", "ASAM_NAMESPACE"]
 
@@ -104,6 +104,7 @@ def _read(path: Path) -> bytes:
         raise XodrError("no such file", path)
     if path.is_dir():
         raise XodrError("is a directory, expected an OpenDRIVE (.xodr) file", path)
+    refuse_special_file(path)
     try:
         return path.read_bytes()
     except OSError as error:
