@@ -274,6 +274,7 @@ CASES: list[Case] = [
     Case("simulate", "size from input", ("simulate", "{road.xodr}", "-o", "OUT/scan.laz", "--spacing", "1e-9"),
          "spacing 1e-09"),
     Case("train", "binary config", ("train", "{good.las}", "-o", "OUT/m.pt"), "good.las: not a UTF-8"),
+    Case("render", "list option", ("render", "{good.las}", "-o", "OUT/pic.png", "--views", ",,,"), "no view"),
     Case("render", "binary catalog", ("render", "{good.las}", "-o", "OUT/pic.png", "--classes", "{good.las}"),
          "good.las: not a UTF-8"),
     Case("predict", "checkpoint not a torch file", ("predict", "{good.las}", "-o", "OUT/p.laz", "--model",

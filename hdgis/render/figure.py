@@ -32,6 +32,8 @@ def render_cloud(cloud: PointCloud, path: str | Path, color_by: str = "class",
                  catalog: Catalog | None = None, title: str | None = None,
                  overwrite: bool = False, point_size: int | None = None) -> Path:
     """Write a PNG of ``cloud``: one panel per view, side by side, with a legend."""
+    if not views:
+        raise InputError("no view named; views are top, oblique")
     colouring = colour_points(cloud, color_by, catalog)
     panels = [(view, rasterise(cloud.xyz, colouring.rgb, check_view(view), width,
                                point_size=point_size)) for view in views]
