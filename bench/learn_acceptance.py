@@ -45,7 +45,16 @@ MAPS = {
     "parking": XODR / "esmini__parking_demo.xodr",
     "marcel": XODR / "MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6.xodr",
 }
-TRAIN, TEST = ("town", "fourway", "ka", "multi", "parking"), "marcel"
+#: Maps furnished by tools/furnish_map.py (name: source map, furnishing seed); their
+#: drives use simulate seed 10 + furnishing seed. MarcelBruckner is never furnished.
+FURNISHED = {
+    "f_Town03": (XODR / "opendrive-test-files__Town03.xodr", 1),
+    "f_multi_intersections": (XODR / "esmini__multi_intersections.xodr", 2),
+    "f_fabriksgatan": (XODR / "esmini__fabriksgatan.xodr", 3),
+    "f_FourWaySignal": (XODR / "commonroad-scenario-designer__FourWaySignal.xodr", 4),
+    "f_crest-curve": (XODR / "esmini__crest-curve.xodr", 5),
+}
+TRAIN, TEST = ("town", "fourway", "ka", "multi", "parking", *FURNISHED), "marcel"
 #: The other scanner of the robustness test: fewer beams, more noise, 8-bit intensity.
 ROBUST = ["--beams", "24", "--noise", "0.04", "--intensity-bits", "8", "--seed", "7"]
 
@@ -54,11 +63,19 @@ def scan(name: str, extra: list[str] = (), tag: str = "", annotate: bool = True)
     """Simulate (and auto-label) a 400 m drive through map ``name``, cached."""
     raw = CACHE / f"{name}{tag}.laz"
     labelled = CACHE / f"{name}{tag}.ann.laz"
+    source = MAPS.get(name)
+    if name in FURNISHED:
+        original, seed = FURNISHED[name]
+        source = CACHE / "maps" / f"{name}.xodr"
+        extra = [*extra, "--seed", str(10 + seed)]
+        if not source.exists():
+            subprocess.run([sys.executable, str(REPO / "tools" / "furnish_map.py"), str(original),
+                            "-o", str(source), "--seed", str(seed)], check=True)
     if not raw.exists():
-        subprocess.run([*HDGIS, "simulate", str(MAPS[name]), "-o", str(raw), "--max-length", "400",
+        subprocess.run([*HDGIS, "simulate", str(source), "-o", str(raw), "--max-length", "400",
                         *extra, "--overwrite"], check=True)
     if annotate and not labelled.exists():
-        subprocess.run([*HDGIS, "annotate", str(MAPS[name]), str(raw), "-o", str(labelled),
+        subprocess.run([*HDGIS, "annotate", str(source), str(raw), "-o", str(labelled),
                         "--no-progress", "--overwrite"], check=True)
     return labelled if annotate else raw
 

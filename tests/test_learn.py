@@ -164,9 +164,64 @@ def test_a_config_with_an_unknown_key_is_refused(tmp_path) -> None:
     assert result.exit_code == 2 and "has no key 'epoch'" in result.output
 
 
+@pytest.mark.parametrize("line, message", [
+    ('sampling = "rare"', "[train] sampling = 'rare': expected one of ('balanced', 'uniform')"),
+    ('weights = "log"', "[train] weights = 'log': expected one of ('sqrt', 'inverse')"),
+])
+def test_a_config_naming_an_unknown_choice_is_refused(tmp_path, line, message) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f"[train]\n{line}\n")
+    result = CliRunner().invoke(cli, ["train", str(bad)])
+    assert result.exit_code == 2 and message in result.output
+
+
 def test_predict_uses_the_shipped_model_without_model(tmp_path) -> None:
     cloud, _ = scene(3)
     scan = write_cloud(tmp_path / "scan.laz", cloud)
     result = CliRunner().invoke(cli, ["predict", str(scan), "-o", str(tmp_path / "p.laz"), "--no-progress"])
     assert result.exit_code == 0, result.output
     assert "labelled by context.pt" in result.output
+
+
+def test_balanced_sampling_draws_tiles_with_rare_classes_more_often() -> None:
+    from hdgis.learn.data import Block
+    from hdgis.learn.train import block_sampler
+
+    def block(labels: list[int]) -> Block:
+        return Block(np.zeros(3), None, np.zeros((len(labels), 1), np.float32), np.array(labels), np.zeros(0), np.zeros(0))
+    common = [block([0] * 100) for _ in range(9)]
+    rare = block([0] * 90 + [5] * 10)   # the only tile holding class 5
+    draw = block_sampler([*common, rare], classes=6, kind="balanced")
+    drawn = np.concatenate([draw(np.random.default_rng(i)) for i in range(200)])
+    # half the probability follows the weight mass (21.6 of 39.4), half is even: 0.32
+    assert 0.30 < np.mean(drawn == 9) < 0.35    # uniform sampling would give 0.1
+    uniform = block_sampler([*common, rare], classes=6, kind="uniform")
+    assert sorted(uniform(np.random.default_rng(0)).tolist()) == list(range(10))
+
+
+def test_furnished_map_adds_furniture_beside_the_lanes_only(tmp_path) -> None:
+    import importlib.util
+    import sys
+
+    from shapely import points
+
+    from hdgis.xodr import read_xodr
+
+    repo = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("furnish_map", repo / "tools" / "furnish_map.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["furnish_map"] = module
+    spec.loader.exec_module(module)
+    out = tmp_path / "town_f.xodr"
+    assert module.main([str(repo / "sample_data" / "town.xodr"), "-o", str(out), "--seed", "3"]) == 0
+    before, after = read_xodr(repo / "sample_data" / "town.xodr"), read_xodr(out)
+    new = after["RoadObject"][after["RoadObject"]["ObjectID"].astype(str).str.startswith("furn")]
+    assert len(new) > 20 and len(after["RoadSignal"]) > len(before["RoadSignal"])
+    names = set(new["Name"])
+    assert {"fence", "wall", "tree", "building"} <= names
+    # nothing stands on a driving lane: every new object's footprint centre is off them
+    lanes = after["Lane"][after["Lane"]["Type"] == "driving"].geometry.union_all()
+    centres = new.geometry.centroid
+    assert not lanes.contains(points(np.c_[centres.x, centres.y])).any()
+    # the rest of the map is unchanged
+    assert before["Lane"].geometry.geom_equals_exact(after["Lane"].geometry, 0.0).all()

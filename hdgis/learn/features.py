@@ -32,7 +32,7 @@ EIGEN_FEATURES = ("linearity", "planarity", "scattering", "verticality")
 #: (``None``: one per scale).
 FEATURES: dict[str, int | None] = {
     "xyz": 3, "intensity": 1, "return_number": 1, "number_of_returns": 1, "scan_angle": 1,
-    "normals": 3, "height": 1, **{name: None for name in EIGEN_FEATURES},
+    "normals": 3, "height": 1, "top": 1, **{name: None for name in EIGEN_FEATURES},
 }
 #: The LAS dimension each point attribute feature reads.
 _DIMENSIONS = {"intensity": "intensity", "return_number": "return_number",
@@ -160,21 +160,42 @@ def build_pyramid(xyz: np.ndarray, scales: Sequence[float] = (0.1, 0.4, 1.6), k:
     return Pyramid(levels, point_voxel)
 
 
+def _window(xy: np.ndarray, z: np.ndarray, cell: float, reduce: np.ufunc, fill: float) -> np.ndarray:
+    """Per point: ``reduce`` (np.minimum or np.maximum) of ``z`` over the 3 x 3 cells around it."""
+    ij = np.floor(xy / cell).astype(np.int64)
+    ij -= ij.min(axis=0)
+    shape = tuple(ij.max(axis=0) + 3)  # one empty cell of padding each side
+    grid = np.full(shape, fill)
+    reduce.at(grid, (ij[:, 0] + 1, ij[:, 1] + 1), z)
+    window = np.full_like(grid, fill)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):  # nine shifted views, not a loop over points
+            reduce(window, np.roll(np.roll(grid, di, axis=0), dj, axis=1), out=window)
+    return window[ij[:, 0] + 1, ij[:, 1] + 1]
+
+
 def height_above_ground(xyz: np.ndarray, cell: float = 2.0) -> np.ndarray:
     """Height of each point above the lowest point within about 1.5 cells (a 3 x 3 cell window)."""
     if len(xyz) == 0:
         return np.zeros(0, np.float32)
-    ij = np.floor(xyz[:, :2] / cell).astype(np.int64)
-    ij -= ij.min(axis=0)
-    shape = tuple(ij.max(axis=0) + 3)  # one empty cell of padding each side
-    low = np.full(shape, np.inf)
-    np.minimum.at(low, (ij[:, 0] + 1, ij[:, 1] + 1), xyz[:, 2])
-    window = np.full_like(low, np.inf)
-    for di in (-1, 0, 1):
-        for dj in (-1, 0, 1):  # nine shifted views, not a loop over points
-            shifted = np.roll(np.roll(low, di, axis=0), dj, axis=1)
-            np.minimum(window, shifted, out=window)
-    return (xyz[:, 2] - window[ij[:, 0] + 1, ij[:, 1] + 1]).astype(np.float32)
+    return (xyz[:, 2] - _window(xyz[:, :2], xyz[:, 2], cell, np.minimum, np.inf)).astype(np.float32)
+
+
+def column_top(xyz: np.ndarray, cell: float = 0.5, ground_cell: float = 2.0) -> np.ndarray:
+    """Height above the local ground of the highest point within about 0.75 m of each point.
+
+    It tells a 1 m fence from the foot of a 15 m façade, or a bollard from a lamp post,
+    where the point's own height (both near the ground) cannot.
+
+    >>> xyz = np.array([[0.1, 0.1, 0.0], [0.2, 0.1, 0.5], [0.2, 0.2, 9.0], [5.0, 5.0, 1.0], [5.1, 5.0, 0.0]])
+    >>> column_top(xyz).tolist()
+    [9.0, 9.0, 9.0, 1.0, 1.0]
+    """
+    if len(xyz) == 0:
+        return np.zeros(0, np.float32)
+    ground = _window(xyz[:, :2], xyz[:, 2], ground_cell, np.minimum, np.inf)
+    top = _window(xyz[:, :2], xyz[:, 2], cell, np.maximum, -np.inf)
+    return (top - ground).astype(np.float32)
 
 
 def feature_columns(features: Sequence[str], scales: Sequence[float]) -> list[str]:
@@ -219,6 +240,8 @@ def voxel_features(pyramid: Pyramid, dims: dict[str, np.ndarray], features: Sequ
             out.append(base.normals)
         elif name == "height":
             out.append(height_above_ground(base.xyz)[:, None])
+        elif name == "top":
+            out.append(column_top(base.xyz)[:, None])
         elif name in EIGEN_FEATURES:
             out.append(np.stack([lv.eigen[name][c] for lv, c in zip(levels, chain)], axis=1))
         else:

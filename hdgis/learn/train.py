@@ -46,7 +46,8 @@ DEFAULTS: dict[str, dict] = {
     "model": {"name": "context", "widths": [32, 64, 96]},
     "train": {"epochs": 30, "batch": 2, "lr": 0.005, "weight_decay": 1e-4, "patience": 6,
               "seed": 0, "device": "auto", "gamma": 2.0, "alpha": 1.0, "n_points": 4096,
-              "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "sqrt"},
+              "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "sqrt",
+              "sampling": "balanced"},
 }
 
 #: Inclusive (low, high) bounds of the numeric settings (None: unbounded); a float must
@@ -57,6 +58,13 @@ LIMITS: dict[tuple[str, str], tuple[float | None, float | None]] = {
     ("train", "batch"): (1, 4096), ("train", "lr"): (1e-12, 10.0), ("train", "weight_decay"): (0.0, 10.0),
     ("train", "patience"): (0, None), ("train", "seed"): (0, 2**32 - 1), ("train", "gamma"): (0.0, 100.0),
     ("train", "alpha"): (0.0, 100.0), ("train", "n_points"): (0, None), ("train", "max_minutes"): (0.0, None),
+}
+
+
+#: The settings that name one of a few choices.
+CHOICES: dict[tuple[str, str], tuple[str, ...]] = {
+    ("model", "name"): MODELS, ("train", "weights"): ("sqrt", "inverse"),
+    ("train", "sampling"): ("balanced", "uniform"),
 }
 
 
@@ -88,8 +96,9 @@ def resolve_config(doc: dict, source: str = "<config>") -> dict:
             if (section, key) in LIMITS:
                 _check_limit(source, section, key, value)
             config[section][key] = float(value) if isinstance(default, float) else value
-    if config["model"]["name"] not in MODELS:
-        raise InputError(f"{source}: [model] name = {config['model']['name']!r}: expected one of {MODELS}")
+    for (section, key), allowed in CHOICES.items():
+        if config[section][key] not in allowed:
+            raise InputError(f"{source}: [{section}] {key} = {config[section][key]!r}: expected one of {allowed}")
     for name in config["data"]["features"]:
         if name not in FEATURES:
             raise InputError(f"{source}: [data] features: unknown feature {name!r} (have: {', '.join(FEATURES)})")
@@ -225,6 +234,23 @@ def class_weights(blocks: Sequence[Block], classes: int, kind: str = "sqrt") -> 
     return torch.tensor(w, dtype=torch.float32)
 
 
+def block_sampler(blocks: Sequence[Block], classes: int, kind: str = "balanced"):
+    """A function of a generator giving one epoch's block order.
+
+    ``uniform``: every block once. ``balanced``: as many draws, with replacement, each block
+    with probability proportional to the inverse-frequency weight of its voxels (half of
+    it spread evenly), so that the few tiles holding rare objects come round often.
+    """
+    if kind not in ("balanced", "uniform"):
+        raise InputError(f"[train] sampling = {kind!r}: expected 'balanced' or 'uniform'")
+    if kind == "uniform" or len(blocks) < 2:
+        return lambda rng: rng.permutation(len(blocks))
+    inverse = class_weights(blocks, classes, "inverse").numpy().astype(np.float64)
+    mass = np.array([inverse[b.labels[b.labels != IGNORE]].sum() for b in blocks])
+    p = 0.5 * mass / max(mass.sum(), 1e-12) + 0.5 / len(blocks)
+    return lambda rng: rng.choice(len(blocks), len(blocks), p=p / p.sum())
+
+
 def score(model: torch.nn.Module, name: str, blocks: Sequence[Block], device: torch.device,
           classes: int) -> dict[str, float]:
     """Voxel OA, and macro-F1 / mIoU over the model classes but 0, of ``blocks``."""
@@ -276,13 +302,18 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
         model.std.copy_(torch.from_numpy(np.maximum(stacked.std(axis=0), 1e-6)))
     weights = class_weights(train_blocks, classes, tr["weights"]).to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=tr["lr"], weight_decay=tr["weight_decay"])
-    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, max(tr["epochs"], 1))
+    steps_per_epoch = max(1, math.ceil(len(train_blocks) / tr["batch"]))
+    # one cycle over the whole run (warm-up, then cosine decay to ~0): a constant high rate
+    # at the end left the best checkpoint to chance between runs
+    schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=tr["lr"], pct_start=0.1,
+                                                   total_steps=steps_per_epoch * tr["epochs"])
+    draw = block_sampler(train_blocks, classes, tr["sampling"])
     best, best_state, stale, history = -1.0, None, 0, []
     started = time.perf_counter()
     for epoch in range(tr["epochs"]):
         model.train()
-        order = rng.permutation(len(train_blocks))
-        steps = range(0, len(order), tr["batch"])
+        order = draw(rng)
+        steps = range(0, steps_per_epoch * tr["batch"], tr["batch"])
         bar = tqdm(steps, desc=f"epoch {epoch + 1}/{tr['epochs']}", disable=not progress, leave=False)
         t0, losses = time.perf_counter(), []
         for s in bar:
@@ -294,9 +325,9 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
+            schedule.step()
             losses.append(float(loss.detach()))
             bar.set_postfix(loss=f"{np.mean(losses):.4f}")
-        schedule.step()
         val = score(model, m["name"], val_blocks or train_blocks, device, classes)
         seconds = time.perf_counter() - t0
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)) if losses else 0.0,
