@@ -24,7 +24,7 @@ demo: env
 	$(BIN)/hdgis annotate sample_data/town.xodr sample_data/town_scan.laz -o $(DEMO)/town_labelled.laz \
 		--report $(DEMO)/report --overwrite
 	# learn from those labels, then label the scan without the map (a small training run)
-	$(BIN)/hdgis train hdgis/data/models/context.toml -o $(DEMO)/context.pt --epochs 8 --no-progress
+	$(BIN)/hdgis train hdgis/data/models/demo.toml -o $(DEMO)/context.pt --no-progress
 	$(BIN)/hdgis predict sample_data/town_scan.laz -o $(DEMO)/town_predicted.laz --model $(DEMO)/context.pt \
 		--no-progress --overwrite
 	$(BIN)/hdgis evaluate $(DEMO)/town_predicted.laz --truth truth --remap thesis9

@@ -2,17 +2,23 @@
 
 Scans are simulated and auto-labelled once and cached under build/learn/ (gitignored).
 Training maps: sample_data/town.xodr, FourWaySignal, KA-Suedtangente, esmini's
-multi_intersections and parking_demo (the shared maps whose drives contain barriers, signs,
-poles, lights or trees; with only town and FourWaySignal the training set held 2,307
-barrier and 202 sign voxels, too few for the held-out map); held-out map: MarcelBruckner
-(Muenchen). Models train on `class_id` (the transferred labels, never `truth`) and are
-tested against `truth` on the held-out map:
+multi_intersections and parking_demo as they are, and five maps furnished by
+tools/furnish_map.py (Town03, multi_intersections, fabriksgatan, FourWaySignal and
+crest-curve with randomised fences, walls, poles, lamps, signs, lights, trees, bushes and
+buildings beside their lanes: the five maps alone hold 6,641 barrier voxels, nearly all
+KA-Suedtangente's 0.18 m railings). Held-out map: MarcelBruckner (Muenchen), never furnished. Models train
+on `class_id` (the transferred labels, never `truth`) and are tested against `truth` on
+the held-out map:
 
 * 9-class figures: points whose truth is one of the 9 thesis9 classes; a prediction of
   0 (other) on them counts as wrong; macro-F1 and mIoU over the classes present.
 * all-points figures: every point, 10 classes (other included).
 
-    nice .venv/bin/python bench/learn_acceptance.py            # ~15-25 min on 2 busy cores
+    OMP_NUM_THREADS=1 .venv/bin/python bench/learn_acceptance.py --epochs 10 --minutes 14 [--ship]
+
+(one torch thread: on two cores shared with other work, two threads spin on each other and
+an epoch took 243-477 s instead of 70 s). ``--ship`` writes the context model as the
+package's default model.
 """
 
 from __future__ import annotations
@@ -30,8 +36,8 @@ import torch
 from hdgis.catalog import load_catalog
 from hdgis.evaluate import evaluate
 from hdgis.lasio import read_cloud
-from hdgis.learn.data import Block, cloud_blocks, model_labels, n_classes, split_blocks
-from hdgis.learn.train import forward_blocks, resolve_config, train
+from hdgis.learn.data import Block, class_names, cloud_blocks, model_labels, n_classes, split_blocks
+from hdgis.learn.train import forward_blocks, resolve_config, save_checkpoint, train
 
 REPO = Path(__file__).resolve().parents[1]
 XODR = REPO.parent / "shared" / "data" / "xodr"
@@ -119,12 +125,15 @@ def network(checkpoint: dict, config: dict, classes: int):
     return run
 
 
+NAMES = class_names(load_catalog().remap("thesis9"))
+
+
 def scores(truth9: np.ndarray, pred9: np.ndarray, classes: int) -> dict:
     nine = evaluate(truth9, pred9, ignore=[0], score_labels=range(1, classes))
     every = evaluate(truth9, pred9, score_labels=range(classes))
     return {"oa9": nine.accuracy, "f1_9": nine.macro["f1"], "miou9": nine.miou,
             "oa_all": every.accuracy, "f1_all": every.macro["f1"], "miou_all": every.miou,
-            "per_class_f1": {c.name: round(c.f1, 4) for c in nine.classes if c.support}}
+            "per_class_f1": {NAMES[int(c.name)]: round(c.f1, 4) for c in nine.classes if c.support}}
 
 
 def main() -> None:
@@ -132,13 +141,19 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=4.0, help="Training budget per network.")
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--json", type=Path, default=CACHE / "acceptance.json")
+    parser.add_argument("--ship", action="store_true",
+                        help="Also write the context model (auto labels) as hdgis/data/models/context.pt.")
     args = parser.parse_args()
     CACHE.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(0)
     catalog = load_catalog()
     remap = catalog.remap("thesis9")
     classes = n_classes(remap)
-    config = resolve_config({"train": {"epochs": args.epochs, "max_minutes": args.minutes,
+    # the training files as `hdgis train` reads them: `hdgis train` of the shipped model's
+    # resolved config (hdgis/data/models/context.toml) repeats this run's split and training
+    files = [str((CACHE / f"{name}.ann.laz").relative_to(REPO)) for name in TRAIN]
+    config = resolve_config({"data": {"train": files},
+                             "train": {"epochs": args.epochs, "max_minutes": args.minutes,
                                        "output": str(CACHE / "acc_context.pt")}})
     d = config["data"]
 
@@ -177,10 +192,21 @@ def main() -> None:
     ck = train(config, progress=False, blocks=(train_auto, val_auto))
     timings["context"] = time.perf_counter() - t
     report("context (auto labels)", network(ck, config, classes))
+    if args.ship:
+        shipped = REPO / "hdgis" / "data" / "models" / "context.pt"
+        ck["config"]["train"]["output"] = str(shipped.relative_to(REPO))
+        save_checkpoint(ck, shipped, overwrite=True)
+        toml = shipped.with_suffix(".toml")  # say how to reproduce it from the repository root
+        toml.write_text(toml.read_text().replace(
+            f"# Reproduce it: hdgis train {toml}",
+            "# Reproduce it: bench/learn_acceptance.py makes the training files and this model;\n"
+            "# with those files in place, `hdgis train hdgis/data/models/context.toml` trains the same configuration"))
+        print(f"wrote {shipped.relative_to(REPO)} and its resolved config beside it", flush=True)
     # 2. the same on truth
     truth_blocks = relabel(blocks, truth_of)
     train_truth, val_truth = split_blocks(truth_blocks, d["val_fraction"], 0)
-    config_t = resolve_config({"train": {"epochs": args.epochs, "max_minutes": args.minutes,
+    config_t = resolve_config({"data": {"label": "truth"},
+                               "train": {"epochs": args.epochs, "max_minutes": args.minutes,
                                          "output": str(CACHE / "acc_context_truth.pt")}})
     t = time.perf_counter()
     ck_t = train(config_t, progress=False, blocks=(train_truth, val_truth))

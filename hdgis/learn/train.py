@@ -40,7 +40,7 @@ MODELS = ("context", "geopointnet")
 #: The defaults every configuration starts from (a config file overrides any of them).
 DEFAULTS: dict[str, dict] = {
     "data": {"train": [], "val": [], "val_fraction": 0.2, "label": "class_id", "remap": "thesis9",
-             "features": ["height", "linearity", "planarity", "scattering", "verticality",
+             "features": ["height", "top", "linearity", "planarity", "scattering", "verticality",
                           "intensity", "number_of_returns"],
              "scales": [0.2, 0.6, 1.8], "k": 16, "tile": 30.0, "margin": 3.0, "classes": ""},
     "model": {"name": "context", "widths": [32, 64, 96]},
