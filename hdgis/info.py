@@ -24,7 +24,8 @@ ASPRS_NAMES = {
     4: "medium vegetation", 5: "high vegetation", 6: "building", 7: "low point",
     8: "reserved", 9: "water", 10: "rail", 11: "road surface", 12: "reserved",
     13: "wire guard", 14: "wire conductor", 15: "transmission tower",
-    16: "wire connector", 17: "bridge deck", 18: "high noise",
+    16: "wire connector", 17: "bridge deck", 18: "high noise", 19: "overhead structure",
+    20: "ignored ground", 21: "snow", 22: "temporal exclusion",
 }
 
 

@@ -78,3 +78,18 @@ def test_surface_treatments_map_to_the_surface_below() -> None:
 def test_a_bad_surface_rule_is_refused(rule: str, message: str) -> None:
     with pytest.raises(InputError, match=rf"my\.toml: \[\[rule\]\] #1: {message}"):
         parse_catalog(SHIPPED.replace("\n[[rule]]\n", f"\n[[rule]]\n{rule}\n\n[[rule]]\n", 1), "my.toml")
+
+
+def test_shipped_codes_are_asprs_standard_where_one_fits_and_user_codes_otherwise() -> None:
+    """LAS 1.4 R15 table 17: a class with a standard meaning gets that code, the rest 64+."""
+    catalog = load_catalog()
+    codes = {c.name: c.asprs for c in catalog.classes}
+    assert {name: codes[name] for name in ("unknown", "shoulder", "vegetation", "tree", "building",
+                                           "driving", "gantry")} == {
+        "unknown": 1, "shoulder": 2, "vegetation": 4, "tree": 5, "building": 6, "driving": 11,
+        "gantry": 19}
+    standard = {1, 2, 4, 5, 6, 11, 19}
+    assert all(code >= 64 for name, code in codes.items() if code not in standard), codes
+    assert len(set(codes.values())) == len(codes)  # Classification alone names the class
+    table = catalog.lookup_table()
+    assert table[2] == "shoulder" and table[19] == "gantry"

@@ -64,7 +64,7 @@ def tiny_laz(tmp_path: Path) -> Path:
     catalog = load_catalog()
     rng = np.random.default_rng(0)
     xyz = rng.random((500, 3)) * 10 + [500_000, 5_400_000, 50]
-    classification = np.repeat(np.array([2, 11, 64], np.uint8), [100, 150, 250])
+    classification = np.repeat(np.array([9, 11, 64], np.uint8), [100, 150, 250])
     class_id = np.repeat(np.array([-1, 0], np.int16), [200, 300])
     path = tmp_path / "c.laz"
     write_cloud(path, PointCloud(xyz, {"classification": classification, "class_id": class_id},
@@ -114,7 +114,7 @@ def test_describe_las(tiny_laz: Path) -> None:
     lo, hi = summary["bounds"]["min"], summary["bounds"]["max"]
     assert 500_000 <= lo[0] < hi[0] <= 500_010
     histogram = {row["code"]: (row["name"], row["points"]) for row in summary["classification"]}
-    assert histogram[2] == ("ground", 100)
+    assert histogram[9] == ("water", 100)  # a standard code no class of the catalog has
     assert histogram[64] == ("roadmark", 250)  # named from the file's lookup VLR / catalog
     assert {row["id"]: (row["name"], row["points"]) for row in summary["class_id"]} == {
         -1: ("unknown", 200), 0: ("roadmark", 300)}
