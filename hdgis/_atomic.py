@@ -28,7 +28,7 @@ from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from hdgis.errors import OutputError, OutputIsInputError
+from hdgis.errors import InputError, OutputError, OutputIsInputError
 
 #: How a temporary folder of hdgis is named: ``.hdgis-tmp-<pid>-<random>``.
 TEMP_PREFIX = ".hdgis-tmp-"
@@ -65,6 +65,7 @@ def check_output(path: str | Path, overwrite: bool,
     """
     path = Path(path)
     check_not_input([path], inputs)
+    refuse_copc(path)
     if path.exists() and not overwrite:
         raise OutputError(f"{path}: exists; pass --overwrite to replace it")
     if path.is_dir():
@@ -75,6 +76,22 @@ def check_output(path: str | Path, overwrite: bool,
     if not os.access(parent, os.W_OK):
         raise OutputError(f"{path}: folder {parent} is not writable")
     return path
+
+
+def refuse_copc(path: str | Path) -> None:
+    """Refuse a ``.copc.laz`` output: laspy and lazrs read COPC but cannot write it.
+
+    Writing plain LAZ under that name would pass for COPC until a viewer fails on it.
+
+    >>> refuse_copc("scan.copc.laz")
+    Traceback (most recent call last):
+    hdgis.errors.InputError: scan.copc.laz: hdgis cannot write COPC (laspy and lazrs only read it); write scan.laz and convert it with `pdal translate scan.laz scan.copc.laz` or untwine
+    """
+    name = Path(path).name
+    if name.lower().endswith(".copc.laz"):
+        plain = Path(path).with_name(name[:-len(".copc.laz")] + ".laz")
+        raise InputError(f"{path}: hdgis cannot write COPC (laspy and lazrs only read it); write "
+                         f"{plain} and convert it with `pdal translate {plain} {path}` or untwine")
 
 
 def check_not_input(outputs: Iterable[str | Path | None],

@@ -56,3 +56,33 @@ def parse_crs(value: Any, what: str = "CRS") -> pyproj.CRS:
     except pyproj.exceptions.CRSError as error:
         raise InputError(f"{what} {str(value)[:80]!r} is not a CRS that PROJ understands "
                          f"(try EPSG:25832, WKT or a PROJ string): {error}") from None
+
+
+def with_epsg(crs: pyproj.CRS) -> pyproj.CRS:
+    """``crs`` as its EPSG definition when PROJ identifies one, else unchanged.
+
+    An OpenDRIVE ``<geoReference>`` is a PROJ string: ``+proj=utm +zone=32
+    +ellps=GRS80 +towgs84=0,0,0,0,0,0,0`` parses to a bound CRS named "unknown",
+    which LAS readers show without a code. When the CRS (or, for a bound CRS
+    whose transformation to its hub is the null one, its source CRS) matches an
+    EPSG entry at PROJ's default confidence (70 %), the EPSG one is used, so files
+    say "EPSG:25832"; a shifted false origin matches nothing and stays as it is.
+
+    >>> with_epsg(parse_crs("+proj=utm +zone=32 +ellps=GRS80 +towgs84=0,0,0,0,0,0,0 +units=m")).to_epsg()
+    25832
+    >>> print(with_epsg(parse_crs("+proj=tmerc +lon_0=9 +k=0.9996 +x_0=-115000 +datum=WGS84")).to_epsg())
+    None
+    """
+    import pyproj
+
+    code = crs.to_epsg()
+    if code is None and crs.is_bound and _null_transformation(crs):
+        code = crs.source_crs.to_epsg()
+    return pyproj.CRS.from_epsg(code) if code is not None else crs
+
+
+def _null_transformation(crs: pyproj.CRS) -> bool:
+    """Whether a bound CRS's transformation moves nothing (``+towgs84=0,...,0``)."""
+    operation = crs.coordinate_operation
+    params = operation.params if operation is not None else []
+    return bool(params) and all(abs(p.value) == 0 for p in params)

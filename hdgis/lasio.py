@@ -21,8 +21,9 @@ import lazrs
 import numpy as np
 import pyproj
 
-from hdgis._atomic import atomic_output
+from hdgis._atomic import atomic_output, refuse_copc
 from hdgis._budget import check_memory
+from hdgis.crs import with_epsg
 from hdgis.errors import InputError, refuse_special_file
 
 #: Dimensions of LAS point format 6 that map onto laspy's own names.
@@ -305,7 +306,12 @@ def write_cloud(path: str | Path, cloud: PointCloud, overwrite: bool = False,
     Coordinates are stored at ``scale`` (1 mm by default) with an offset at the
     cloud's minimum, so projected coordinates of 10^6 m keep millimetres.
     ``class_table`` (ASPRS code -> name) goes into the classification lookup VLR.
+    The CRS is written as WKT, as its EPSG definition where PROJ finds one
+    (:func:`hdgis.crs.with_epsg`). COPC (``.copc.laz``) is refused: laspy and lazrs
+    only read it.
     """
+    path = Path(path)
+    refuse_copc(path)
     header = laspy.LasHeader(point_format=6, version="1.4")
     extra = [n for n in cloud.dims if n not in STANDARD_DIMS]
     for name in extra:
@@ -315,10 +321,10 @@ def write_cloud(path: str | Path, cloud: PointCloud, overwrite: bool = False,
     if len(cloud):
         header.offsets = np.floor(cloud.xyz.min(axis=0))
     header.scales = np.array([scale, scale, scale])
-    path = Path(path)
     check_coordinates(path, cloud.xyz, header.scales, header.offsets)
     if cloud.crs is not None:
-        header.add_crs(cloud.crs)
+        header.add_crs(with_epsg(cloud.crs))
+    header.global_encoding.wkt = True  # LAS 1.4 R15: required for point formats 6-10, CRS or not
     if class_table:
         lookup = laspy.vlrs.known.ClassificationLookupVlr()
         for code, name in sorted(class_table.items()):

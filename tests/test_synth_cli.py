@@ -154,3 +154,42 @@ def test_sample_town_from_opendrive():
     cloud = synthesize(SAMPLE_DATA / "town.xodr", SynthConfig(density=2.0, volume_density=1.0))
     names = {load_catalog().by_id[i].name for i in np.unique(cloud.dims["class_id"]).tolist()}
     assert {"driving", "roadmark", "tree", "building"} <= names
+
+
+def test_synth_output_follows_las_conventions(map_gpkg, tmp_path):
+    """Synthetic flag, single returns, the WKT bit LAS 1.4 requires, names in the lookup VLR."""
+    out = tmp_path / "synth.laz"
+    result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(out), "--density", "5"])
+    assert result.exit_code == 0, result.output
+    las = laspy.read(out)
+    assert las.header.global_encoding.wkt
+    assert len(las.points) and np.asarray(las.synthetic).all()
+    assert set(np.asarray(las.return_number).tolist()) == {1}
+    assert set(np.asarray(las.number_of_returns).tolist()) == {1}
+    lookup = next(v for v in las.header.vlrs if isinstance(v, laspy.vlrs.known.ClassificationLookupVlr))
+    assert lookup[2] == "shoulder" and lookup[11] == "driving"
+
+
+def test_las_crs_is_written_with_its_epsg_code(tmp_path):
+    import pyproj
+
+    from hdgis.lasio import PointCloud
+
+    # sample_data/town.xodr's <geoReference>: a bound CRS named "unknown" as PROJ parses it
+    bound = pyproj.CRS("+proj=utm +zone=32 +ellps=GRS80 +towgs84=0,0,0,0,0,0,0 +units=m +no_defs")
+    assert bound.to_epsg() is None
+    path = write_cloud(tmp_path / "c.las", PointCloud(np.full((3, 3), 500_000.0), {}, bound))
+    las = laspy.read(path)
+    wkt = next(v for v in las.header.vlrs if isinstance(v, laspy.vlrs.known.WktCoordinateSystemVlr))
+    assert 'ID["EPSG",25832]' in wkt.string and las.header.parse_crs().to_epsg() == 25832
+    # no CRS: the WKT bit is set all the same (LAS 1.4, point format 6)
+    bare = laspy.read(write_cloud(tmp_path / "bare.las", PointCloud(np.zeros((1, 3)))))
+    assert bare.header.global_encoding.wkt
+
+
+def test_copc_output_is_refused_before_the_work(map_gpkg, tmp_path):
+    out = tmp_path / "x.copc.laz"
+    result = CliRunner().invoke(cli, ["synth", str(map_gpkg), "-o", str(out)])
+    assert result.exit_code == 2 and not out.exists()
+    assert "cannot write COPC" in result.output and "x.laz" in result.output
+    assert len(result.output.strip().splitlines()) == 1

@@ -216,7 +216,8 @@ def test_bad_config_values_are_input_errors():
 def test_empty_and_absent_layers_give_an_empty_cloud():
     empty = gpd.GeoDataFrame({"Type": []}, geometry=gpd.GeoSeries([], crs=CRS))
     cloud = sample_layers({"Lane": empty})
-    assert len(cloud) == 0 and set(cloud.dims) == {"classification", "class_id", "feature_id", "layer_id"}
+    assert len(cloud) == 0 and set(cloud.dims) == {"classification", "class_id", "feature_id", "layer_id",
+                                                     "synthetic", "return_number", "number_of_returns"}
     assert len(sample_layers({})) == 0
 
 

@@ -15,7 +15,9 @@ that a mark's points all carry the mark's class. Each point carries:
 ``layer_id``
     the source layer, uint8, as its index in GDAL's dataset layer order
     (:data:`hdgis.layers.LAYER_ORDER`: 2 RoadMark, 3 RoadObject, 4 Lane,
-    5 RoadSignal), so ``(layer_id, feature_id)`` names the feature.
+    5 RoadSignal), so ``(layer_id, feature_id)`` names the feature;
+``synthetic``, ``return_number``, ``number_of_returns``
+    1, 1 and 1: LAS' flag for points not measured by a scanner, each its only return.
 """
 
 from __future__ import annotations
@@ -322,8 +324,10 @@ class _Output:
 
     def cloud(self, crs) -> PointCloud:
         n = self.size
+        ones = np.ones(n, np.uint8)  # LAS: synthetic (not scanned), the first of one return
         dims = {"classification": self.classification[:n], "class_id": self.class_id[:n],
-                "feature_id": self.feature_id[:n], "layer_id": self.layer_id[:n]}
+                "feature_id": self.feature_id[:n], "layer_id": self.layer_id[:n],
+                "synthetic": ones, "return_number": ones, "number_of_returns": ones}
         return PointCloud(self.xyz[:n], dims, crs)
 
 
