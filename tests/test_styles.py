@@ -67,7 +67,8 @@ def test_committed_style_is_what_the_generator_makes(layer):
 
 
 def test_no_stray_style_files():
-    assert sorted(p.stem for p in STYLES_DIR.glob("*.qml")) == sorted(STYLED_LAYERS)
+    # PointCloud.qml: the point-cloud style of hdgis.lasstyle (tests/test_lasstyle.py)
+    assert sorted(p.stem for p in STYLES_DIR.glob("*.qml")) == sorted([*STYLED_LAYERS, "PointCloud"])
 
 
 @pytest.mark.parametrize("layer", STYLED_LAYERS)
