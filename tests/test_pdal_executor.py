@@ -420,3 +420,43 @@ def test_neighborclassifier_candidate_domain_and_hdgis_cutoff(tmp_path):
     cut = run_pipeline([str(scan), {"type": "filters.neighborclassifier", "candidate": str(cand), "k": 5,
                                     "hdgis_max_distance": 1.0}], engine="auto").views[0]
     assert cut.dims["classification"][600] == 0 and np.all(cut.dims["classification"][:300] == 2)
+
+
+# --- dimensions as PDAL converts them -------------------------------------------------
+
+def test_scan_angle_rank_is_in_degrees_as_pdal_reads_it(tmp_path):
+    """Point format 6 stores 0.006-degree steps; PDAL's ScanAngleRank is degrees."""
+    xyz = _scene(300)
+    raw = np.linspace(-30000, 30000, len(xyz)).round().astype(np.int16)  # -180..180 degrees
+    source = _write(tmp_path / "angles.las", xyz, scan_angle=raw)
+    out = tmp_path / "steep.las"
+    pipeline = _pipeline(tmp_path, [str(source), {"type": "filters.assign",
+                                                  "value": "UserData = 7 WHERE ScanAngleRank > 90"},
+                                    str(out)])
+    result = run_pipeline(pipeline, engine="native")
+    steep = raw * 0.006 > 90
+    marked = result.views[0].dims["user_data"] == 7
+    assert int(marked.sum()) == int(steep.sum()) == 169  # in raw units 336 of 675 would pass
+    assert int((raw > 90).sum()) == 336
+    np.testing.assert_array_equal(marked, steep)
+    np.testing.assert_allclose(result.views[0].dims["scan_angle"], raw * 0.006, atol=1e-4)
+    # written back in the format's own 0.006-degree unit, exactly
+    np.testing.assert_array_equal(np.asarray(laspy.read(out).scan_angle), raw)
+    # to point format 3 (whole degrees in scan_angle_rank), rounded and clamped to int8
+    legacy = tmp_path / "legacy.las"
+    run_pipeline(_pipeline(tmp_path, [str(source), {"type": "writers.las", "filename": str(legacy),
+                                                    "minor_version": 2, "dataformat_id": 3}]),
+                 engine="native")
+    np.testing.assert_array_equal(np.asarray(laspy.read(legacy).scan_angle_rank),
+                                  np.clip(np.round(raw * 0.006), -128, 127))
+
+
+def test_reader_srs_metadata_has_pdals_keys_with_a_crs(scene_las):
+    from hdgis.pdal.las import read_las, srs_metadata
+
+    _, metadata = read_las(scene_las)
+    srs = metadata["srs"]
+    assert set(srs) == set(srs_metadata(None)) and set(srs["units"]) == {"horizontal", "vertical"}
+    assert srs["units"] == {"horizontal": "metre", "vertical": ""} and srs["vertical"] == ""
+    assert srs["json"]["id"] == {"authority": "EPSG", "code": 25832} and not srs["isgeographic"]
+    assert "+proj=utm" in srs["proj4"] and srs["wkt"] == metadata["spatialreference"]

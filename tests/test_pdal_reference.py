@@ -80,3 +80,15 @@ def test_join_gives_pdals_labels_point_by_point(tmp_path):
     ours_classes, pdal_classes = np.asarray(ours.classification), np.asarray(pdal.classification)
     assert set(np.unique(pdal_classes)) >= {5, 6, 11, 64, 65}
     np.testing.assert_array_equal(ours_classes, pdal_classes)
+
+
+def test_reader_metadata_and_header_are_pdals(tmp_path):
+    """Every readers.las key and value PDAL 2.10.2 wrote, srs.* included; the WKT bit PDAL sets."""
+    out = tmp_path / "decimated.las"
+    result = run_pipeline(REF / "decimate.json", {"readers.las.filename": str(REF / "scene_fixed.las"),
+                                                  "writers.las.filename": str(out)}, engine="native")
+    pdal = json.loads((REF / "decimate.metadata.json").read_text())["stages"]
+    assert result.metadata["readers.las"] == pdal["readers.las"]
+    assert set(result.metadata) == set(pdal)
+    # PDAL sets LAS 1.4's WKT bit in what it writes, though it forwards the input's encoding 0
+    assert laspy.read(out).header.global_encoding.value == laspy.read(REF / "decimated.las").header.global_encoding.value == 16

@@ -25,7 +25,8 @@ PDAL_TO_LASPY: dict[str, str] = {
     "Overlap": "overlap",
     # Point formats 6-10 store the scan angle as a 0.006-degree integer
     # ("scan_angle" in laspy), formats 0-5 as whole degrees ("scan_angle_rank").
-    # hdgis keeps the stored value; PDAL converts the former to degrees.
+    # As PDAL, readers.las holds both as float degrees under "scan_angle" and
+    # writers.las stores them back in the format's own unit (hdgis.pdal.las).
     "ScanAngleRank": "scan_angle",
     "UserData": "user_data",
     "PointSourceId": "point_source_id",

@@ -10,6 +10,7 @@ dimensions outside the point format dropped unless ``extra_dims`` names them
 
 from __future__ import annotations
 
+import base64
 import datetime as _dt
 import warnings
 from dataclasses import dataclass, field
@@ -21,6 +22,7 @@ import pyproj
 
 from hdgis import __version__
 from hdgis._budget import check_memory
+from hdgis.crs import with_epsg
 from hdgis.errors import InputError, PipelineError
 from hdgis.lasio import (PointCloud, check_coordinates, check_fits, header_crs, las_errors,
                          write_las_data)
@@ -63,26 +65,75 @@ def read_las(path: str | Path, *, start: int = 0, count: int | None = None,
     xyz = np.column_stack([np.asarray(las.x)[window], np.asarray(las.y)[window],
                            np.asarray(las.z)[window]])
     dims = {name: np.array(las[name])[window] for name in las.point_format.dimension_names
-            if name not in ("X", "Y", "Z")}
+            if name not in ("X", "Y", "Z", "scan_angle", "scan_angle_rank")}
+    dims["scan_angle"] = scan_angle_degrees(las)[window]
     file_crs = None if nosrs else header_crs(header)
     crs = srs if srs is not None else (file_crs if file_crs is not None else default_srs)
     info = _header_info(header)
     wkt = crs.to_wkt() if crs is not None else ""
     metadata = {key: info[key] for key in info if key != "vlrs"}
     metadata.update({
-        "filename": str(path), "count": int(len(xyz)),
+        "count": int(len(xyz)), "copc": False,
         "compressed": path.suffix.lower() == ".laz",
+        "dataoffset": int(header.offset_to_point_data),
+        "global_encoding_base64": base64.b64encode(
+            int(header.global_encoding.value).to_bytes(2, "little")).decode("ascii"),
         "point_length": int(header.point_format.size),
         "header_size": 375 if header.version.minor >= 4 else 227,
         "spatialreference": wkt, "comp_spatialreference": wkt,
-        "srs": {"wkt": wkt, "proj4": _proj4(crs),
-                "isgeographic": bool(crs is not None and crs.is_geographic)},
+        "srs": srs_metadata(crs),
     })
     if len(xyz):
+        # as PDAL prints them: 15 significant digits (12.043, not 12.043000000000001)
         lo, hi = xyz.min(axis=0), xyz.max(axis=0)
-        metadata.update(minx=float(lo[0]), miny=float(lo[1]), minz=float(lo[2]),
-                        maxx=float(hi[0]), maxy=float(hi[1]), maxz=float(hi[2]))
+        metadata.update({f"{end}{axis}": float(f"{value:.15g}")
+                         for end, values in (("min", lo), ("max", hi))
+                         for axis, value in zip("xyz", values)})
     return View(PointCloud(xyz, dims, crs), [info]), metadata
+
+
+#: LAS point formats 6-10 store the scan angle in steps of 0.006 degrees (LAS 1.4 R15).
+SCAN_ANGLE_STEP = 0.006
+
+
+def scan_angle_degrees(las: laspy.LasData) -> np.ndarray:
+    """ScanAngleRank as PDAL reads it: float degrees, whatever the point format stores.
+
+    Formats 6-10 keep a 0.006-degree int16 (``scan_angle``), formats 0-5 whole
+    degrees (``scan_angle_rank``); ``WHERE ScanAngleRank > 90`` means degrees in both.
+    """
+    if "scan_angle" in las.point_format.dimension_names:
+        return (np.asarray(las["scan_angle"], np.float64) * SCAN_ANGLE_STEP).astype(np.float32)
+    return np.asarray(las["scan_angle_rank"], np.float32)
+
+
+def write_scan_angle(las: laspy.LasData, degrees: np.ndarray) -> None:
+    """Store ScanAngleRank degrees in the point format's own field and unit, rounded and clamped."""
+    if "scan_angle" in las.point_format.dimension_names:
+        las["scan_angle"] = pdal_cast(np.asarray(degrees, np.float64) / SCAN_ANGLE_STEP, np.int16)
+    else:
+        las["scan_angle_rank"] = pdal_cast(np.asarray(degrees, np.float64), np.int8)
+
+
+def srs_metadata(crs: pyproj.CRS | None) -> dict:
+    """The ``srs`` node of PDAL's reader metadata, with PDAL's keys (empty without a CRS)."""
+    if crs is None:
+        return {"compoundwkt": "", "horizontal": "", "isgeocentric": False, "isgeographic": False,
+                "json": {}, "prettycompoundwkt": "", "prettywkt": "", "proj4": "",
+                "units": {"horizontal": "unknown", "vertical": ""}, "vertical": "", "wkt": ""}
+    parts = crs.sub_crs_list or [crs]
+    horizontal = next((c for c in parts if not c.is_vertical), parts[0])
+    vertical = next((c for c in parts if c.is_vertical), None)
+
+    def unit(c: pyproj.CRS | None) -> str:
+        return c.axis_info[0].unit_name if c is not None and c.axis_info else ""
+
+    return {"compoundwkt": crs.to_wkt(), "horizontal": horizontal.to_wkt(),
+            "isgeocentric": bool(crs.is_geocentric), "isgeographic": bool(crs.is_geographic),
+            "json": crs.to_json_dict(), "prettycompoundwkt": crs.to_wkt(pretty=True),
+            "prettywkt": horizontal.to_wkt(pretty=True), "proj4": _proj4(crs),
+            "units": {"horizontal": unit(horizontal), "vertical": unit(vertical)},
+            "vertical": vertical.to_wkt() if vertical is not None else "", "wkt": crs.to_wkt()}
 
 
 def _proj4(crs: pyproj.CRS | None) -> str:
@@ -231,6 +282,8 @@ def write_las(path: str | Path, views: list[View], options: dict, overwrite: boo
         raise PipelineError(f"writers.las {error} (scale_*/offset_* or 'auto')") from None
     header.file_source_id = int(pick("filesource_id", 0))
     header.global_encoding.value = int(pick("global_encoding", 0))
+    if minor >= 4:  # PDAL writes LAS 1.4's CRS as WKT and says so, forwarded encoding or not
+        header.global_encoding.wkt = True
     header.system_identifier = str(pick("system_id", "hdgis"))[:32]
     header.generating_software = str(pick("software_id", f"hdgis {__version__}"))[:32]
     project_id = pick("project_id", None)
@@ -244,13 +297,15 @@ def write_las(path: str | Path, views: list[View], options: dict, overwrite: boo
         header.creation_date = _dt.date.today()
     crs = options.get("a_srs") or cloud.crs
     if crs is not None:
-        header.add_crs(crs)
+        header.add_crs(with_epsg(crs), keep_compatibility=minor < 4)
     for vlr in forwarded.get("vlrs", []):
         header.vlrs.append(vlr)
     las = laspy.LasData(header)
     las.x, las.y, las.z = cloud.xyz[:, 0], cloud.xyz[:, 1], cloud.xyz[:, 2]
     for name, values in cloud.dims.items():
-        if name in standard:
+        if name == "scan_angle":  # degrees, as PDAL holds ScanAngleRank
+            write_scan_angle(las, values)
+        elif name in standard:
             try:
                 las[name] = pdal_cast(values, las[name].dtype)
             except OverflowError as error:
