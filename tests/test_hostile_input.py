@@ -199,6 +199,9 @@ SOME_LAS = ("vlr_count.las", "junk.las", "truncated.las", "nan_scale.las", "bad_
 CASES: list[Case] = [
     *_las_cases("info", ("info", "{las}"), ALL_LAS),
     *_las_cases("render", ("render", "{las}", "-o", "OUT/pic.png"), SOME_LAS),
+    *_las_cases("rasterize", ("rasterize", "{las}", "-o", "OUT/r.tif"), ("vlr_count.las", "junk.las", "nan_scale.las")),
+    Case("rasterize", "size from input", ("rasterize", "{good.las}", "-o", "OUT/r.tif", "--cell", "1e-6"), "cells"),
+    Case("rasterize", "option range", ("rasterize", "{good.las}", "-o", "OUT/r.tif", "--cell", "0"), "--cell"),
     Case("render", "markup in user text", ("render", "{good.las}", "-o", "OUT/pic.png", "--classes",
                                            "{math.toml}", "--title", r"$\foo^$ \bar"), "", exit_code=0),
     *_las_cases("register", ("register", "{good.las}", "{las}", "-o", "OUT/T.json"),

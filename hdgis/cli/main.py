@@ -29,6 +29,7 @@ SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
     "synth": ("hdgis.cli.synth", "synth", "Sample a labelled synthetic point cloud from the map."),
     "simulate": ("hdgis.cli.simulate", "simulate", "Simulate a mobile-mapping LiDAR scan of the map."),
     "render": ("hdgis.cli.render", "render", "Render a point cloud to PNG by class or intensity."),
+    "rasterize": ("hdgis.cli.rasterize", "rasterize", "Grid a labelled cloud into COG rasters (class, DSM, DTM, ...)."),
     "pipeline": ("hdgis.cli.pipeline", "pipeline", "Run PDAL JSON pipelines (PDAL or the native executor)."),
     "register": ("hdgis.cli.register", "register", "Register the synthetic cloud to a scan with ICP."),
     "transfer": ("hdgis.cli.transfer", "transfer", "Transfer labels from the synthetic cloud to the scan."),
