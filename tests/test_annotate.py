@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from hdgis.annotate import AnnotateConfig, annotate, write_report
 from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
 from hdgis.cli.main import cli
-from hdgis.lasio import read_cloud, write_cloud
+from hdgis.lasio import PointCloud, read_cloud, write_cloud
 from hdgis.register import RegistrationConfig, Stage, read_transform
 
 FAST = (Stage(1.0, 3.0, 30), Stage(0.5, 1.0, 30), Stage(0.25, 0.3, 30), Stage(0.15, 0.1, 60))
@@ -82,13 +82,54 @@ def test_annotate_library_and_report(tmp_path):
     assert _error(scene, result.registration.transform, truth) < 0.03
     assert result.evaluation is not None and result.evaluation.accuracy > 0.95
     assert set(result.timings) >= {"map", "synthesize", "decimate", "register", "transfer", "evaluate"}
-    index = write_report(result, tmp_path / "report")
+    index = write_report(result, tmp_path / "report", truth_transform=truth)
     assert index.name == "index.html"
-    for name in ("figures.json", "confusion.png", "rmse_heatmap.png", "before.png", "after.png", "labelled.png"):
+    for name in ("figures.json", "confusion.png", "rmse_heatmap.png", "before.png", "after.png", "labelled.png",
+                 "labels.tif", "labels.qml"):
         assert (tmp_path / "report" / name).stat().st_size > 0, name
     figures = json.loads((tmp_path / "report" / "figures.json").read_text())
     assert figures["registration"]["fitness"] == pytest.approx(result.registration.fitness)
-    assert "after.png" in index.read_text()
+    text = index.read_text()
+    assert "after.png" in text and "labels.tif" in text
+
+
+def test_report_has_provenance_readable_registration_gates_counts_and_truth_error(tmp_path):
+    """The figures an analyst needs to trust (or not) the labels, in figures.json and index.html."""
+    import rasterio
+
+    from hdgis import __version__
+    from hdgis.annotate.report import at_centre
+    from hdgis.rasterize import grid_cloud
+
+    scene, scan, _, truth = _data()
+    result = annotate(scene.layers, scan, _config())
+    index = write_report(result, tmp_path / "report", truth_transform=truth)
+    figures = json.loads((tmp_path / "report" / "figures.json").read_text())
+    text = index.read_text()
+    provenance = figures["provenance"]
+    assert provenance["hdgis_version"] == __version__ and provenance["crs"]["epsg"] == scan.crs.to_epsg()
+    assert provenance["parameters"]["registration"]["min_fitness"] == 0.15
+    assert provenance["parameters"]["decimate_voxel"] == 0.1 and "Provenance" in text
+    # the registration where the scan is: the simulated 1.2/-0.9/0.2 m and 0.8 degrees about its centre
+    at = figures["registration_at_centre"]
+    expected = at_centre(truth, np.median(result.labelled.xyz, axis=0))
+    np.testing.assert_allclose(at["shift_m"], expected["shift_m"], atol=0.03)
+    assert at["yaw_deg"] == pytest.approx(expected["yaw_deg"], abs=0.02)
+    assert abs(at["yaw_deg"]) > 0.5 and "At the scan" in text
+    gate = next(g for g in figures["gates"] if g["gate"].startswith("fitness"))
+    assert gate["value"] == pytest.approx(result.registration.overlap_fitness) and gate["threshold"] == 0.15
+    assert gate["passed"] and "Gates" in text
+    # the confusion matrix in points, whose total is every scored point
+    confusion = np.array(figures["evaluation"]["confusion"])
+    assert confusion.sum() == figures["evaluation"]["points"] and f"{confusion.max():,}" in text
+    error = figures["truth_error"]
+    assert error["max_over_extent_m"] == pytest.approx(_error(scene, result.registration.transform, truth), abs=0.02)
+    assert error["at_centre_norm_m"] < 0.03 and "Error against the true transform" in text
+    # the class raster: the majority code per 0.5 m cell, a COG
+    with rasterio.open(tmp_path / "report" / "labels.tif") as raster:
+        assert raster.tags(ns="IMAGE_STRUCTURE")["LAYOUT"] == "COG"
+        labels = PointCloud(result.labelled.xyz, {"class_id": result.labelled.dims["class_id"]})
+        np.testing.assert_array_equal(raster.read(1), grid_cloud(labels, cell=0.5).classes)
 
 
 def test_annotate_brings_a_map_in_another_crs_to_the_scan():
@@ -198,16 +239,24 @@ def test_transfer_cli_brings_the_map_to_a_scan_in_another_crs(files):
 
 
 def test_annotate_cli_end_to_end(files):
-    folder, _ = files
+    folder, truth = files
     out = folder / "labelled.laz"
+    (folder / "truth.json").write_text(json.dumps({"matrix": truth.tolist()}))
     result = CliRunner().invoke(cli, ["annotate", str(folder / "map.gpkg"), str(folder / "scan.laz"),
                                       "-o", str(out), "--report", str(folder / "report"),
                                       "--density", "40", "--transform", str(folder / "T.json"),
-                                      "--no-progress"])
+                                      "--truth-transform", str(folder / "truth.json"), "--no-progress"])
     assert result.exit_code == 0, result.output
     assert "overall accuracy" in result.output
     assert read_cloud(out).dims["class_id"].dtype == np.int16
     assert (folder / "report" / "index.html").exists() and (folder / "T.json").exists()
+    figures = json.loads((folder / "report" / "figures.json").read_text())
+    assert figures["truth_error"]["max_over_extent_m"] < 0.05
+    assert figures["provenance"]["inputs"]["scan"] == str(folder / "scan.laz")
+    # a true transform without a report is refused before the work
+    alone = CliRunner().invoke(cli, ["annotate", str(folder / "map.gpkg"), str(folder / "scan.laz"),
+                                     "-o", str(folder / "x.laz"), "--truth-transform", str(folder / "truth.json")])
+    assert alone.exit_code == 2 and "--report" in alone.output and not (folder / "x.laz").exists()
 
 
 def _renumbered_catalog(path):

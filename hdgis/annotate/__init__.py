@@ -18,8 +18,6 @@ labelled scan, and an ``index.html`` that shows them.
 
 from __future__ import annotations
 
-import html
-import json
 import sys
 import time
 import tracemalloc
@@ -30,14 +28,13 @@ from pathlib import Path
 import numpy as np
 
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
-from hdgis.errors import InputError, OutputError, RegistrationError
+from hdgis.errors import InputError, RegistrationError
 from hdgis.lasio import PointCloud, read_cloud
-from hdgis.render.figure import plain_text
-from hdgis.register import (RegistrationConfig, RegistrationResult, apply_transform, map_in_scan_crs,
-                            per_class_rmse, register, voxel_decimate)
+from hdgis.register import (RegistrationConfig, RegistrationResult, map_in_scan_crs, per_class_rmse,
+                            register, voxel_decimate)
 from hdgis.transfer import TransferConfig, transfer_labels, with_transform
 
-__all__ = ["AnnotateConfig", "AnnotationResult", "annotate", "write_report"]
+__all__ = ["REPORT_FILES", "AnnotateConfig", "AnnotationResult", "annotate", "write_report"]
 
 
 @dataclass(frozen=True)
@@ -95,6 +92,7 @@ class AnnotationResult:
     evaluation: object | None = None
     per_class: list[dict] = field(default_factory=list)
     catalog: Catalog | None = None
+    provenance: dict = field(default_factory=dict)
 
     def figures(self) -> dict:
         """The report's numbers as one JSON-ready dict."""
@@ -111,6 +109,7 @@ class AnnotationResult:
             "evaluation": None if self.evaluation is None else self.evaluation.as_dict(),
             "timings_s": self.timings,
             "peak_memory_mb": self.peak_memory_mb,
+            "provenance": self.provenance,
         }
 
 
@@ -156,6 +155,7 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
     config = config or AnnotateConfig()
     catalog = load_catalog(config.catalog)
     stages = _Stages(config.progress)
+    scan_source = "cloud given in memory" if isinstance(scan, PointCloud) else scan
     if not isinstance(scan, PointCloud):
         scan = read_cloud(scan)
     if len(scan) == 0:
@@ -201,198 +201,37 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
             evaluation = evaluate(scan.dims["truth"], labelled.dims["class_id"],
                                   {c.id: c.name for c in catalog.classes}, score_labels=mapped)
     return AnnotationResult(labelled, synthetic, registration, layers, stages.timings,
-                            stages.memory, evaluation, rows, catalog)
+                            stages.memory, evaluation, rows, catalog,
+                            _provenance(map_path, scan_source, scan, config, catalog))
 
 
-# ---------------------------------------------------------------------------- report
+def _provenance(map_path, scan_source, scan: PointCloud, config: AnnotateConfig, catalog: Catalog) -> dict:
+    """What produced the labels: inputs, every parameter, the CRS, the hdgis version."""
+    import dataclasses
+    import datetime
+    import platform
 
-#: Every file :func:`write_report` may write into its folder (the CLI refuses a report
-#: folder where one of them would replace an input).
-REPORT_FILES = ("figures.json", "confusion.png", "rmse_heatmap.png", "before.png", "after.png",
-                "labelled.png", "labels_vs_truth.png", "index.html")
+    from hdgis import __version__
+    from hdgis.crs import with_epsg
 
+    def plain(value):
+        if dataclasses.is_dataclass(value):
+            return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        if isinstance(value, dict):
+            return {str(k): plain(v) for k, v in value.items()}
+        return value if isinstance(value, (str, int, float, bool, type(None))) else str(value)
 
-def write_report(result: AnnotationResult, folder: str | Path, overwrite: bool = False,
-                 init: np.ndarray | None = None) -> Path:
-    """Write the report folder: figures.json, PNGs and index.html (atomically per file)."""
-    from hdgis._atomic import atomic_output, output_error
-
-    folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise OutputError(f"{folder}: exists and is not a folder")
-    if folder.exists() and any(folder.iterdir()) and not overwrite:
-        raise OutputError(f"{folder}: exists and is not empty; pass --overwrite to replace its report")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:  # read-only file system, /proc, no permission
-        raise output_error(folder, error) from None
-    figures = result.figures()
-    written: dict[str, str] = {}
-    with atomic_output(folder / "figures.json", True) as tmp:
-        tmp.write_text(json.dumps(figures, indent=1, default=_json) + "\n", "utf-8")
-    written["figures"] = "figures.json"
-    if result.evaluation is not None:
-        written["confusion"] = _confusion_png(result, folder / "confusion.png").name
-    if result.per_class:
-        written["rmse"] = _rmse_heatmap(result.per_class, folder / "rmse_heatmap.png").name
-    written.update(_renders(result, folder, init))
-    with atomic_output(folder / "index.html", True) as tmp:
-        tmp.write_text(_html(figures, written), "utf-8")
-    return folder / "index.html"
+    crs = None if scan.crs is None else with_epsg(scan.crs)
+    return {
+        "hdgis_version": __version__, "python": platform.python_version(),
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "inputs": {"map": "layers given in memory" if isinstance(map_path, dict) else str(map_path),
+                   "scan": str(scan_source), "scan_points": len(scan), "catalog": catalog.source},
+        "crs": None if crs is None else {"name": crs.name, "epsg": crs.to_epsg()},
+        "parameters": plain(config),
+    }
 
 
-def _json(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return str(value)
-
-
-def _figure(width: float, height: float):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), dpi=110)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig, path: Path) -> Path:
-    from hdgis._atomic import atomic_output
-
-    with atomic_output(path, True) as tmp:
-        fig.savefig(tmp, bbox_inches="tight")
-    return path
-
-
-def _confusion_png(result: AnnotationResult, path: Path) -> Path:
-    ev = result.evaluation
-    cm = ev.confusion.astype(np.float64)
-    rows = cm / np.maximum(cm.sum(axis=1, keepdims=True), 1)
-    n = len(ev.labels)
-    fig = _figure(1.2 + 0.45 * n, 1.0 + 0.45 * n)
-    ax = fig.add_subplot(1, 1, 1)
-    image = ax.imshow(rows, cmap="Blues", vmin=0, vmax=1)
-    names = [plain_text(f"{i} {m}") for i, m in zip(ev.labels, ev.names)]
-    ax.set_xticks(range(n), names, rotation=90)
-    ax.set_yticks(range(n), names)
-    for i in range(n):
-        for j in range(n):
-            if cm[i, j]:
-                ax.text(j, i, f"{rows[i, j]:.2f}", ha="center", va="center", fontsize=6,
-                        color="white" if rows[i, j] > 0.5 else "black")
-    ax.set_xlabel("predicted")
-    ax.set_ylabel("truth")
-    ax.set_title(f"row-normalised confusion (OA {ev.accuracy:.3f}, mIoU {ev.miou:.3f})")
-    fig.colorbar(image, ax=ax, fraction=0.04)
-    return _save(fig, path)
-
-
-def _rmse_heatmap(rows: list[dict], path: Path, scenes: list[str] | None = None) -> Path:
-    """Per-class RMSE heatmap (thesis Figure 5.19): classes down, scenes across."""
-    values = np.array([[r["rmse"]] for r in rows])
-    labels = [plain_text(f"{r['class']} ({r['name']})") for r in rows]
-    scenes = [plain_text(s) for s in scenes or ["this scan"]]
-    fig = _figure(2.5 + 1.2 * len(scenes), 1.0 + 0.35 * len(rows))
-    ax = fig.add_subplot(1, 1, 1)
-    masked = np.ma.masked_invalid(values)
-    image = ax.imshow(masked, cmap="YlOrRd", aspect="auto")
-    ax.set_yticks(range(len(rows)), labels)
-    ax.set_xticks(range(len(scenes)), scenes)
-    for i, v in enumerate(values[:, 0]):
-        ax.text(0, i, "-" if not np.isfinite(v) else f"{v:.4f}", ha="center", va="center", fontsize=7)
-    ax.set_title("per-class inlier RMSE (m)")
-    fig.colorbar(image, ax=ax, fraction=0.08)
-    return _save(fig, path)
-
-
-def _window(xyz: np.ndarray, centre: np.ndarray, half: float) -> np.ndarray:
-    return np.all(np.abs(xyz[:, :2] - centre[:2]) <= half, axis=1)
-
-
-def _renders(result: AnnotationResult, folder: Path, init: np.ndarray | None) -> dict[str, str]:
-    """Before/after alignment close-ups and the labelled scan."""
-    try:
-        from hdgis.render import render_cloud, render_side_by_side
-    except ImportError:  # pragma: no cover - render is part of hdgis
-        return {}
-    out: dict[str, str] = {}
-    scan, synth = result.labelled, result.synthetic
-    centre = np.median(scan.xyz, axis=0)
-    half = 15.0
-    before_xyz = synth.xyz if init is None else apply_transform(synth.xyz, init)
-    after_xyz = apply_transform(synth.xyz, result.registration.transform)
-    s_win = _window(scan.xyz, centre, half)
-    s_idx = np.flatnonzero(s_win)[:: max(1, int(s_win.sum() // 400_000))]
-    for name, xyz in (("before", before_xyz), ("after", after_xyz)):
-        w = np.flatnonzero(_window(xyz, centre, half))
-        both = np.vstack([scan.xyz[s_idx], xyz[w]])
-        cls = np.concatenate([np.full(len(s_idx), UNKNOWN, np.int16),
-                              synth.dims["class_id"][w].astype(np.int16)])
-        cloud = PointCloud(both, {"class_id": cls})
-        render_cloud(cloud, folder / f"{name}.png", views=("top", "oblique"), width=700,
-                     catalog=result.catalog, overwrite=True,
-                     title=f"{name} registration: scan (grey) and synthetic cloud (by class), "
-                           f"{2 * half:g} m window")
-        out[name] = f"{name}.png"
-    step = max(1, len(scan) // 3_000_000)
-    sub = PointCloud(scan.xyz[::step], {"class_id": scan.dims["class_id"][::step]})
-    render_cloud(sub, folder / "labelled.png", width=900, catalog=result.catalog, overwrite=True,
-                 title="labelled scan (class_id)")
-    out["labelled"] = "labelled.png"
-    if "truth" in scan.dims:
-        truth = PointCloud(scan.xyz[::step], {"class_id": scan.dims["truth"][::step]})
-        render_side_by_side([sub, truth], ["transferred labels", "truth"], folder / "labels_vs_truth.png",
-                            view="top", width=700, catalog=result.catalog, overwrite=True)
-        out["truth"] = "labels_vs_truth.png"
-    return out
-
-
-def _html(figures: dict, written: dict[str, str]) -> str:
-    reg = figures["registration"]
-    esc = html.escape
-    parts = ["<!doctype html><html><head><meta charset='utf-8'><title>hdgis annotation report</title>",
-             "<style>body{font-family:sans-serif;margin:2em;max-width:1200px}"
-             "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}"
-             "img{max-width:100%;border:1px solid #ddd;margin:0.5em 0}</style></head><body>",
-             "<h1>hdgis annotation report</h1>",
-             f"<p>{figures['scan_points']:,} scan points, {figures['synthetic_points']:,} synthetic points.</p>",
-             "<h2>Registration</h2><table>"]
-    for key in ("method", "fitness", "inlier_rmse", "plane_rmse", "max_distance", "iterations",
-                "converged", "rotation_deg"):
-        value = reg[key]
-        parts.append(f"<tr><th>{esc(key)}</th><td>{value:.6g}</td></tr>" if isinstance(value, float)
-                     else f"<tr><th>{esc(key)}</th><td>{esc(str(value))}</td></tr>")
-    parts.append(f"<tr><th>transform</th><td><code>{esc(reg['composed'])}</code></td></tr></table>")
-    for key, caption in (("before", "Before registration"), ("after", "After registration")):
-        if key in written:
-            parts.append(f"<h3>{caption}</h3><img src='{written[key]}'>")
-    if "rmse" in written:
-        parts.append(f"<h2>Per-class RMSE</h2><img src='{written['rmse']}'>")
-    parts.append("<h2>Labels</h2><table><tr><th>class</th><th>name</th><th>points</th><th>share</th></tr>")
-    for row in figures["labels"]:
-        parts.append(f"<tr><td>{row['class']}</td><td>{esc(row['name'])}</td><td>{row['points']:,}</td>"
-                     f"<td>{row['fraction']:.2%}</td></tr>")
-    parts.append("</table>")
-    if "labelled" in written:
-        parts.append(f"<img src='{written['labelled']}'>")
-    if "truth" in written:
-        parts.append(f"<img src='{written['truth']}'>")
-    ev = figures.get("evaluation")
-    if ev:
-        parts.append(f"<h2>Evaluation</h2><p>overall accuracy {ev['accuracy']:.4f}, mIoU {ev['miou']:.4f} "
-                     "(mapped classes)</p><table><tr><th>id</th><th>class</th><th>precision</th>"
-                     "<th>recall</th><th>F1</th><th>IoU</th><th>support</th></tr>")
-        for c in ev["classes"]:
-            parts.append(f"<tr><td>{c['id']}</td><td>{esc(c['name'])}</td><td>{c['precision']:.4f}</td>"
-                         f"<td>{c['recall']:.4f}</td><td>{c['f1']:.4f}</td><td>{c['iou']:.4f}</td>"
-                         f"<td>{c['support']:,}</td></tr>")
-        parts.append("</table>")
-        if "confusion" in written:
-            parts.append(f"<img src='{written['confusion']}'>")
-    parts.append("<h2>Timings</h2><table>")
-    for name, seconds in figures["timings_s"].items():
-        parts.append(f"<tr><th>{esc(name)}</th><td>{seconds:.2f} s</td></tr>")
-    parts.append("</table><p>Numbers: <a href='figures.json'>figures.json</a></p></body></html>\n")
-    return "\n".join(parts)
+from hdgis.annotate.report import REPORT_FILES, write_report  # noqa: E402 - after AnnotationResult

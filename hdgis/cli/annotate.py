@@ -21,6 +21,9 @@ from hdgis.synth.config import LIMITS as SYNTH_LIMITS
               help="Folder for the report (figures.json, PNGs, index.html).")
 @click.option("--transform", "transform_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Also write the registration as a transform JSON.")
+@click.option("--truth-transform", "truth_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="The true map -> scan transform (JSON, e.g. a simulated scan's .transform.json): "
+                   "the report gives the registration's error against it.")
 @click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
               help="ICP variant.")
 @click.option("--max-distance", type=limited(REGISTER_LIMITS, "max_distance"),
@@ -37,7 +40,7 @@ from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
-             transform_path: Path | None, method: str, max_distance: float | None,
+             transform_path: Path | None, truth_path: Path | None, method: str, max_distance: float | None,
              min_fitness: float, transfer_method: str, density: float, assume_crs: str | None,
              classes: Path | None, epsilon: float, no_progress: bool, overwrite: bool) -> None:
     """Label SCAN from MAP (.xodr or .gpkg): layers -> synthetic cloud -> decimate ->
@@ -56,12 +59,15 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
     from hdgis.catalog import load_catalog
     from hdgis.errors import OutputError
     from hdgis.lasio import write_cloud
-    from hdgis.register import RegistrationConfig, write_transform
+    from hdgis.register import RegistrationConfig, read_transform, write_transform
     from hdgis.synth import SynthConfig
     from hdgis.transfer import TransferConfig
 
-    inputs = [map_path, scan, classes]
+    inputs = [map_path, scan, classes, truth_path]
     check_outputs([output, transform_path], overwrite, inputs)
+    if truth_path is not None and report_dir is None:
+        raise click.UsageError("--truth-transform is reported in --report FOLDER; give one")
+    truth = None if truth_path is None else read_transform(truth_path)
     if report_dir is not None:
         check_not_input([output, transform_path, *(report_dir / name for name in REPORT_FILES)], inputs)
     if report_dir is not None and report_dir.exists() and (
@@ -85,5 +91,5 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
         click.echo(f"against the scan's truth: overall accuracy {result.evaluation.accuracy:.4f}, "
                    f"mIoU {result.evaluation.miou:.4f}")
     if report_dir is not None:
-        index = write_report(result, report_dir, overwrite=True)
+        index = write_report(result, report_dir, overwrite=True, truth_transform=truth)
         click.echo(f"wrote the report to {index}")
