@@ -11,7 +11,7 @@ carry the names and colours instead:
   beside ``<cloud>.laz``);
 * :func:`cloudcompare_scale` - a CloudCompare colour scale (the XML of its colour
   scale editor's import, version 1) in absolute mode on 0-255, flat in the colour of
-  each class over code +/- 0.4, with a label at every code, for the
+  each class over code +/- 0.49, with a label at every code, for the
   ``Classification`` scalar field.
 
 ``styles/PointCloud.qml`` and ``styles/classes.cloudcompare.xml`` are the ones
@@ -33,7 +33,7 @@ from hdgis.catalog import Catalog, load_catalog
 #: File names of the two documents, in ``styles/`` and wherever :func:`write_class_styles` writes.
 QML_NAME, CLOUDCOMPARE_NAME = "PointCloud.qml", "classes.cloudcompare.xml"
 #: The half-width of the flat colour step around each code of the CloudCompare scale.
-_HALF_STEP = 0.4
+_HALF_STEP = 0.49  # CloudCompare samples its scale up to ~0.4 of a code off (0.4 failed 17 codes)
 
 
 def _classes(catalog: Catalog) -> list[tuple[int, str, tuple[int, int, int]]]:
@@ -65,9 +65,17 @@ def pointcloud_qml(catalog: Catalog | None = None) -> str:
 def cloudcompare_scale(catalog: Catalog | None = None) -> str:
     """The CloudCompare colour scale (XML) of the catalog's classes on ``Classification``."""
     catalog = catalog or load_catalog()
+    classes = _classes(catalog)
+    # CloudCompare refuses a scale whose steps do not span 0..1: the end classes extend to it
+    ends = [(classes[0][0] - _HALF_STEP, 0.0), (classes[-1][0] + _HALF_STEP, 255.0)]
     steps, labels = [], []
-    for code, _name, (r, g, b) in _classes(catalog):
-        for value in (code - _HALF_STEP, code + _HALF_STEP):
+    for i, (code, _name, (r, g, b)) in enumerate(classes):
+        values = [code - _HALF_STEP, code + _HALF_STEP]
+        if i == 0 and ends[0][0] > 0:
+            values.insert(0, 0.0)
+        if i == len(classes) - 1 and ends[1][0] < 255:
+            values.append(255.0)
+        for value in values:
             pos = min(max(value, 0.0), 255.0) / 255.0
             steps.append(f'   <step r="{r}" g="{g}" b="{b}" pos="{pos:.12g}"/>\n')
         labels.append(f'   <label val="{code}"/>\n')

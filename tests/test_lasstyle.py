@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import xml.etree.ElementTree as ET
 
@@ -84,3 +85,23 @@ def test_qgis_reads_the_point_cloud_style(pyqgis):
     assert parsed["attribute"] == "Classification"
     colours = {c.asprs: (c.name, "#" + c.color[1:]) for c in load_catalog().classes}
     assert {v: (label, colour) for v, label, colour, shown in parsed["categories"] if shown} == colours
+
+
+CLOUDCOMPARE = shutil.which("CloudCompare")
+
+
+@pytest.mark.skipif(CLOUDCOMPARE is None, reason="CloudCompare is not installed (Debian: apt install cloudcompare)")
+def test_cloudcompare_colours_every_code_with_the_scale(tmp_path):
+    """CloudCompare's own command line loads the scale and colours each code in its class colour."""
+    colours = {c.asprs: c.rgb for c in load_catalog().classes}
+    points = tmp_path / "codes.txt"
+    points.write_text("".join(f"{i} 0 0 {code}\n" for i, code in enumerate(sorted(colours))))
+    out = tmp_path / "coloured.txt"
+    done = subprocess.run([CLOUDCOMPARE, "-SILENT", "-AUTO_SAVE", "OFF", "-O", str(points), "-SET_ACTIVE_SF", "0",
+                           "-SF_COLOR_SCALE", str(STYLES / CLOUDCOMPARE_NAME), "-SF_CONVERT_TO_RGB", "FALSE",
+                           "-C_EXPORT_FMT", "ASC", "-SAVE_CLOUDS", "FILE", str(out)],
+                          env=qgis_env(), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and "invalid" not in done.stdout, done.stdout[-2000:]
+    got = {int(float(row.split()[6])): tuple(int(v) for v in row.split()[3:6])
+           for row in out.read_text().splitlines()}
+    assert got == colours
