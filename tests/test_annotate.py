@@ -50,7 +50,7 @@ def _in_epsg_4647(xyz: np.ndarray) -> np.ndarray:
 def _transfer_cli(folder, scan_name: str, transform_name: str):
     """``hdgis transfer`` of ``scan_name`` with the map, its synthetic cloud and a transform."""
     out = folder / "labelled.laz"
-    result = CliRunner().invoke(cli, ["transfer", str(folder / scan_name), str(folder / "synth.laz"),
+    result = CliRunner().invoke(cli, ["transfer", str(folder / "synth.laz"), str(folder / scan_name),
                                       "--map", str(folder / "map.gpkg"), "--transform",
                                       str(folder / transform_name), "-o", str(out)])
     assert result.exit_code == 0, result.output
@@ -289,3 +289,22 @@ def test_a_renumbered_catalog_gives_the_same_labels_by_name(tmp_path):
     names_a, names_b = names(shipped, a.labelled.dims["class_id"]), names(other, b.labelled.dims["class_id"])
     assert len(set(names_a)) > 4  # roads, marks, poles, buildings and unknown at least
     np.testing.assert_array_equal(names_b, names_a)
+
+
+def test_register_and_transfer_take_synth_then_scan_and_refuse_the_old_order(files):
+    folder, _ = files
+    runner = CliRunner()
+    for command, out in (("register", folder / "T.json"), ("transfer", folder / "l.laz")):
+        swapped = runner.invoke(cli, [command, str(folder / "scan.laz"), str(folder / "synth.laz"), "-o", str(out)])
+        assert swapped.exit_code == 2, swapped.output
+        assert f"{command} takes SYNTH SCAN" in swapped.output and "swap them" in swapped.output
+        assert not out.exists()
+
+
+def test_register_writes_the_transform_to_stdout(files):
+    folder, truth = files
+    result = CliRunner().invoke(cli, ["register", str(folder / "synth.laz"), str(folder / "scan.laz"), "-o", "-"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)  # nothing else on stdout
+    assert _error(_data()[0], np.array(doc["transform"]), truth) < 0.03
+    assert "fitness" in result.stderr and not (folder / "-").exists()

@@ -105,3 +105,21 @@ def test_cli_refuses_a_missing_dimension_and_a_short_truth_file(tmp_path):
     write_cloud(short, PointCloud(np.zeros((2, 3)), {"class_id": truth[:2]}))
     result = CliRunner().invoke(cli, ["evaluate", str(path), "--truth", str(short)])
     assert result.exit_code == 2 and "same points" in result.output
+
+
+def test_cli_json_and_csv_to_stdout(tmp_path, monkeypatch):
+    """``--json -`` prints the JSON alone on stdout (the table goes to stderr); no file named -."""
+    path = tmp_path / "l.las"
+    labels = np.array([11, 11, 8, 8, 8, -1], np.int16)
+    write_cloud(path, PointCloud(np.arange(18, dtype=float).reshape(6, 3),
+                                 {"class_id": labels, "truth": np.array([11, 8, 8, 8, 8, -1], np.int16)}))
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(cli, ["evaluate", str(path), "--truth", "truth", "--json", "-"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["points"] == 6 and doc["accuracy"] == pytest.approx(5 / 6)
+    assert "Precision" in result.stderr and not (tmp_path / "-").exists()
+    csv = CliRunner().invoke(cli, ["evaluate", str(path), "--truth", "truth", "--csv", "-"])
+    assert csv.exit_code == 0 and csv.stdout.splitlines()[0].startswith("id,") and not (tmp_path / "-").exists()
+    both = CliRunner().invoke(cli, ["evaluate", str(path), "--truth", "truth", "--csv", "-", "--json", "-"])
+    assert both.exit_code == 2 and "cannot both write to standard output" in both.output

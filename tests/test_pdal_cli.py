@@ -130,3 +130,20 @@ def test_cli_stages_lists_native_stages_and_options():
     listing = json.loads(CliRunner().invoke(cli, ["pipeline", "stages", "--json"]).output)
     assert listing["filters.icp"]["options"]["rt"]["default"] == "0.99999"
     assert listing["filters.voxeldownsize"]["options"]["cell"]["default"] == "0.001"
+
+
+def test_run_reads_the_pipeline_from_stdin_and_writes_metadata_to_stdout(tmp_path):
+    """``-`` as PDAL's --stdin, and ``--metadata -``: stdout holds the metadata JSON alone."""
+    source = write_cloud(tmp_path / "in.las", PointCloud(_street(300, 1)))
+    out = tmp_path / "out.las"
+    spec = json.dumps([str(source), {"type": "filters.decimation", "step": 2}, str(out)])
+    result = CliRunner().invoke(cli, ["pipeline", "run", "-", "--metadata", "-"], input=spec)
+    assert result.exit_code == 0, result.output
+    metadata = json.loads(result.stdout)
+    assert metadata["stages"]["readers.las"]["count"] == len(laspy.read(source).points)
+    assert len(laspy.read(out).points) == (metadata["stages"]["readers.las"]["count"] + 1) // 2
+    assert "view(s)" in result.stderr and not Path("-").exists()
+    checked = CliRunner().invoke(cli, ["pipeline", "validate", "-", "--overwrite"], input=spec)
+    assert checked.exit_code == 0 and "valid (3 stages)" in checked.output
+    junk = CliRunner().invoke(cli, ["pipeline", "run", "-"], input="not json")
+    assert junk.exit_code == 2 and "<stdin>: expected a JSON pipeline" in junk.output

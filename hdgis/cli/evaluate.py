@@ -18,10 +18,10 @@ from hdgis.cli._options import NumberList, classes_option
 @click.option("--remap", help="Score in a model's class set, e.g. thesis9 (its id 0 is ignored).")
 @click.option("--ignore", type=NumberList(int), default="",
               help="Comma-separated truth ids left out (after --remap).")
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
-              help="Write the report as JSON.")
-@click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),
-              help="Write the per-class table as CSV.")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path),
+              help="Write the report as JSON (- : standard output, the table then on stderr).")
+@click.option("--csv", "csv_path", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path),
+              help="Write the per-class table as CSV (- : standard output).")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap: str | None,
              ignore: tuple[int, ...], json_path: Path | None, csv_path: Path | None, overwrite: bool) -> None:
@@ -35,15 +35,18 @@ def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap:
     Examples:
       hdgis evaluate labelled.laz --truth truth
       hdgis evaluate labelled.laz --truth truth --remap thesis9 --json scores.json
+      hdgis evaluate labelled.laz --truth truth --json - | jq .miou
     """
     from hdgis._atomic import check_outputs
     from hdgis.catalog import UNKNOWN, load_catalog
+    from hdgis.cli._stdio import files, is_stdio, one_stdout, write_text
     from hdgis.errors import InputError
     from hdgis.evaluate import evaluate as run
     from hdgis.lasio import read_cloud
 
     truth_file = Path(truth) if Path(truth).suffix.lower() in (".las", ".laz") else None
-    check_outputs([json_path, csv_path], overwrite, inputs=[labelled, truth_file, classes])
+    to_stdout = one_stdout({"--json": json_path, "--csv": csv_path})
+    check_outputs(files([json_path, csv_path]), overwrite, inputs=[labelled, truth_file, classes])
     catalog = load_catalog(classes)
     cloud = read_cloud(labelled)
     if pred not in cloud.dims:
@@ -77,10 +80,9 @@ def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap:
         names = {c.id: c.name for c in catalog.classes}
         score = [c.id for c in catalog.classes if c.id != UNKNOWN]
     report = run(truth_values, predicted, names, ignore=ignored, score_labels=score)
-    click.echo(report.table())
-    if json_path is not None:
-        report.write_json(json_path, overwrite)
-        click.echo(f"wrote {json_path}")
-    if csv_path is not None:
-        report.write_csv(csv_path, overwrite)
-        click.echo(f"wrote {csv_path}")
+    click.echo(report.table(), err=to_stdout)
+    for path, text in ((json_path, report.json_text), (csv_path, report.csv_text)):
+        if path is not None:
+            write_text(path, text(), overwrite)
+            if not is_stdio(path):
+                click.echo(f"wrote {path}", err=to_stdout)

@@ -22,47 +22,66 @@ def pipeline() -> None:
     """Run PDAL JSON pipelines (real PDAL when installed, else hdgis' native executor)."""
 
 
+def _spec(pipeline_file: Path):
+    """The pipeline to load: the file, or for ``-`` the JSON read from standard input."""
+    import sys
+
+    from hdgis.cli._stdio import is_stdio
+    from hdgis.errors import PipelineError
+
+    if not is_stdio(pipeline_file):
+        return pipeline_file
+    text = sys.stdin.read()
+    if not text.lstrip().startswith(("[", "{")):
+        raise PipelineError("<stdin>: expected a JSON pipeline (an array of stages or {\"pipeline\": [...]})")
+    return text
+
+
 @pipeline.command("run", context_settings=_PASS_THROUGH, epilog=_OVERRIDES_HELP)
-@click.argument("pipeline_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("pipeline_file", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path))
 @click.option("--engine", type=click.Choice(["auto", "pdal", "native"]), default="auto",
               show_default=True, help="Who runs it: PDAL if installed (auto), PDAL, or hdgis.")
-@click.option("--metadata", "metadata_path", type=click.Path(dir_okay=False, path_type=Path),
-              help="Write PDAL-style metadata ({\"stages\": ...}) to this JSON file.")
+@click.option("--metadata", "metadata_path", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path),
+              help="Write PDAL-style metadata ({\"stages\": ...}) to this JSON file (- : standard output).")
 @click.option("--overwrite", is_flag=True, help="Replace existing output files.")
 @click.argument("overrides", nargs=-1, type=click.UNPROCESSED)
 def run(pipeline_file: Path, engine: str, metadata_path: Path | None, overwrite: bool,
         overrides: tuple[str, ...]) -> None:
-    """Run PIPELINE_FILE through PDAL, or the native executor without it.
+    """Run PIPELINE_FILE (- : read it from standard input) through PDAL, or the native
+    executor without it.
 
     \b
     Example:
       hdgis pipeline run pipelines/decimate.json \\
           --readers.las.filename=scan.las --writers.las.filename=scan_0.2m.las
+      cat p.json | hdgis pipeline run - --metadata - | jq .stages
     """
-    from hdgis._atomic import atomic_output, check_outputs
+    from hdgis._atomic import check_outputs
+    from hdgis.cli._stdio import files, is_stdio, write_text
     from hdgis.pdal import parse_override_args, resolve_pipeline, run_pipeline
     from hdgis.pdal.pipeline import stage_files
 
     parsed = parse_override_args(overrides)
+    spec = _spec(pipeline_file)
+    err = is_stdio(metadata_path)
     if metadata_path is not None:  # refuse before the (possibly long) run, not after
-        readers, writers = stage_files(resolve_pipeline(pipeline_file, parsed))
-        check_outputs([metadata_path], overwrite, inputs=[pipeline_file, *readers, *writers])
-    result = run_pipeline(pipeline_file, parsed, engine, overwrite=overwrite)
+        readers, writers = stage_files(resolve_pipeline(spec, parsed))
+        check_outputs(files([metadata_path]), overwrite, inputs=files([pipeline_file, *readers, *writers]))
+    result = run_pipeline(spec, parsed, engine, overwrite=overwrite)
     points = sum(len(v) for v in result.views)
-    click.echo(f"{pipeline_file}: {len(result.views)} view(s), {points} point(s) [{result.engine}]")
+    click.echo(f"{pipeline_file}: {len(result.views)} view(s), {points} point(s) [{result.engine}]", err=err)
     icp = result.metadata.get("filters.icp")
     if isinstance(icp, dict) and "composed" in icp:
         click.echo(f"filters.icp: converged {str(icp.get('converged')).lower()}, "
-                   f"fitness {float(icp.get('fitness', float('nan'))):.6g}")
-        click.echo("composed:\n" + icp["composed"])
+                   f"fitness {float(icp.get('fitness', float('nan'))):.6g}", err=err)
+        click.echo("composed:\n" + icp["composed"], err=err)
     if metadata_path is not None:
-        with atomic_output(metadata_path, overwrite) as tmp:
-            tmp.write_text(json.dumps(result.to_pdal_metadata(), indent=2, default=str) + "\n",
-                           encoding="utf-8")
+        write_text(metadata_path, json.dumps(result.to_pdal_metadata(), indent=2, default=str) + "\n",
+                   overwrite)
 
 
 @pipeline.command("validate", context_settings=_PASS_THROUGH, epilog=_OVERRIDES_HELP)
-@click.argument("pipeline_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("pipeline_file", type=click.Path(dir_okay=False, allow_dash=True, path_type=Path))
 @click.option("--overwrite", is_flag=True, help="Don't count existing outputs as errors.")
 @click.argument("overrides", nargs=-1, type=click.UNPROCESSED)
 def validate(pipeline_file: Path, overwrite: bool, overrides: tuple[str, ...]) -> None:
@@ -70,7 +89,7 @@ def validate(pipeline_file: Path, overwrite: bool, overrides: tuple[str, ...]) -
     from hdgis.pdal import parse_override_args, validate_pipeline
     from hdgis.pdal.pipeline import native_only_options
 
-    stages = validate_pipeline(pipeline_file, parse_override_args(overrides), overwrite=overwrite)
+    stages = validate_pipeline(_spec(pipeline_file), parse_override_args(overrides), overwrite=overwrite)
     for i, stage in enumerate(stages, 1):
         inputs = f" <- {', '.join(stage['inputs'])}" if stage["inputs"] else ""
         click.echo(f"{i:2d}. {stage['tag']}: {stage['type']}{inputs}")

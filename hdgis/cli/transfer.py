@@ -13,8 +13,8 @@ LIMITS = "hdgis.transfer.config"
 
 
 @click.command()
-@click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("synthetic", metavar="SYNTH", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--map", "map_path", type=click.Path(dir_okay=False, path_type=Path),
               help="The map (.xodr or .gpkg): enables the map-aware transfer; without it, k-NN.")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
@@ -33,11 +33,14 @@ LIMITS = "hdgis.transfer.config"
 @classes_option()
 @epsilon_option()
 @click.option("--overwrite", is_flag=True, help="Replace an existing output.")
-def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
+def transfer(synthetic: Path, scan: Path, map_path: Path | None, output: Path,
              transform_path: Path | None, method: str | None, max_distance: float, k: int,
              ground_tolerance: float, assume_crs: str | None, classes: Path | None, epsilon: float,
              overwrite: bool) -> None:
     """Label the points of SCAN from the map (and SYNTH, its synthetic cloud).
+
+    The clouds come in register's order: SYNTH (moving) first, SCAN (fixed) second;
+    the old order SCAN SYNTH is refused (SYNTH is the one with feature_id).
 
     Adds class_id, confidence and distance, and sets Classification to the catalog's
     ASPRS codes. Points no map element explains (cars, people, unmapped ground)
@@ -46,12 +49,13 @@ def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
 
     \b
     Example:
-      hdgis transfer scan.laz town_synth.laz --map town.xodr --transform T.json -o labelled.laz
+      hdgis transfer town_synth.laz scan.laz --map town.xodr --transform T.json -o labelled.laz
     """
     import numpy as np
 
     from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
+    from hdgis.cli._stdio import check_moving_fixed
     from hdgis.lasio import read_cloud, write_cloud
     from hdgis.layers import read_layers
     from hdgis.register import map_in_scan_crs, read_transform
@@ -67,6 +71,7 @@ def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
                             ground_tolerance=ground_tolerance)
     cloud = read_cloud(scan)
     synth = read_cloud(synthetic)
+    check_moving_fixed(synthetic, synth, scan, cloud, "transfer")
     layers = read_layers(map_path, epsilon=epsilon) if method == "map" else None
     synth, cloud, layers = map_in_scan_crs(synth, cloud, layers, assume_crs)
     labelled = transfer_labels(cloud, synth, layers, config, catalog)

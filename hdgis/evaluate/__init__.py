@@ -99,9 +99,13 @@ class Evaluation:
         out.writerow(["", "miou", "", "", "", f"{self.miou:.6f}", "", ""])
         return buf.getvalue()
 
+    def json_text(self) -> str:
+        """The report as JSON (:meth:`as_dict`)."""
+        return json.dumps(self.as_dict(), indent=1) + "\n"
+
     def write_json(self, path: str | Path, overwrite: bool = False) -> Path:
         with atomic_output(path, overwrite) as tmp:
-            tmp.write_text(json.dumps(self.as_dict(), indent=1) + "\n", "utf-8")
+            tmp.write_text(self.json_text(), "utf-8")
         return Path(path)
 
     def write_csv(self, path: str | Path, overwrite: bool = False) -> Path:

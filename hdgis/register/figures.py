@@ -167,16 +167,21 @@ def format_class_table(rows: list[dict]) -> str:
 
 # ---------------------------------------------------------------------------- transform files
 
-def write_transform(path: str | Path, result: RegistrationResult | np.ndarray,
-                    overwrite: bool = False, extra: dict | None = None) -> Path:
-    """Write a transform (and the registration figures) as JSON, atomically."""
+def transform_json(result: RegistrationResult | np.ndarray, extra: dict | None = None) -> str:
+    """A transform (and the registration figures) as the JSON :func:`write_transform` writes."""
     doc = result.as_dict() if isinstance(result, RegistrationResult) else {
         "transform": np.asarray(result, dtype=float).tolist(), "composed": composed(result)}
     if extra:
         doc.update(extra)
+    return json.dumps(doc, indent=1, default=_json_default) + "\n"
+
+
+def write_transform(path: str | Path, result: RegistrationResult | np.ndarray,
+                    overwrite: bool = False, extra: dict | None = None) -> Path:
+    """Write a transform (and the registration figures) as JSON, atomically."""
     path = Path(path)
     with atomic_output(path, overwrite) as tmp:
-        tmp.write_text(json.dumps(doc, indent=1, default=_json_default) + "\n", "utf-8")
+        tmp.write_text(transform_json(result, extra), "utf-8")
     return path
 
 
