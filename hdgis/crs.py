@@ -86,3 +86,16 @@ def _null_transformation(crs: pyproj.CRS) -> bool:
     operation = crs.coordinate_operation
     params = operation.params if operation is not None else []
     return bool(params) and all(abs(p.value) == 0 for p in params)
+
+
+def same_crs(a: pyproj.CRS, b: pyproj.CRS) -> bool:
+    """Whether two CRSs are one, also when one is written by its EPSG code (:func:`with_epsg`).
+
+    A scan written by hdgis says EPSG:25832 where its map's ``<geoReference>`` parses to a
+    bound CRS; the coordinates are the same and must not be reprojected.
+
+    >>> bound = parse_crs("+proj=utm +zone=32 +ellps=GRS80 +towgs84=0,0,0,0,0,0,0 +units=m")
+    >>> same_crs(bound, parse_crs("EPSG:25832")), same_crs(bound, parse_crs("EPSG:25833"))
+    (True, False)
+    """
+    return a.equals(b, ignore_axis_order=True) or with_epsg(a).equals(with_epsg(b), ignore_axis_order=True)

@@ -150,6 +150,11 @@ def test_crs_mismatch_is_reprojected_and_missing_crs_refused():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         harmonise_crs(PointCloud(xyz, {}, utm32), target)  # same CRS: silent
+        # a map's <geoReference> as PROJ parses it, beside a scan hdgis wrote as EPSG:25832
+        bound = pyproj.CRS("+proj=utm +zone=32 +ellps=GRS80 +towgs84=0,0,0,0,0,0,0 +units=m +no_defs")
+        as_is, _ = harmonise_crs(PointCloud(xyz, {}, bound), target)
+    np.testing.assert_array_equal(as_is.xyz, xyz)
+    assert as_is.crs.equals(utm32)
 
 
 def test_voxel_decimate_keeps_one_real_point_per_voxel():

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pyproj
 
-from hdgis.crs import parse_crs
+from hdgis.crs import parse_crs, same_crs
 from hdgis.errors import HdgisWarning, InputError
 from hdgis.lasio import PointCloud
 
@@ -31,9 +31,9 @@ def harmonise_crs(source: PointCloud, target: PointCloud,
         warnings.warn(f"neither {names[0]} nor {names[1]} has a CRS: assuming one coordinate frame",
                       HdgisWarning, stacklevel=2)
         return source, target
-    source = PointCloud(source.xyz, source.dims, s_crs)
+    source = PointCloud(source.xyz, source.dims, t_crs if same_crs(s_crs, t_crs) else s_crs)
     target = PointCloud(target.xyz, target.dims, t_crs)
-    if not s_crs.equals(t_crs, ignore_axis_order=True):
+    if not same_crs(s_crs, t_crs):
         warnings.warn(f"{names[0]} is in {s_crs.name}, {names[1]} in {t_crs.name}: "
                       f"reprojecting {names[0]} to {t_crs.name}", HdgisWarning, stacklevel=2)
         transformer = pyproj.Transformer.from_crs(s_crs, t_crs, always_xy=True)
@@ -58,7 +58,9 @@ def map_in_scan_crs(synthetic: PointCloud, scan: PointCloud, layers: dict | None
     moved, scan = harmonise_crs(synthetic, scan, assume_crs, names=("the map", "the scan"))
     if layers is not None and moved.crs is not None:
         source_crs = synthetic.crs or moved.crs  # a map without a CRS took assume_crs
-        layers = {name: (gdf if gdf.crs is not None else gdf.set_crs(source_crs)).to_crs(moved.crs)
+        layers = {name: gdf.set_crs(moved.crs, allow_override=True)
+                  if same_crs(gdf.crs or source_crs, moved.crs)  # one CRS, maybe named by its EPSG code
+                  else (gdf if gdf.crs is not None else gdf.set_crs(source_crs)).to_crs(moved.crs)
                   for name, gdf in layers.items()}
     return moved, scan, layers
 
