@@ -80,7 +80,7 @@ def truth_error(estimate: np.ndarray, truth: np.ndarray, xyz: np.ndarray) -> dic
 
 def gates(result: AnnotationResult) -> list[dict]:
     """The checks that decide whether the labels are written, with their figures."""
-    from hdgis.register.icp import _MIN_HORIZONTAL
+    from hdgis.register.icp import MIN_HORIZONTAL
 
     reg = result.registration
     minimum = (result.provenance.get("parameters", {}).get("registration", {}).get("min_fitness"))
@@ -93,7 +93,7 @@ def gates(result: AnnotationResult) -> list[dict]:
     if refinement is not None:
         value = max(refinement["structure_inliers"], refinement["mark_pairs"])
         rows.append({"gate": "horizontal constraint (structure inliers or mark pairs)", "value": value,
-                     "threshold": _MIN_HORIZONTAL, "passed": value >= _MIN_HORIZONTAL})
+                     "threshold": MIN_HORIZONTAL, "passed": value >= MIN_HORIZONTAL})
     return rows
 
 

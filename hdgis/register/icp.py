@@ -261,12 +261,12 @@ def register(source: PointCloud, target: PointCloud,
                f"{total_iterations} iterations")
     error = None
     refinement = log[-1] if log and log[-1].get("kind", "").startswith("robust") else None
-    if refinement is not None and refinement["structure_inliers"] < _MIN_HORIZONTAL \
-            and refinement["mark_pairs"] < _MIN_HORIZONTAL:
+    if refinement is not None and refinement["structure_inliers"] < MIN_HORIZONTAL \
+            and refinement["mark_pairs"] < MIN_HORIZONTAL:
         error = RegistrationError(
             f"registration is not constrained horizontally: the scan meets only "
             f"{refinement['structure_inliers']} points of vertical map structure and "
-            f"{refinement['mark_pairs']} of road marks (intensity), fewer than {_MIN_HORIZONTAL} "
+            f"{refinement['mark_pairs']} of road marks (intensity), fewer than {MIN_HORIZONTAL} "
             f"each; the ground fixes height, roll and pitch, but x, y and heading are guesses "
             f"({figures}); labels not written")
     elif not converged:
@@ -303,8 +303,9 @@ def _in_footprint(source: np.ndarray, target: np.ndarray, voxel: float) -> np.nd
     return occupied[at] == k
 
 
-#: Fewest vertical-structure inliers or road-mark pairs that pin x, y and heading.
-_MIN_HORIZONTAL = 100
+#: Fewest vertical-structure inliers or road-mark pairs that pin x, y and heading (a gate
+#: of the run, which the annotation report shows).
+MIN_HORIZONTAL = 100
 
 
 #: ``layer_id`` codes (:data:`hdgis.layers.LAYER_ORDER`) of RoadObject and RoadSignal.
