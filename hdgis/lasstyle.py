@@ -6,9 +6,9 @@ files, made from the catalog like the vector styles of :mod:`hdgis.xodr.styles`,
 carry the names and colours instead:
 
 * :func:`pointcloud_qml` - a QGIS point-cloud style, a ``classified`` renderer on
-  ``Classification`` with one category per ASPRS code of the catalog (QGIS 3.18+;
-  load it with Layer Properties > Style > Load Style, or name it ``<cloud>.qml``
-  beside ``<cloud>.laz``);
+  ``Classification`` with one category per ASPRS code of the catalog, for QGIS'
+  Layer Properties > Symbology > Style > Load Style (QGIS 3.22's own parser reads it;
+  Debian's 3.22 cannot open the cloud itself, having no PDAL provider);
 * :func:`cloudcompare_scale` - a CloudCompare colour scale (the XML of its colour
   scale editor's import, version 1) in absolute mode on 0-255, flat in the colour of
   each class over code +/- 0.49, with a label at every code, for the
