@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 
@@ -29,7 +30,9 @@ def test_ci_run_stops_when_shared_is_missing(tmp_path):
 def test_without_ci_a_missing_shared_skips_with_its_reason(tmp_path):
     done = _pytest(tmp_path, tmp_path / "no-shared", ci=False)
     assert done.returncode == 0, done.stdout
-    assert "3 skipped" in done.stdout and "is absent" in done.stdout
+    # every test of the file skipped (however many it has), none run, the reason given
+    assert re.search(r"^\d+ skipped in ", done.stdout, re.M) and "passed" not in done.stdout
+    assert "is absent" in done.stdout
 
 
 def test_with_ci_a_missing_shared_fails_the_run(tmp_path):
