@@ -48,4 +48,6 @@ def test_with_ci_a_test_skipped_for_want_of_shared_fails(tmp_path):
         (shared / need).mkdir(parents=True)
     done = _pytest(tmp_path, shared, ci=True)
     assert done.returncode == 1, done.stdout
-    assert "3 errors" in done.stdout and "skipped for want of ../shared" in done.stdout  # in setup: errors
+    # in setup, so errors: one per test of the file, however many it has
+    assert re.search(r"^\d+ errors? in ", done.stdout, re.M) and "passed" not in done.stdout
+    assert "skipped for want of ../shared" in done.stdout
