@@ -106,12 +106,14 @@ class RegistrationConfig:
         error becomes the registration's, while balanced objects' errors average out.
         Ground (lanes, marks) is left whole: it carries height, roll and pitch.
     object_balance : bool
-        In the robust final stage, scale down each RoadObject / RoadSignal feature whose
-        total weight exceeds the median feature's to that median (needs ``layer_id`` and
-        ``feature_id`` on the source, as ``hdgis synth`` writes them). Where the along-road
-        position comes from a few big objects and a few dozen poles and signs, each placed
-        off the map by its own error (MarcelBruckner's 500 m road), one gantry's error
-        then no longer becomes the registration's.
+        In the robust final stage, shrink each RoadObject / RoadSignal feature's weight by
+        its own misplacement (:func:`hdgis.register.shrinkage.shrink_objects`; needs
+        ``layer_id`` and ``feature_id`` on the source, as ``hdgis synth`` writes them):
+        the spread of the objects' offsets from the map and the points' noise are
+        estimated from the scan, and no object counts for more than its placement
+        error allows. On MarcelBruckner's straight road, where the along-road position
+        comes from 36 objects and the dashes' ends, the objects' own errors otherwise
+        pulled the fit 2.4 cm along the road.
     mark_refinement, mark_classes
         Use the road marks (map classes ``mark_classes``: roadmark, crosswalk) when the
         target has an ``intensity`` dimension: the scan's paint (bright points at ground

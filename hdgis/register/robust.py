@@ -13,8 +13,11 @@ Why not one more small_gicp stage:
   disagreeing object little weight and lets the agreeing ones decide. The ground gets a
   wider kernel (``_GROUND_SCALE``): its departures from the map are long waves, which a
   rigid fit should average, not select.
-- **One say per object** (``object_balance``): no map object weighs more than the
-  median object, so a gantry's own placement error does not become the fit's.
+- **Objects count as their placement allows** (``object_balance``): each map object is
+  off the real world by its own error, so its weight is shrunk by the objects' spread
+  estimated from the scan (:mod:`hdgis.register.shrinkage`): a gantry's or long wall's
+  own placement error does not become the fit's, nor do a few dozen objects outweigh
+  the road marks.
 - **Road marks in the same solve.** The scan's bright ground points (paint) are
   matched in plan view to the map's mark points; their x, y residuals enter the normal
   equations beside the geometry's. Marks are surveyed with the lanes; they fix x, y and
@@ -32,6 +35,8 @@ import math
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+from hdgis.register.shrinkage import shrink_objects
 
 
 #: Least kernel scale (m) of ground points. The real road departs from the mapped one
@@ -129,7 +134,8 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
         Paint-to-mark residuals: :func:`_mark_system` or :func:`_mark_system_kernel`.
     object_key : (N,) int array, optional
         Map object of each source point (-1: ground, not an object); with it, no object
-        weighs more than the median one (:func:`_balance_objects`).
+        counts for more than the objects' spread allows
+        (:func:`hdgis.register.shrinkage.shrink_objects`).
 
     Returns the transform and a log entry (iterations, convergence, inliers per group).
     """
@@ -158,6 +164,8 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
                   if object_key is not None else 0}
     iterations = 0
     converged = False
+    spread: dict = {}
+    object_spread = None
     for number, (gate, scale, mark_gate, mark_scale) in enumerate(levels, 1):
         converged = False
         # the wide gates only bring the fit near: a few iterations each
@@ -176,7 +184,10 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
             is_ground = ground[hit]
             weight = _geman_mcclure(residual, np.where(is_ground, max(scale, _GROUND_SCALE), scale))
             if object_key is not None:
-                weight = _balance_objects(weight, object_key[hit])
+                # tau measured at the widest gate, where no object's offset is cut off
+                weight, spread = shrink_objects(weight, residual, n, object_key[hit],
+                                                None if number == 1 else object_spread,
+                                                keep_total=not use_marks)
             jac = np.hstack([np.cross(p, n), n])
             # the ground and the structures each keep their natural (per-point) weight
             h = (jac * weight[:, None]).T @ jac
@@ -210,38 +221,15 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
                     math.degrees(np.linalg.norm(xi[:3])) < rotation_epsilon_deg:
                 converged = True
                 break
-        info[f"gate_{gate:g}"] = {"inliers": int(len(hit)), "mark_pairs": mark_pairs,
+        if number == 1:
+            object_spread = spread.get("object_spread_m")
+        info[f"gate_{gate:g}"] = {"inliers": int(len(hit)), "mark_pairs": mark_pairs, **spread,
                                   "structure_inliers": int((~is_ground).sum()),
                                   "structure_weight": round(structure_weight, 1)}
     info.update({"iterations": iterations, "converged": converged, "inliers": int(len(hit)),
                  "structure_inliers": int((~is_ground).sum()), "mark_pairs": mark_pairs,
                  "inlier_fraction": float(len(hit)) / max(len(source), 1)})
     return transform, info
-
-
-def _balance_objects(weight: np.ndarray, key: np.ndarray) -> np.ndarray:
-    """Weights scaled down so that no map object (key >= 0) weighs more than the median one.
-
-    Each object is off the real world by its own error. Weighed per point, the few big
-    ones (a gantry, a long wall) carry their error into the fit; capped at the median,
-    dozens of poles, signs and trees each get a say and their errors average out, while
-    an object too small to be trusted keeps its smaller natural weight.
-
-    Three objects of 4, 2 and 2 points: the median is 2, so the first is halved; the
-    point of no object (key -1) keeps its weight.
-
-    >>> _balance_objects(np.ones(9), np.array([-1, 4, 4, 4, 4, 9, 9, 7, 7])).tolist()
-    [1.0, 0.5, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0]
-    """
-    obj = np.flatnonzero(key >= 0)
-    if len(obj) == 0:
-        return weight
-    ids, inverse = np.unique(key[obj], return_inverse=True)
-    totals = np.bincount(inverse, weights=weight[obj], minlength=len(ids))
-    cap = float(np.median(totals))
-    out = weight.copy()
-    out[obj] *= np.minimum(1.0, cap / np.maximum(totals[inverse], 1e-12))
-    return out
 
 
 def _plan_view_system(m: np.ndarray, r2: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
