@@ -476,3 +476,41 @@ def test_a_scan_without_intensity_contrast_has_no_paint():
     level = np.full(len(ground), 1000.0)
     level[ground[:, 1] < 0.15] = 6000.0  # a 15 cm line five times as bright: paint
     assert np.array_equal(_bright_ground(ground, level, 0.05), ground[:, 1] < 0.15)
+
+
+def test_shuffled_intensity_is_no_paint_and_a_flat_map_is_refused():
+    # The scan's own intensities permuted among its points (as an uncalibrated or
+    # mis-assigned channel): the same bright tail, but scattered at random. Taken as
+    # paint, those points were paired with the marks; now the scan is seen to show no
+    # paint, and a map without vertical structure is refused rather than guessed.
+    origin, synthetic, scan, truth = _flat_scene()
+    level = np.random.default_rng(3).permutation(scan.dims["intensity"])
+    shuffled = PointCloud(scan.xyz, {"intensity": level}, scan.crs)
+    with pytest.raises(RegistrationError, match="not constrained horizontally") as caught:
+        register(synthetic, shuffled, RegistrationConfig(schedule=FAST))
+    search = next(s for s in caught.value.result.stages if s.get("kind", "").startswith("road-mark search"))
+    assert "lie at random" in search["reason"] and abs(search["significance"]) < 5
+    assert caught.value.result.stages[-1]["mark_pairs"] == 0
+
+
+def test_objects_are_weighted_by_their_spread_estimated_from_the_scan():
+    # 40 poles, each off the map by its own error (10 cm per axis), seen with 1 cm noise,
+    # and one 4,000-point wall: the spread is measured from the residuals, and no object
+    # counts for more than sigma^2 / tau^2 points, so the wall's own error cannot decide.
+    from hdgis.register.shrinkage import shrink_objects
+
+    rng = np.random.default_rng(11)
+    turn = rng.uniform(0, 2 * np.pi, (40, 60))
+    normal = np.vstack([np.column_stack([np.cos(turn).ravel(), np.sin(turn).ravel(), np.zeros(2400)]),
+                        np.tile([1.0, 0, 0], (4000, 1))])
+    offsets = np.vstack([rng.normal(0, 0.1, (40, 2)), [[0.1, 0.0]]])
+    key = np.r_[np.repeat(np.arange(40), 60), np.full(4000, 40)]
+    residual = np.einsum("ij,ij->i", normal[:, :2], offsets[key]) + rng.normal(0, 0.01, len(key))
+    weight, info = shrink_objects(np.ones(len(key)), residual, normal, key)
+    assert 0.07 < info["object_spread_m"] < 0.14
+    assert info["object_noise_m"] == pytest.approx(0.01, rel=0.2)
+    cap = (info["object_noise_m"] / info["object_spread_m"]) ** 2
+    totals = np.bincount(key, weights=weight)
+    assert totals.max() <= cap * 1.01 and totals[40] < 0.1  # the wall: a fraction of a point
+    ground = np.r_[key[:10], -1]  # points of no object keep their weight
+    assert shrink_objects(np.ones(11), np.zeros(11), np.tile([1.0, 0, 0], (11, 1)), ground)[0][-1] == 1.0

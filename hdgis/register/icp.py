@@ -19,7 +19,7 @@ from hdgis.register.crs import harmonise_crs
 from hdgis.register.figures import RegistrationResult, alignment_figures, rotation_angle_deg
 from hdgis.register.geometry import (_bbox_text, _estimate_normals, _lowest_layer, _translation,
                                      apply_transform, voxel_decimate)
-from hdgis.register.refine import _bright_ground, _search_on_marks
+from hdgis.register.refine import _bright_ground, _paint_contrast, _search_on_marks
 from hdgis.register.robust import _balanced_sample, _robust_levels, _robust_refine
 
 
@@ -167,7 +167,12 @@ def register(source: PointCloud, target: PointCloud,
                                                                                     config.standing_classes)
             share = float(is_mark.sum() / max(ground_classes.sum(), 1))
             paint = _bright_ground(tgt, np.asarray(target.dims["intensity"], dtype=np.float64), share)
-            if paint.sum() >= 50:
+            contrast, found = _paint_contrast(tgt, paint) if paint.sum() >= 50 else (False, {})
+            entry.update(found)
+            if paint.sum() >= 50 and not contrast:
+                entry["reason"] = ("the scan's brightest ground points lie at random, not together as paint "
+                                   "does: its intensity shows no paint; x, y and heading from geometry alone")
+            elif paint.sum() >= 50:
                 bright, mark_xyz = tgt[paint], src[is_mark]
                 # around the ICP result and around the initial guess: on a flat map ICP
                 # can leave the start farther off than it found it

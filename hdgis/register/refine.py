@@ -195,3 +195,46 @@ def _search_on_marks(bright: np.ndarray, mark_xy: np.ndarray, transform_c: np.nd
     correction[:2, :2] = rot
     correction[:2, 3] = centre - rot @ centre + [dx, dy]
     return transform_c @ np.linalg.inv(correction), info
+
+
+#: How many standard errors above chance the bright ground points' neighbours must be
+#: bright for the scan's intensity to count as showing paint.
+_PAINT_SIGNIFICANCE = 5.0
+
+
+def _paint_contrast(target: np.ndarray, paint: np.ndarray, neighbours: int = 8,
+                    max_points: int = 5000) -> tuple[bool, dict]:
+    """Whether the scan's bright ground points (``paint``) lie together, as paint does.
+
+    Paint is lines and blocks: the ground neighbours of a paint point are mostly paint.
+    Where the intensity carries no paint contrast (random values, or the scan's own
+    values unrelated to what each beam hit, as an uncalibrated channel gives), the
+    brightest ground points are scattered at random and their neighbours are bright at
+    the bright share p of the ground, by chance. Among the ``neighbours`` nearest
+    ground points of (a sample of) the bright ones the bright fraction f is compared
+    with p: paint when f exceeds p by ``_PAINT_SIGNIFICANCE`` binomial standard errors.
+
+    >>> rng = np.random.default_rng(1)
+    >>> ground = np.column_stack([rng.uniform(0, 40, 20000), rng.uniform(0, 20, 20000), np.zeros(20000)])
+    >>> _paint_contrast(ground, ground[:, 1] < 0.3)[0]      # a 30 cm line
+    True
+    >>> _paint_contrast(ground, rng.random(20000) < 0.015)[0]  # as many points, at random
+    False
+    """
+    from hdgis.register.geometry import _lowest_layer
+
+    ground = _lowest_layer(target, cell=1.0, tolerance=0.15) | paint
+    xy = target[ground, :2]
+    bright = paint[ground]
+    share = float(bright.mean()) if len(bright) else 0.0
+    info = {"bright_share": round(share, 5)}
+    if bright.sum() < 2 or share >= 1.0:
+        return False, info
+    at = np.flatnonzero(bright)
+    if len(at) > max_points:
+        at = np.random.default_rng(0).choice(at, max_points, replace=False)
+    _, idx = cKDTree(xy).query(xy[at], k=neighbours + 1, workers=-1)
+    agree = float(bright[idx[:, 1:]].mean())
+    spread = math.sqrt(share * (1.0 - share) / idx[:, 1:].size)
+    info.update({"bright_neighbours": round(agree, 4), "significance": round((agree - share) / spread, 1)})
+    return agree - share > _PAINT_SIGNIFICANCE * spread, info
