@@ -28,6 +28,12 @@ on clutter >= 0.90. The exit status is 1 when a drift-free scene misses its gate
     python bench/annotate_acceptance.py                 # all scenes
     python bench/annotate_acceptance.py --scenes perfect marcel-nodrift --oracle
     python bench/annotate_acceptance.py --drift-free    # the drift-free scenes only
+    python bench/annotate_acceptance.py --scenes town marcel --intensity-variant zero random shuffled
+
+Scans without paint contrast (``--intensity-variant``, issue 14): each scene's intensity
+rewritten as zero, uniform noise or its own values shuffled among the points; the
+registration must then rely on geometry: <= 2 cm and <= 0.01 deg where the map has
+vertical structure, and a refusal ("not constrained horizontally") where it has none.
 """
 
 from __future__ import annotations
@@ -137,7 +143,40 @@ def label_scores(truth: np.ndarray, pred: np.ndarray, names: dict[int, str]) -> 
             "classes": {c.name: (c.iou, c.precision, c.recall, c.support) for c in ev.classes}}
 
 
-def run_scene(scene: Scene, cache: Path, oracle: bool) -> dict:
+# ---------------------------------------------------------------- scans without paint contrast
+#: Rewrites of the scan's intensity that leave it no paint contrast (issue 14, item 4):
+#: "zero" (a scanner that records none), "random" (uniform 16-bit noise), "shuffled" (the
+#: scan's own values permuted among its points: the same histogram, bright tail included,
+#: but unrelated to what each beam hit, as an uncalibrated or mis-assigned channel).
+INTENSITY_VARIANTS = ("zero", "random", "shuffled")
+
+
+def without_paint_contrast(scan, variant: str, seed: int = 0):
+    """``scan`` with its intensity dimension rewritten as ``variant`` (of :data:`INTENSITY_VARIANTS`)."""
+    from hdgis.lasio import PointCloud
+
+    rng = np.random.default_rng(seed)
+    level = np.asarray(scan.dims["intensity"])
+    rewritten = {"zero": lambda: np.zeros_like(level),
+                 "random": lambda: rng.integers(0, 65536, len(level)).astype(level.dtype),
+                 "shuffled": lambda: rng.permutation(level)}[variant]()
+    return PointCloud(scan.xyz, {**scan.dims, "intensity": rewritten}, scan.crs)
+
+
+def no_paint_gate(row: dict) -> bool | None:
+    """A variant without paint contrast: <= 2 cm and <= 0.01 deg against the known error
+    (drift-free scenes: the drawn misregistration alone); None for the scans as simulated.
+    A map without vertical structure cannot be registered without paint: its refusal
+    ("not constrained horizontally") passes, any other failure does not."""
+    if not row.get("intensity_variant"):
+        return None
+    if "failed" in row:
+        return "not constrained horizontally" in row["failed"]
+    err = row["drawn"] if row.get("drift_free") else row
+    return err["mean_3d"] <= 0.02 and err["rotation_deg"] <= 0.01
+
+
+def run_scene(scene: Scene, cache: Path, oracle: bool, intensity_variant: str | None = None) -> dict:
     from hdgis.annotate import AnnotateConfig, annotate
     from hdgis.catalog import load_catalog
     from hdgis.transfer import TransferConfig, transfer_labels, with_transform
@@ -145,17 +184,22 @@ def run_scene(scene: Scene, cache: Path, oracle: bool) -> dict:
     from hdgis.errors import RegistrationError
 
     scan, truth_t, drawn_t = load_scene(scene, cache)
+    label = scene.name
+    if intensity_variant:
+        scan = without_paint_contrast(scan, intensity_variant)
+        label = f"{scene.name}/{intensity_variant}"
     started = time.perf_counter()
     try:
         result = annotate(scene.map_path, scan, AnnotateConfig(progress=False))
     except RegistrationError as error:
-        return {"scene": scene.name, "points": len(scan), "failed": str(error),
-                "wall_s": time.perf_counter() - started}
+        return {"scene": label, "points": len(scan), "failed": str(error), "drift_free": scene.drift_free,
+                "intensity_variant": intensity_variant, "wall_s": time.perf_counter() - started}
     wall = time.perf_counter() - started
     catalog = load_catalog()
     names = {c.id: c.name for c in catalog.classes}
     reg = result.registration
-    row = {"scene": scene.name, "points": len(scan), "wall_s": wall, "timings": result.timings,
+    row = {"scene": label, "intensity_variant": intensity_variant,
+           "points": len(scan), "wall_s": wall, "timings": result.timings,
            "transform": reg.transform.tolist(), "true_transform": truth_t.tolist(),
            "drawn_transform": drawn_t.tolist(), "drift_free": scene.drift_free,
            "stages": reg.stages,
@@ -188,6 +232,8 @@ def drift_free_gate(row: dict) -> bool | None:
 def print_row(row: dict) -> None:
     if "failed" in row:
         print(f"\n== {row['scene']}: {row['points']:,} points: FAILED after {row['wall_s']:.1f} s: {row['failed']}")
+        if no_paint_gate(row) is not None:
+            print(f"  no-paint gate (a flat map may refuse): [{verdict(no_paint_gate(row))}]")
         return
     c = row["centre"]
     print(f"\n== {row['scene']}: {row['points']:,} points, annotate {row['wall_s']:.1f} s "
@@ -202,6 +248,9 @@ def print_row(row: dict) -> None:
           f"{dc[0] * 100:+.2f} {dc[1] * 100:+.2f} {dc[2] * 100:+.2f} cm; rotation {d['rotation_deg']:.4f} deg")
     print(f"  fitness {row['fitness']:.3f}, inlier RMSE {row['inlier_rmse']:.4f} m, "
           f"point-to-plane RMSE {row['plane_rmse']:.4f} m (1.2 x noise = {1.2 * NOISE:.3f} m)")
+    paint_gate = no_paint_gate(row)
+    if paint_gate is not None:
+        print(f"  no-paint gate (<= 2 cm, <= 0.01 deg): [{verdict(paint_gate)}]")
     gate = drift_free_gate(row)
     if gate is not None:
         print(f"  drift-free gate (drawn error <= 2 cm, <= 0.01 deg, point-to-plane RMSE <= 1.2 x noise): "
@@ -235,6 +284,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--drift-free", action="store_true",
                         help="run the drift-free scenes only (perfect and the *-nodrift variants)")
     parser.add_argument("--json", type=Path, help="write the rows as JSON")
+    parser.add_argument("--intensity-variant", nargs="+", choices=INTENSITY_VARIANTS, default=[],
+                        help="run each scene with its intensity rewritten to carry no paint contrast "
+                             "(instead of as simulated), gated at <= 2 cm, <= 0.01 deg")
     args = parser.parse_args(argv)
     rows = []
     names = [n for n in args.scenes if SCENES[n].drift_free] if args.drift_free else args.scenes
@@ -243,16 +295,18 @@ def main(argv: list[str] | None = None) -> int:
         if not scene.map_path.exists():
             print(f"[{name}] skipped: {scene.map_path} not found", file=sys.stderr)
             continue
-        row = run_scene(scene, args.cache, args.oracle)
-        print_row(row)
-        sys.stdout.flush()
-        rows.append(row)
+        for variant in args.intensity_variant or [None]:
+            row = run_scene(scene, args.cache, args.oracle, variant)
+            print_row(row)
+            sys.stdout.flush()
+            rows.append(row)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1, default=float) + "\n")
     print("\n                  known error       drawn alone")
     print("scene             err cm  rot deg   err cm  rot deg  p2plRMSE  gate  OA      mIoU    unk rec  wall s")
     for r in rows:
         gate = drift_free_gate(r)
+        gate = no_paint_gate(r) if gate is None else gate and no_paint_gate(r) is not False
         mark = "-" if gate is None else verdict(gate)
         if "failed" in r:
             print(f"{r['scene']:<17} registration failed{'':>34}{mark:<4}")
@@ -261,7 +315,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r['scene']:<17} {r['mean_3d'] * 100:6.2f}  {r['rotation_deg']:7.4f}   {d['mean_3d'] * 100:6.2f}  "
               f"{d['rotation_deg']:7.4f}  {r['plane_rmse']:.4f}    {mark:<4}  "
               f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {r['wall_s']:6.1f}")
-    return 1 if any(drift_free_gate(r) is False for r in rows) else 0
+    return 1 if any(drift_free_gate(r) is False or no_paint_gate(r) is False for r in rows) else 0
 
 
 if __name__ == "__main__":
