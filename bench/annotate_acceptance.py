@@ -163,6 +163,29 @@ def without_paint_contrast(scan, variant: str, seed: int = 0):
     return PointCloud(scan.xyz, {**scan.dims, "intensity": rewritten}, scan.crs)
 
 
+def register_only(map_path: Path, scan):
+    """annotate's registration alone (its map, synthetic cloud, crop and decimation, then
+    :func:`hdgis.register.register`), without the label transfer: the registration figures
+    in a fraction of the time. Returns an object with ``registration`` as annotate's."""
+    from types import SimpleNamespace
+
+    from hdgis.annotate import AnnotateConfig
+    from hdgis.catalog import load_catalog
+    from hdgis.layers import read_layers
+    from hdgis.lasio import PointCloud
+    from hdgis.register import map_in_scan_crs, register, voxel_decimate
+    from hdgis.register.geometry import within_footprint
+    from hdgis.synth import SynthConfig, sample
+
+    config, catalog = AnnotateConfig(progress=False), load_catalog()
+    layers = read_layers(map_path, epsilon=config.epsilon)
+    synthetic, scan, _ = map_in_scan_crs(sample(layers, SynthConfig(), catalog).cloud, scan, layers, None)
+    synthetic = synthetic.subset(within_footprint(synthetic.xyz, scan.xyz, config.crop_margin))
+    keep = voxel_decimate(scan.xyz, config.decimate_voxel)
+    decimated = PointCloud(scan.xyz[keep], {"intensity": scan.dims["intensity"][keep]}, scan.crs)
+    return SimpleNamespace(registration=register(synthetic, decimated, config.registration, catalog=catalog))
+
+
 def no_paint_gate(row: dict) -> bool | None:
     """A variant without paint contrast: <= 2 cm and <= 0.01 deg against the known error
     (drift-free scenes: the drawn misregistration alone); None for the scans as simulated.
@@ -176,7 +199,8 @@ def no_paint_gate(row: dict) -> bool | None:
     return err["mean_3d"] <= 0.02 and err["rotation_deg"] <= 0.01
 
 
-def run_scene(scene: Scene, cache: Path, oracle: bool, intensity_variant: str | None = None) -> dict:
+def run_scene(scene: Scene, cache: Path, oracle: bool, intensity_variant: str | None = None,
+              registration_only: bool = False) -> dict:
     from hdgis.annotate import AnnotateConfig, annotate
     from hdgis.catalog import load_catalog
     from hdgis.transfer import TransferConfig, transfer_labels, with_transform
@@ -190,7 +214,8 @@ def run_scene(scene: Scene, cache: Path, oracle: bool, intensity_variant: str | 
         label = f"{scene.name}/{intensity_variant}"
     started = time.perf_counter()
     try:
-        result = annotate(scene.map_path, scan, AnnotateConfig(progress=False))
+        result = register_only(scene.map_path, scan) if registration_only else \
+            annotate(scene.map_path, scan, AnnotateConfig(progress=False))
     except RegistrationError as error:
         return {"scene": label, "points": len(scan), "failed": str(error), "drift_free": scene.drift_free,
                 "intensity_variant": intensity_variant, "wall_s": time.perf_counter() - started}
@@ -199,14 +224,16 @@ def run_scene(scene: Scene, cache: Path, oracle: bool, intensity_variant: str | 
     names = {c.id: c.name for c in catalog.classes}
     reg = result.registration
     row = {"scene": label, "intensity_variant": intensity_variant,
-           "points": len(scan), "wall_s": wall, "timings": result.timings,
+           "points": len(scan), "wall_s": wall, "timings": getattr(result, "timings", {}),
            "transform": reg.transform.tolist(), "true_transform": truth_t.tolist(),
            "drawn_transform": drawn_t.tolist(), "drift_free": scene.drift_free,
            "stages": reg.stages,
            "fitness": reg.fitness, "inlier_rmse": reg.inlier_rmse, "plane_rmse": reg.plane_rmse,
            **registration_errors(reg.transform, truth_t, scan.xyz),
-           "drawn": registration_errors(reg.transform, drawn_t, scan.xyz),
-           "labels": label_scores(scan.dims["truth"], result.labelled.dims["class_id"], names)}
+           "drawn": registration_errors(reg.transform, drawn_t, scan.xyz)}
+    if registration_only:
+        return row
+    row["labels"] = label_scores(scan.dims["truth"], result.labelled.dims["class_id"], names)
     if oracle:
         labelled = transfer_labels(scan, None, result.layers,
                                    with_transform(TransferConfig(), truth_t), catalog)
@@ -236,7 +263,8 @@ def print_row(row: dict) -> None:
             print(f"  no-paint gate (a flat map may refuse): [{verdict(no_paint_gate(row))}]")
         return
     c = row["centre"]
-    print(f"\n== {row['scene']}: {row['points']:,} points, annotate {row['wall_s']:.1f} s "
+    print(f"\n== {row['scene']}: {row['points']:,} points, {'annotate' if 'labels' in row else 'register'} "
+          f"{row['wall_s']:.1f} s "
           f"({', '.join(f'{k} {v:.1f}' for k, v in row['timings'].items())})")
     print(f"registration vs the known error: mean error {row['mean_3d'] * 100:.2f} cm (xy {row['mean_xy'] * 100:.2f}, "
           f"z {row['mean_z'] * 100:.2f}) [{verdict(row['mean_3d'] <= 0.02)}]; at centre "
@@ -287,6 +315,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--intensity-variant", nargs="+", choices=INTENSITY_VARIANTS, default=[],
                         help="run each scene with its intensity rewritten to carry no paint contrast "
                              "(instead of as simulated), gated at <= 2 cm, <= 0.01 deg")
+    parser.add_argument("--registration-only", action="store_true",
+                        help="register only (annotate's inputs, no label transfer): the registration figures")
     args = parser.parse_args(argv)
     rows = []
     names = [n for n in args.scenes if SCENES[n].drift_free] if args.drift_free else args.scenes
@@ -296,7 +326,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[{name}] skipped: {scene.map_path} not found", file=sys.stderr)
             continue
         for variant in args.intensity_variant or [None]:
-            row = run_scene(scene, args.cache, args.oracle, variant)
+            row = run_scene(scene, args.cache, args.oracle, variant, args.registration_only)
             print_row(row)
             sys.stdout.flush()
             rows.append(row)
@@ -311,7 +341,8 @@ def main(argv: list[str] | None = None) -> int:
         if "failed" in r:
             print(f"{r['scene']:<17} registration failed{'':>34}{mark:<4}")
             continue
-        lab, d = r["labels"], r["drawn"]
+        nan = float("nan")
+        lab, d = r.get("labels", {"oa": nan, "miou": nan, "unknown_recall": nan}), r["drawn"]
         print(f"{r['scene']:<17} {r['mean_3d'] * 100:6.2f}  {r['rotation_deg']:7.4f}   {d['mean_3d'] * 100:6.2f}  "
               f"{d['rotation_deg']:7.4f}  {r['plane_rmse']:.4f}    {mark:<4}  "
               f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {r['wall_s']:6.1f}")
