@@ -112,9 +112,16 @@ def test_report_has_provenance_readable_registration_gates_counts_and_truth_erro
     assert provenance["parameters"]["decimate_voxel"] == 0.1 and "Provenance" in text
     # the registration where the scan is: the simulated 1.2/-0.9/0.2 m and 0.8 degrees about its centre
     at = figures["registration_at_centre"]
-    expected = at_centre(truth, np.median(result.labelled.xyz, axis=0))
+    centre = np.median(result.labelled.xyz, axis=0)
+    # the report reads the estimate exactly ...
+    own = at_centre(result.registration.transform, centre)
+    np.testing.assert_allclose(at["shift_m"], own["shift_m"], atol=1e-9)
+    assert at["yaw_deg"] == pytest.approx(own["yaw_deg"], abs=1e-9)
+    # ... and the estimate is the simulated error, to this small scene's registration accuracy
+    # (3 cm; 0.03 degrees: its few objects are weighted by their own misplacement now)
+    expected = at_centre(truth, centre)
     np.testing.assert_allclose(at["shift_m"], expected["shift_m"], atol=0.03)
-    assert at["yaw_deg"] == pytest.approx(expected["yaw_deg"], abs=0.02)
+    assert at["yaw_deg"] == pytest.approx(expected["yaw_deg"], abs=0.03)
     assert abs(at["yaw_deg"]) > 0.5 and "At the scan" in text
     gate = next(g for g in figures["gates"] if g["gate"].startswith("fitness"))
     assert gate["value"] == pytest.approx(result.registration.overlap_fitness) and gate["threshold"] == 0.15
