@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     from hdgis.catalog import load_catalog
-    from hdgis.layers import read_layers
+    from hdgis.mapio import read_layers
     from hdgis.lasio import read_cloud
     from hdgis.register import apply_transform, read_transform
     from hdgis.simulate import transform_path

@@ -37,7 +37,8 @@ sys.path.insert(0, str(REPO))
 import numpy as np  # noqa: E402
 
 from hdgis.errors import HdgisWarning  # noqa: E402
-from hdgis.layers import read_layers, triangles  # noqa: E402
+from hdgis.layers import triangles  # noqa: E402
+from hdgis.mapio import read_layers  # noqa: E402
 from hdgis.synth import SAMPLING_METHODS, SynthConfig, c2c_table, format_c2c_table, sample  # noqa: E402
 from hdgis.synth import surface  # noqa: E402
 
@@ -159,9 +160,9 @@ def bench_synth(map_path: Path, density: float = 100.0, repeat: int = 3,
 
 
 def surface_threads(workers: int | None) -> int:
-    from hdgis.synth.sampler import _workers
+    from hdgis._parallel import thread_count
 
-    return _workers(workers)
+    return thread_count(workers)
 
 
 def bench_c2c(map_path: Path, density: float = 100.0, seed: int = 0) -> None:
@@ -185,8 +186,9 @@ def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repe
     CPUs available) and with one thread, and bare Embree on as many random
     beams, for reference.
     """
+    from hdgis._parallel import thread_count
     from hdgis.simulate import SimulationConfig, run_simulation
-    from hdgis.simulate.scanner import _threads, scan
+    from hdgis.simulate.scanner import scan
 
     map_path = map_path or default_map()
     layers = read_layers(map_path)
@@ -197,7 +199,7 @@ def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repe
         timings = run_simulation(layers, config).timings
         stages = {key: min(value, timings[key]) for key, value in stages.items()}
     rays, points = sim.rays, len(sim.cloud)
-    n_threads = _threads(threads)
+    n_threads = thread_count(threads)
     load_scan = _load()
     scan_best, _, _, _ = _timed(lambda: scan(sim.world, sim.passes, config, threads=n_threads), repeat)
     scan_one, scan_one_cpu, _, _ = _timed(lambda: scan(sim.world, sim.passes, config, threads=1), repeat)

@@ -11,7 +11,8 @@ import pytest
 from hdgis.errors import InputError
 from hdgis.info import describe_las
 from hdgis.lasio import PointCloud, read_cloud, write_cloud
-from hdgis.layers import check_layer_names, read_layers
+from hdgis.layers import check_layer_names
+from hdgis.mapio import read_layers
 from hdgis.pdal.las import header_info, read_las
 
 UTM32 = pyproj.CRS.from_epsg(25832)

@@ -437,7 +437,8 @@ def test_cli_writes_scan_and_transform(tmp_path):
 
 @pytest.mark.skipif(not (REFERENCE_XODR / "esmini__parking_demo.gpkg").exists(), reason="../shared absent")
 def test_real_map_trees_are_larger_than_the_map_and_return_twice():
-    from hdgis.layers import read_layers, triangles
+    from hdgis.layers import triangles
+    from hdgis.mapio import read_layers
 
     path = REFERENCE_XODR / "esmini__parking_demo.gpkg"
     sim = run_simulation(path, SimulationConfig(max_length=80.0, misregistration=(0.0, 0.0), terrain_margin=10.0))

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from hdgis.catalog import load_catalog
 from hdgis.cli.main import cli
 from hdgis.lasio import read_cloud, write_cloud
-from hdgis.layers import read_layers
+from hdgis.mapio import read_layers
 from hdgis.synth import LAYER_CODES, SynthConfig, sample, synthesize
 from synth_helpers import small_map
 

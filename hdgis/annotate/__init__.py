@@ -2,7 +2,7 @@
 
 ``annotate(map_path, scan, config)`` runs, in order:
 
-1. **map**: the map's layers (:func:`hdgis.layers.read_layers`; OpenDRIVE converted on the fly);
+1. **map**: the map's layers (:func:`hdgis.mapio.read_layers`; OpenDRIVE converted on the fly);
 2. **synthesize**: the labelled synthetic cloud (:func:`hdgis.synth.sample`), cropped to the
    scan's extent plus ``crop_margin``;
 3. **decimate**: the scan thinned to ``decimate_voxel`` for the registration (one real
@@ -150,7 +150,7 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
     Raises :class:`hdgis.errors.RegistrationError` (and labels nothing) when the map cannot be
     registered to the scan.
     """
-    from hdgis.layers import read_layers
+    from hdgis.mapio import read_layers
     from hdgis.synth import SynthConfig, sample
 
     config = config or AnnotateConfig()

@@ -48,7 +48,7 @@ def synth(map_path: Path, output: Path, sampling: str, density: float, volume_de
     from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
     from hdgis.lasio import write_cloud
-    from hdgis.layers import read_layers
+    from hdgis.mapio import read_layers
     from hdgis.synth import SynthConfig, sample
 
     config = SynthConfig(sampling=sampling, density=density, volume_density=volume_density,

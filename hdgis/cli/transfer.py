@@ -53,7 +53,7 @@ def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
     from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
     from hdgis.lasio import read_cloud, write_cloud
-    from hdgis.layers import read_layers
+    from hdgis.mapio import read_layers
     from hdgis.register import map_in_scan_crs, read_transform
     from hdgis.transfer import TransferConfig, transfer_labels
 

@@ -17,7 +17,7 @@ from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError
 from hdgis.lasio import PointCloud, write_cloud
 from hdgis.register.geometry import voxel_decimate
-from hdgis.layers import read_layers
+from hdgis.mapio import read_layers
 from hdgis.simulate import georef
 from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.scanner import Returns, frame_order, scan
@@ -252,7 +252,7 @@ def simulate(map_path_or_layers: str | Path | dict[str, gpd.GeoDataFrame],
     Parameters
     ----------
     map_path_or_layers
-        An ``.xodr`` or GeoPackage path, or the layers as :func:`hdgis.layers.read_layers` returns them.
+        An ``.xodr`` or GeoPackage path, or the layers as :func:`hdgis.mapio.read_layers` returns them.
     config
         :class:`SimulationConfig` (defaults when omitted).
     catalog

@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from hdgis._atomic import atomic_output
 from hdgis._matrix import read_transform  # noqa: F401  (the one transform reader, re-exported)
+from hdgis._parallel import thread_count
 
 CONVENTION = ("points_scan = matrix @ points_true (homogeneous column vectors in the map CRS); "
               "matrix = [[R, pivot + translation - R @ pivot], [0, 0, 0, 1]], "
@@ -130,7 +131,7 @@ def apply(matrix: np.ndarray, xyz: np.ndarray, offset=None) -> np.ndarray:
     xyz = np.asarray(xyz, float)
     out = np.empty_like(xyz)
     add = np.zeros(3) if offset is None else np.asarray(offset, float)
-    threads = _threads() if len(xyz) >= _PARALLEL_POINTS else 1
+    threads = thread_count() if len(xyz) >= _PARALLEL_POINTS else 1
     bounds = np.linspace(0, len(xyz), threads + 1).astype(int)
 
     def block(k: int) -> None:
@@ -158,12 +159,6 @@ def apply(matrix: np.ndarray, xyz: np.ndarray, offset=None) -> np.ndarray:
 
 #: Points from which :func:`apply` splits the work over threads.
 _PARALLEL_POINTS = 200_000
-
-
-def _threads() -> int:
-    from hdgis.simulate.scanner import _threads as scanner_threads
-
-    return scanner_threads(None)
 
 
 def transform_path(scan_path: str | Path) -> Path:

@@ -14,12 +14,12 @@ so the scan does not depend on how many threads or processes cast it.
 from __future__ import annotations
 
 import multiprocessing
-import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 
 import numpy as np
 
+from hdgis._parallel import thread_count
 from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.trajectory import Pass
 from hdgis.simulate.world import MATERIAL_ID, POROUS, REFLECTIVITY, World
@@ -193,7 +193,7 @@ def scan(world: World, passes: list[Pass], config: SimulationConfig, workers: in
         finally:
             _SETUP = None
     else:
-        threads = _threads(threads)
+        threads = thread_count(threads)
         if threads > 1 and len(tasks) > 0:
             with ThreadPoolExecutor(threads) as pool, ThreadPoolExecutor(threads) as casting:
                 setup.casting = (casting, threads)
@@ -461,13 +461,6 @@ def _cast(scene, origins: np.ndarray, directions: np.ndarray, max_dist: np.ndarr
     for future in [pool.submit(piece, k) for k in range(pieces)]:
         future.result()
     return prim, dist
-
-
-def _threads(threads: int | None) -> int:
-    if threads is not None:
-        return max(1, int(threads))
-    available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, min(4, available))
 
 
 def _optics(prim: np.ndarray, direction: np.ndarray, normal_rows: np.ndarray,

@@ -288,9 +288,9 @@ _PARALLEL_QUERY = 20_000
 def _query(tree: cKDTree, points: np.ndarray, **options):
     """``tree.query(points, **options)``, in parallel threads for large queries."""
     if len(points) >= _PARALLEL_QUERY:
-        from hdgis.simulate.scanner import _threads
+        from hdgis._parallel import thread_count
 
-        options["workers"] = _threads(None)
+        options["workers"] = thread_count()
     return tree.query(points, **options)
 
 

@@ -20,7 +20,6 @@ that a mark's points all carry the mark's class. Each point carries:
 
 from __future__ import annotations
 
-import os
 import warnings
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -32,10 +31,12 @@ import numpy as np
 import pandas as pd
 
 from hdgis._budget import check_memory
+from hdgis._parallel import thread_count
 from hdgis.catalog import SURFACE, UNMAPPED, Catalog, load_catalog
 from hdgis.errors import HdgisWarning, InputError
 from hdgis.lasio import PointCloud
-from hdgis.layers import LAYER_ORDER, read_layers, triangles
+from hdgis.layers import LAYER_ORDER, triangles
+from hdgis.mapio import read_layers
 from hdgis.synth import overlay, surface, volume
 from hdgis.synth.config import SynthConfig
 
@@ -200,7 +201,7 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
     # layers). The overlay test, the labels and the class counts of a chunk are
     # computed in its worker (the Lane chunks wait there for the index while
     # the other workers sample); this thread only copies the chunks into place.
-    workers = _workers(workers)
+    workers = thread_count(workers)
 
     def fill_volumes() -> list[tuple[list[dict[str, np.ndarray]], float, int]]:
         return [_fill(tris, row, tri_class, is_volumetric, config,
@@ -337,7 +338,7 @@ def synthesize(map_path: str | Path, config: SynthConfig | None = None,
                catalog: Catalog | str | Path | None = None, **xodr_options) -> PointCloud:
     """The labelled synthetic cloud of a map file (``.xodr`` or ``.gpkg``).
 
-    ``xodr_options`` (``epsilon``, ...) go to :func:`hdgis.layers.read_layers`
+    ``xodr_options`` (``epsilon``, ...) go to :func:`hdgis.mapio.read_layers`
     for OpenDRIVE input.
     """
     config = config or SynthConfig()
@@ -345,13 +346,6 @@ def synthesize(map_path: str | Path, config: SynthConfig | None = None,
 
 
 # ---- helpers ------------------------------------------------------------------
-
-def _workers(workers: int | None) -> int:
-    if workers is not None:
-        return max(1, int(workers))
-    return max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                      else (os.cpu_count() or 1)))
-
 
 def _class_ids(catalog: Catalog, names: tuple[str, ...], what: str) -> np.ndarray:
     unknown = [n for n in names if n not in catalog.by_name]

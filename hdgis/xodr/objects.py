@@ -20,16 +20,10 @@ import math
 
 import numpy as np
 
+from hdgis.xodr._frame import BOX_TRIS, box, euler, offset_in_frame
 from hdgis.xodr.model import ObjectRepeat, RoadObject
-from hdgis.xodr.road import offset_in_frame
 
 __all__ = ["object_mesh", "cylinder", "box"]
-
-
-def box(w: float, l: float, h: float) -> tuple[np.ndarray, np.ndarray]:
-    from hdgis.xodr.road import _box
-
-    return _box(w, l, h)
 
 
 def cylinder(eps: float, radius: float, height: float) -> tuple[np.ndarray, np.ndarray]:
@@ -98,15 +92,13 @@ def _instances(geo, obj: RoadObject, rep: ObjectRepeat, rot: np.ndarray, ss: np.
 
 def _boxes(w: np.ndarray, length: float, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (k, 8, 3) of k boxes of widths ``w`` and heights ``h`` (the layout of :func:`box`)."""
-    from hdgis.xodr.road import _BOX_TRIS
-
     k = len(w)
     local = np.zeros((k, 8, 3))
     half_l, half_w = length / 2, w / 2
     local[:, :, 0] = np.array([half_l, -half_l, -half_l, half_l] * 2)[None, :]
     local[:, :, 1] = np.stack([half_w, half_w, -half_w, -half_w] * 2, axis=1)
     local[:, 4:, 2] = h[:, None]
-    return local, _BOX_TRIS
+    return local, BOX_TRIS
 
 
 def _repeat_mesh(geo, obj: RoadObject, rep: ObjectRepeat, rot: np.ndarray) -> list[np.ndarray]:
@@ -242,9 +234,7 @@ def _outline_mesh(geo, obj: RoadObject, corners, rot: np.ndarray):
 
 def object_mesh(geo, obj: RoadObject):
     """All triangles of one road object: a finisher to call with ``geo.resolve_placements()``."""
-    from hdgis.xodr.road import _euler
-
-    rot = _euler(obj.roll, obj.pitch, obj.hdg)
+    rot = euler(obj.roll, obj.pitch, obj.hdg)
     repeats = list(obj.repeats)
     if not repeats and not obj.outlines:
         h = obj.height or 0.0

@@ -14,13 +14,16 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from hdgis.errors import XodrWarning
+from hdgis.xodr._frame import box, euler, offset_in_frame
 from hdgis.xodr._poly import MAX_SAMPLES, CubicSpline, TooManySamples
 from hdgis.xodr.model import Lane, LaneSection, Road, RoadObject, RoadSignal
+from hdgis.xodr.objects import object_mesh
 
 __all__ = ["RoadGeometry", "MarkPiece", "Envelope", "now", "SIGNAL_THICKNESS", "DEFAULT_BROKEN_PATTERN",
            "ENVELOPE_TOL"]
@@ -681,26 +684,17 @@ class RoadGeometry:
 
     def signal_mesh(self, sig: RoadSignal):
         """A finisher: call it with :meth:`resolve_placements`' result."""
-        rot = _euler(sig.roll, sig.pitch, sig.h_offset)
-        verts, tris = _box(sig.width, SIGNAL_THICKNESS, sig.height)
+        rot = euler(sig.roll, sig.pitch, sig.h_offset)
+        verts, tris = box(sig.width, SIGNAL_THICKNESS, sig.height)
         handle = self.place_later(verts, tris, rot, sig.s0, sig.t0, sig.z_offset)
         return lambda placed: placed[handle]
 
     def signal_point(self, sig: RoadSignal) -> np.ndarray:
         return self.xyz(np.array([sig.s0]), sig.t0, sig.z_offset)[0]
 
-    def object_mesh(self, obj: RoadObject) -> np.ndarray:
-        from hdgis.xodr.objects import object_mesh
-
+    def object_mesh(self, obj: RoadObject) -> Callable[[list], np.ndarray]:
+        """A finisher, as :meth:`signal_mesh`'s: see :func:`hdgis.xodr.objects.object_mesh`."""
         return object_mesh(self, obj)
-
-
-def offset_in_frame(frame: tuple, t, h) -> np.ndarray:
-    """Points ``p0 + t·e_t + h·e_h`` (n, 3) of a frame (p0, e_s, e_t, e_h) at n values of s."""
-    p0, _, e_t, e_h = frame
-    t = np.broadcast_to(np.asarray(t, dtype=float), p0.shape[:1])[:, None]
-    h = np.broadcast_to(np.asarray(h, dtype=float), p0.shape[:1])[:, None]
-    return p0 + t * e_t + h * e_h
 
 
 def now(geo: "RoadGeometry", finisher):
@@ -756,23 +750,3 @@ def _default_pattern(mark_type: str, s0: float, s1: float, width: float) -> list
         else:
             pieces.append(MarkPiece(s0, s1, off, width, mark_type))
     return pieces
-
-
-def _euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    su, cu = math.sin(roll), math.cos(roll)
-    sv, cv = math.sin(pitch), math.cos(pitch)
-    sw, cw = math.sin(yaw), math.cos(yaw)
-    return np.array([[cv * cw, su * sv * cw - cu * sw, su * sw + cu * sv * cw],
-                     [cv * sw, cu * cw + su * sv * sw, cu * sv * sw - su * cw],
-                     [-sv, su * cv, cu * cv]])
-
-
-_BOX_TRIS = np.array([0, 3, 1, 3, 2, 1, 4, 5, 7, 7, 5, 6, 7, 6, 3, 3, 6, 2, 5, 4, 1, 1, 4, 0, 0, 4, 7,
-                      7, 3, 0, 1, 6, 5, 1, 2, 6]).reshape(-1, 3)
-
-
-def _box(w: float, l: float, h: float) -> tuple[np.ndarray, np.ndarray]:
-    verts = np.array([[l / 2, w / 2, 0], [-l / 2, w / 2, 0], [-l / 2, -w / 2, 0], [l / 2, -w / 2, 0],
-                      [l / 2, w / 2, h], [-l / 2, w / 2, h], [-l / 2, -w / 2, h], [l / 2, -w / 2, h]],
-                     dtype=float)
-    return verts, _BOX_TRIS
