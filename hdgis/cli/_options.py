@@ -2,31 +2,124 @@
 
 The same thing gets the same option name, type and help in every command
 (``hdgis synth``, ``simulate``, ``render``, ...); a command passes ``dest``
-only where its function names the parameter differently.
+only where its function names the parameter differently, and ``help`` only
+where the general text would say less than its own.
 """
 
 from __future__ import annotations
 
 import importlib
+import logging
 import math
+import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
+Decorator = Callable[[Any], Any]
+
 _CLASSES_HELP = "Class catalog TOML (default: the shipped one)."
+_VERBOSITY = "hdgis.verbosity"  # key of the -v/-q counts in the root context's meta
 
 
-def classes_option(dest: str = "classes", help: str = _CLASSES_HELP) -> Callable[[Any], Any]:
+def overwrite_option(help: str = "Replace existing outputs.") -> Decorator:
+    """``--overwrite``: replace outputs that exist (without it they are refused, before any work)."""
+    return click.option("--overwrite", is_flag=True, help=help)
+
+
+def progress_option() -> Decorator:
+    """``--progress/--no-progress``: progress bars on stderr (on by default), as ``progress``."""
+    return click.option("--progress/--no-progress", default=True, show_default=True,
+                        help="Progress bars on stderr.")
+
+
+def output_option(help: str, required: bool = True) -> Decorator:
+    """``-o/--output FILE``, as ``output``."""
+    return click.option("-o", "--output", required=required,
+                        type=click.Path(dir_okay=False, path_type=Path), help=help)
+
+
+def assume_crs_option(what: str = "the scan or the map") -> Decorator:
+    """``--assume-crs CRS``: the CRS of an input that has none."""
+    return click.option("--assume-crs", help=f"CRS of {what} when it has none (EPSG code, WKT, PROJ).")
+
+
+def icp_method_option() -> Decorator:
+    """``--method``: the ICP variant of the registration (register, annotate)."""
+    from hdgis.register.config import METHODS
+
+    return click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane",
+                        show_default=True, help="ICP variant.")
+
+
+def min_fitness_option() -> Decorator:
+    """``--min-fitness``: the registration's acceptance gate (register, annotate)."""
+    return click.option("--min-fitness", type=limited("hdgis.register.config", "min_fitness"), default=0.15,
+                        show_default=True, help="Refuse a registration whose fitness is lower.")
+
+
+def verbosity_options() -> Decorator:
+    """``-v/--verbose`` and ``-q/--quiet`` (repeatable), before or after the subcommand.
+
+    The counts add up over the command line (``hdgis -v synth ... -v`` is ``-vv``):
+    the default shows warnings, ``-v`` the INFO log (what each stage did, the resolved
+    configuration, the time and memory of the run), ``-vv`` DEBUG and the traceback of
+    an internal error; ``-q`` hides hdgis' warnings too.
+    """
+    def decorate(function: Any) -> Any:
+        function = click.option("-q", "--quiet", count=True, expose_value=False, callback=_count,
+                                help="Less log output (repeatable).")(function)
+        return click.option("-v", "--verbose", count=True, expose_value=False, callback=_count,
+                            help="More log output (repeatable).")(function)
+    return decorate
+
+
+def _count(ctx: click.Context, param: click.Parameter, value: int) -> int:
+    counts = ctx.find_root().meta.setdefault(_VERBOSITY, {"verbose": 0, "quiet": 0})
+    counts[param.name] += value
+    configure_logging(counts["verbose"], counts["quiet"])
+    return value
+
+
+class _StderrHandler(logging.Handler):
+    """``hdgis: message`` on the sys.stderr of the moment (a CliRunner swaps it per run)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        click.echo(f"hdgis: {record.getMessage()}", err=True)
+
+
+def verbosity(ctx: click.Context | None = None) -> int:
+    """``-v`` count minus ``-q`` count given so far on the command line."""
+    ctx = ctx or click.get_current_context(silent=True)
+    counts = ctx.find_root().meta.get(_VERBOSITY, {}) if ctx is not None else {}
+    return counts.get("verbose", 0) - counts.get("quiet", 0)
+
+
+def configure_logging(verbose: int, quiet: int) -> None:
+    """hdgis' loggers at WARNING, INFO (``-v``) or DEBUG (``-vv``), written to stderr
+    as ``hdgis: message``; hdgis' warnings hidden when ``-q`` outweighs ``-v``."""
+    from hdgis.errors import HdgisWarning
+
+    logger = logging.getLogger("hdgis")
+    logger.setLevel(max(logging.DEBUG, logging.WARNING - 10 * (verbose - quiet)))
+    if not any(isinstance(handler, _StderrHandler) for handler in logger.handlers):
+        logger.addHandler(_StderrHandler())
+    if quiet > verbose:
+        warnings.simplefilter("ignore", HdgisWarning)
+
+
+def classes_option(dest: str = "classes", help: str = _CLASSES_HELP) -> Decorator:
     """``--classes PATH``: the class catalog to use instead of the shipped one."""
     return click.option("--classes", dest, type=click.Path(dir_okay=False, path_type=Path), help=help)
 
 
-def epsilon_option() -> Callable[[Any], Any]:
-    """``--epsilon M``: the OpenDRIVE sampling tolerance for commands that also take a GeoPackage."""
+def epsilon_option(help: str = "OpenDRIVE input: linear-approximation tolerance (m).") -> Decorator:
+    """``--epsilon M``: the OpenDRIVE sampling tolerance (m, finite, > 0)."""
     return click.option("--epsilon", type=FiniteRange(0, min_open=True), default=0.1, show_default=True,
-                        help="OpenDRIVE input: linear-approximation tolerance (m).")
+                        help=help)
 
 
 def limited(limits: dict[str, tuple] | str, name: str, kind: type = float) -> click.ParamType:

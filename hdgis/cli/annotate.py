@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, epsilon_option, limited
-from hdgis.register import METHODS
+from hdgis.cli._options import (assume_crs_option, classes_option, epsilon_option, icp_method_option, limited,
+                                min_fitness_option, output_option, overwrite_option, progress_option)
 from hdgis.register.config import LIMITS as REGISTER_LIMITS
 from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 
@@ -15,31 +15,28 @@ from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 @click.command()
 @click.argument("map_path", metavar="MAP", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Labelled scan, .las or .laz.")
+@output_option("Labelled scan, .las or .laz.")
 @click.option("--report", "report_dir", type=click.Path(file_okay=False, path_type=Path),
               help="Folder for the report (figures.json, PNGs, index.html).")
 @click.option("--transform", "transform_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Also write the registration as a transform JSON.")
-@click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
-              help="ICP variant.")
+@icp_method_option()
 @click.option("--max-distance", type=limited(REGISTER_LIMITS, "max_distance"),
               help="Final ICP correspondence distance (m).  [default: 0.1]")
-@click.option("--min-fitness", type=limited(REGISTER_LIMITS, "min_fitness"), default=0.15, show_default=True,
-              help="Refuse a registration whose fitness is lower.")
+@min_fitness_option()
 @click.option("--transfer", "transfer_method", type=click.Choice(["map", "knn"]), default="map",
               show_default=True, help="Label transfer method.")
 @click.option("--density", type=limited(SYNTH_LIMITS, "density"), default=100.0, show_default=True,
               help="Synthetic cloud: surface points per m².")
-@click.option("--assume-crs", help="CRS of the scan or the map when it has none (EPSG code, WKT, PROJ).")
+@assume_crs_option()
 @classes_option()
 @epsilon_option()
-@click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@progress_option()
+@overwrite_option()
 def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
              transform_path: Path | None, method: str, max_distance: float | None,
              min_fitness: float, transfer_method: str, density: float, assume_crs: str | None,
-             classes: Path | None, epsilon: float, no_progress: bool, overwrite: bool) -> None:
+             classes: Path | None, epsilon: float, progress: bool, overwrite: bool) -> None:
     """Label SCAN from MAP (.xodr or .gpkg): layers -> synthetic cloud -> decimate ->
     register -> transfer, with a progress bar per stage.
 
@@ -73,7 +70,7 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
         registration=RegistrationConfig(method=method, max_distance=max_distance, min_fitness=min_fitness),
         transfer=TransferConfig(method=transfer_method),
         epsilon=epsilon, catalog=None if classes is None else str(classes), assume_crs=assume_crs,
-        progress=not no_progress)
+        progress=progress)
     result = run(map_path, scan, config)
     click.echo(result.registration.summary())
     write_cloud(output, result.labelled, overwrite=overwrite, class_table=catalog.lookup_table())

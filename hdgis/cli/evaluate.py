@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import NumberList, classes_option
+from hdgis.cli._options import NumberList, classes_option, overwrite_option
 
 
 @click.command()
@@ -22,7 +22,7 @@ from hdgis.cli._options import NumberList, classes_option
               help="Write the report as JSON.")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write the per-class table as CSV.")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@overwrite_option()
 def evaluate(labelled: Path, truth: str, pred: str, classes: Path | None, remap: str | None,
              ignore: tuple[int, ...], json_path: Path | None, csv_path: Path | None, overwrite: bool) -> None:
     """Score the labels of LABELLED against a truth dimension or file.

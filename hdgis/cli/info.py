@@ -8,6 +8,8 @@ from typing import Any
 
 import click
 
+from hdgis.cli._options import epsilon_option
+
 EPILOG = """\b
 Examples:
   hdgis info map.gpkg
@@ -20,8 +22,7 @@ Examples:
 @click.argument("path", metavar="FILE", type=click.Path(path_type=Path))
 @click.option("--layers", is_flag=True,
               help="OpenDRIVE only: convert the map and count the features of each layer.")
-@click.option("--epsilon", type=click.FloatRange(min=0, min_open=True), default=0.1,
-              show_default=True, help="OpenDRIVE with --layers: sampling tolerance in metres.")
+@epsilon_option(help="OpenDRIVE with --layers: sampling tolerance in metres.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def info(path: Path, layers: bool, epsilon: float, as_json: bool) -> None:
     """Summarise FILE (.gpkg, .xodr, .las, .laz).

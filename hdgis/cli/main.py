@@ -13,13 +13,17 @@ import logging
 import signal
 import sys
 import threading
+import time
 import traceback
 import warnings
 
 import click
 
 from hdgis import __version__
+from hdgis.cli._options import verbosity, verbosity_options
 from hdgis.errors import HdgisError, HdgisWarning
+
+log = logging.getLogger("hdgis.cli")
 
 # name -> (module, attribute, one-line help). The help is repeated here so that
 # `hdgis --help` lists every command without importing any of them.
@@ -49,7 +53,7 @@ class LazyGroup(click.Group):
         if name not in SUBCOMMANDS or not _module_exists(SUBCOMMANDS[name][0]):
             return None
         module, attribute, _ = SUBCOMMANDS[name]
-        return getattr(importlib.import_module(module), attribute)
+        return with_verbosity(getattr(importlib.import_module(module), attribute))
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         rows = [(name, SUBCOMMANDS[name][2]) for name in self.list_commands(ctx)]
@@ -60,8 +64,12 @@ class LazyGroup(click.Group):
     def invoke(self, ctx: click.Context):  # noqa: D401 - click API
         from hdgis._atomic import received_signal
 
+        started = time.perf_counter()
         try:
-            return super().invoke(ctx)
+            result = super().invoke(ctx)
+            log.info("%s: done in %.2f s, peak memory %.0f MiB", ctx.invoked_subcommand,
+                     time.perf_counter() - started, _peak_rss_mib())
+            return result
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM: temporaries are gone, old outputs kept
             _interrupted(received_signal() or signal.SIGINT)
         except HdgisError as error:
@@ -72,7 +80,7 @@ class LazyGroup(click.Group):
         except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort):
             raise  # usage errors, --help, Ctrl-C: click reports them
         except Exception as error:  # noqa: BLE001 - anything else is a bug in hdgis, not bad input
-            if ctx.params.get("verbose"):
+            if verbosity(ctx) > 0:
                 traceback.print_exc()
             click.echo(internal_error_message(error), err=True)
             sys.exit(INTERNAL_ERROR_EXIT)
@@ -102,6 +110,24 @@ def _interrupted(signum: int) -> None:
     sys.exit(128 + signum)
 
 
+def with_verbosity(command: click.Command) -> click.Command:
+    """``command`` (and the commands of a group, like ``pipeline``'s) taking ``-v``/``-q``
+    after the subcommand too: the options are added once, from :mod:`hdgis.cli._options`."""
+    if not any(param.name == "verbose" for param in command.params):
+        holder = verbosity_options()(lambda: None)
+        command.params.extend(reversed(holder.__click_params__))  # click stacks them bottom-up
+    for sub in getattr(command, "commands", {}).values():
+        with_verbosity(sub)
+    return command
+
+
+def _peak_rss_mib() -> float:
+    import resource
+
+    scale = 1 / 1024 if sys.platform != "darwin" else 1 / 1024 ** 2  # Linux: KiB, macOS: bytes
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+
+
 def _module_exists(module: str) -> bool:
     return importlib.util.find_spec(module) is not None
 
@@ -118,19 +144,17 @@ _default_showwarning = warnings.showwarning
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="hdgis")
-@click.option("-v", "--verbose", count=True, help="More log output (repeatable).")
-@click.option("-q", "--quiet", count=True, help="Less log output (repeatable).")
-def cli(verbose: int, quiet: int) -> None:
-    """hdgis: annotate LiDAR point clouds from HD maps (OpenDRIVE), and back."""
+@verbosity_options()
+def cli() -> None:
+    """hdgis: annotate LiDAR point clouds from HD maps (OpenDRIVE), and back.
+
+    -v and -q may also follow the subcommand (hdgis synth MAP -o OUT -v).
+    """
     from hdgis._atomic import handle_interrupts
 
     if threading.current_thread() is threading.main_thread():
         click.get_current_context().call_on_close(handle_interrupts())
-    level = max(logging.DEBUG, logging.WARNING - 10 * (verbose - quiet))
-    logging.basicConfig(level=level, format="hdgis: %(message)s", stream=sys.stderr)
     warnings.showwarning = _show_warning
-    if quiet:
-        warnings.simplefilter("ignore", HdgisWarning)
 
 
 if __name__ == "__main__":  # pragma: no cover

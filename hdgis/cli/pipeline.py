@@ -12,6 +12,8 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import overwrite_option
+
 _OVERRIDES_HELP = ("Stage options as PDAL takes them: --TYPE.OPTION=VALUE (every stage of that type), "
                    "--stage.TAG.OPTION=VALUE or --TAG.OPTION=VALUE.")
 _PASS_THROUGH = {"ignore_unknown_options": True, "allow_extra_args": True}
@@ -28,7 +30,7 @@ def pipeline() -> None:
               show_default=True, help="Who runs it: PDAL if installed (auto), PDAL, or hdgis.")
 @click.option("--metadata", "metadata_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write PDAL-style metadata ({\"stages\": ...}) to this JSON file.")
-@click.option("--overwrite", is_flag=True, help="Replace existing output files.")
+@overwrite_option()
 @click.argument("overrides", nargs=-1, type=click.UNPROCESSED)
 def run(pipeline_file: Path, engine: str, metadata_path: Path | None, overwrite: bool,
         overrides: tuple[str, ...]) -> None:
@@ -63,7 +65,7 @@ def run(pipeline_file: Path, engine: str, metadata_path: Path | None, overwrite:
 
 @pipeline.command("validate", context_settings=_PASS_THROUGH, epilog=_OVERRIDES_HELP)
 @click.argument("pipeline_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--overwrite", is_flag=True, help="Don't count existing outputs as errors.")
+@overwrite_option(help="Don't count existing outputs as errors.")
 @click.argument("overrides", nargs=-1, type=click.UNPROCESSED)
 def validate(pipeline_file: Path, overwrite: bool, overrides: tuple[str, ...]) -> None:
     """Check PIPELINE_FILE for the native executor without running it."""

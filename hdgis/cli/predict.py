@@ -6,23 +6,22 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option
+from hdgis.cli._options import classes_option, output_option, overwrite_option, progress_option
 
 
 @click.command()
 @click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Labelled scan to write, .las or .laz.")
+@output_option("Labelled scan to write, .las or .laz.")
 @click.option("--model", type=click.Path(dir_okay=False, path_type=Path),
               help="Checkpoint of `hdgis train` (default: the shipped context model).")
 @click.option("--device", default="auto", show_default=True, help="cpu, cuda, ... (auto: CUDA if present).")
 @click.option("--chunk", type=click.IntRange(1000), default=2_000_000, show_default=True,
               help="Points read per chunk.")
 @classes_option()
-@click.option("--no-progress", is_flag=True, help="No progress bar on stderr.")
-@click.option("--overwrite", is_flag=True, help="Replace an existing output.")
+@progress_option()
+@overwrite_option()
 def predict(scan: Path, output: Path, model: Path | None, device: str, chunk: int,
-            classes: Path | None, no_progress: bool, overwrite: bool) -> None:
+            classes: Path | None, progress: bool, overwrite: bool) -> None:
     """Label SCAN with a model: writes class_id (catalog ids), confidence (softmax) and the
     class's ASPRS code in Classification. Score it with `hdgis evaluate`.
 
@@ -38,5 +37,5 @@ def predict(scan: Path, output: Path, model: Path | None, device: str, chunk: in
     check_output(output, overwrite)
     predictor = Predictor(model, load_catalog(classes), device)
     result = predict_file(scan, output, predictor, overwrite=overwrite, chunk=chunk,
-                          progress=not no_progress)
+                          progress=progress)
     click.echo(f"{output}: {len(result.class_id):,} points labelled by {predictor.path.name}")

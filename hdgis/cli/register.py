@@ -6,32 +6,29 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, limited
-from hdgis.register import METHODS
+from hdgis.cli._options import (assume_crs_option, classes_option, icp_method_option, limited, min_fitness_option,
+                                output_option, overwrite_option)
 from hdgis.register.config import LIMITS
 
 
 @click.command()
 @click.argument("synthetic", metavar="SYNTH", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Transform JSON (matrix, PDAL 'composed' string, figures).")
+@output_option("Transform JSON (matrix, PDAL 'composed' string, figures).")
 @click.option("--apply-to", type=click.Path(dir_okay=False, path_type=Path),
               help="Also write SYNTH moved onto SCAN to this .las/.laz.")
-@click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
-              help="ICP variant.")
+@icp_method_option()
 @click.option("--max-distance", type=limited(LIMITS, "max_distance"),
               help="Final maximum correspondence distance (m); "
               "fitness and inlier RMSE are measured at it.  [default: 0.1]")
 @click.option("--max-iterations", type=limited(LIMITS, "max_iterations", int),
               help="Iteration cap of the final stage.  [default: 60]")
-@click.option("--min-fitness", type=limited(LIMITS, "min_fitness"), default=0.15, show_default=True,
-              help="Refuse a registration whose fitness is lower.")
+@min_fitness_option()
 @click.option("--init", "init_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Initial guess: a transform JSON (default identity).")
-@click.option("--assume-crs", help="CRS of a cloud that has none (EPSG code, WKT, PROJ).")
+@assume_crs_option("a cloud")
 @classes_option(help="Class catalog TOML (class names in the per-class table).")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@overwrite_option()
 def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, method: str,
              max_distance: float | None, max_iterations: int | None, min_fitness: float,
              init_path: Path | None, assume_crs: str | None, classes: Path | None,

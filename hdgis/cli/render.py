@@ -6,13 +6,12 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option
+from hdgis.cli._options import classes_option, output_option, overwrite_option
 
 
 @click.command()
 @click.argument("cloud_path", metavar="CLOUD", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Output PNG.")
+@output_option("Output PNG.")
 @click.option("--by", "color_by", default="class", show_default=True,
               help="class, intensity, truth, prediction, classification, z or any dimension name.")
 @click.option("--views", default="top,oblique", show_default=True,
@@ -23,7 +22,7 @@ from hdgis.cli._options import classes_option
               help="Splat size in pixels (default: from the point density).")
 @classes_option(help="Class catalog TOML for the colours (default: the shipped one).")
 @click.option("--title", default=None, help="Figure title (default: point count and colouring).")
-@click.option("--overwrite", is_flag=True, help="Replace an existing output.")
+@overwrite_option()
 def render(cloud_path: Path, output: Path, color_by: str, views: str, width: int,
            point_size: int | None, classes: Path | None, title: str | None, overwrite: bool) -> None:
     """Render CLOUD (.las/.laz) to a PNG coloured by class or intensity.

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import NumberList, classes_option, limited
+from hdgis.cli._options import NumberList, classes_option, limited, output_option, overwrite_option
 from hdgis.errors import InputError
 
 log = logging.getLogger("hdgis.simulate")
@@ -18,8 +18,7 @@ LIMITS = "hdgis.simulate.config"
 
 @click.command("simulate")
 @click.argument("map_path", metavar="MAP.xodr|MAP.gpkg", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Scan to write (.laz or .las); SCAN.transform.json is written beside it.")
+@output_option("Scan to write (.laz or .las); SCAN.transform.json is written beside it.")
 @click.option("--speed", type=limited(LIMITS, "speed"), default=None, help="Vehicle speed, m/s (default 12).")
 @click.option("--rate", "rotation_rate", type=limited(LIMITS, "rotation_rate"), default=None,
               help="Scanner revolutions per second (default 10).")
@@ -56,7 +55,7 @@ LIMITS = "hdgis.simulate.config"
 @click.option("--workers", type=limited(LIMITS, "workers", int), default=None,
               help="Processes casting rays (default 1); the scan does not depend on it.")
 @classes_option("classes_path")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@overwrite_option()
 def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
              misregistration: tuple[float, float] | None,
              no_second_returns: bool, classes_path: Path | None, overwrite: bool, **options) -> None:

@@ -6,14 +6,13 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, epsilon_option, limited
+from hdgis.cli._options import classes_option, epsilon_option, limited, output_option, overwrite_option
 from hdgis.synth.config import LIMITS, SAMPLING_METHODS
 
 
 @click.command()
 @click.argument("map_path", metavar="MAP", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Output cloud, .las or .laz.")
+@output_option("Output cloud, .las or .laz.")
 @click.option("--sampling", type=click.Choice(SAMPLING_METHODS), default="uniform", show_default=True,
               help="uniform: lattice; random: i.i.d.; gaussian: dense near triangle edges.")
 @click.option("--density", type=limited(LIMITS, "density"), default=100.0, show_default=True,
@@ -29,7 +28,7 @@ from hdgis.synth.config import LIMITS, SAMPLING_METHODS
               help="Comma-separated mesh layers to sample.")
 @classes_option()
 @epsilon_option()
-@click.option("--overwrite", is_flag=True, help="Replace an existing output.")
+@overwrite_option()
 def synth(map_path: Path, output: Path, sampling: str, density: float, volume_density: float,
           gaussian_sigma: float, seed: int, layers: str, classes: Path | None, epsilon: float,
           overwrite: bool) -> None:

@@ -6,16 +6,17 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import output_option, progress_option
+
 
 @click.command()
 @click.argument("config_path", metavar="CONFIG.toml", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
-              help="Checkpoint to write (default: [train] output of the config).")
+@output_option("Checkpoint to write (default: [train] output of the config).", required=False)
 @click.option("--epochs", type=click.IntRange(1), help="Override [train] epochs.")
 @click.option("--device", help="cpu, cuda, cuda:1 ... (default: [train] device, auto = CUDA if present).")
-@click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
+@progress_option()
 def train(config_path: Path, output: Path | None, epochs: int | None, device: str | None,
-          no_progress: bool) -> None:
+          progress: bool) -> None:
     """Train the model that CONFIG.toml describes; write the checkpoint and, beside it,
     the resolved configuration (CHECKPOINT.toml).
 
@@ -34,7 +35,7 @@ def train(config_path: Path, output: Path | None, epochs: int | None, device: st
         config["train"]["epochs"] = epochs
     if device is not None:
         config["train"]["device"] = device
-    checkpoint = run(config, progress=not no_progress)
+    checkpoint = run(config, progress=progress)
     best = max(checkpoint["history"], key=lambda h: h["macro_f1"]) if checkpoint["history"] else None
     if best:
         click.echo(f"{config['train']['output']}: {checkpoint['model']}, best epoch {best['epoch']}: "

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, epsilon_option, limited
+from hdgis.cli._options import (assume_crs_option, classes_option, epsilon_option, limited, output_option,
+                                overwrite_option)
 
 #: Where the ranges of the settings live (imported when an option is parsed, not for --help).
 LIMITS = "hdgis.transfer.config"
@@ -17,8 +18,7 @@ LIMITS = "hdgis.transfer.config"
 @click.argument("synthetic", metavar="SYNTH", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--map", "map_path", type=click.Path(dir_okay=False, path_type=Path),
               help="The map (.xodr or .gpkg): enables the map-aware transfer; without it, k-NN.")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Labelled scan, .las or .laz.")
+@output_option("Labelled scan, .las or .laz.")
 @click.option("--transform", "transform_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Transform JSON from `hdgis register` (synthetic -> scan).")
 @click.option("--method", type=click.Choice(["map", "knn"]), help="Force a method "
@@ -29,10 +29,10 @@ LIMITS = "hdgis.transfer.config"
               help="k-NN: neighbours that vote.")
 @click.option("--ground-tolerance", type=limited(LIMITS, "ground_tolerance"), default=0.12, show_default=True,
               help="Map: |height above mapped ground| (m) of ground-class points.")
-@click.option("--assume-crs", help="CRS of the scan or the map when it has none (EPSG code, WKT, PROJ).")
+@assume_crs_option()
 @classes_option()
 @epsilon_option()
-@click.option("--overwrite", is_flag=True, help="Replace an existing output.")
+@overwrite_option()
 def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
              transform_path: Path | None, method: str | None, max_distance: float, k: int,
              ground_tolerance: float, assume_crs: str | None, classes: Path | None, epsilon: float,

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import click
 
+from hdgis.cli._options import overwrite_option
 from hdgis.layers import LAYER_ORDER
 
 EPILOG = """\b
@@ -84,7 +85,7 @@ def _crs(ctx: click.Context, param: click.Parameter, value: str | None):
                    "auto: the same as native.")
 @click.option("--styles/--no-styles", default=True, show_default=True,
               help="Store QGIS layer styles (class colours) in the GeoPackage.")
-@click.option("--overwrite", is_flag=True, help="Replace OUT.gpkg if it exists.")
+@overwrite_option("Replace OUT.gpkg if it exists.")
 def xodr2gpkg(map_path: Path, output_arg: Path | None, output: Path | None, epsilon: float,
               dissolve_tin: bool, layers: list[str] | None, crs, compat: str | None,
               apply_offset: bool | None, engine: str, styles: bool, overwrite: bool) -> None:
