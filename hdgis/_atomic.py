@@ -19,16 +19,17 @@ from __future__ import annotations
 import errno
 import os
 import re
-import secrets
-import shutil
 import signal
-import sqlite3
 import stat
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hdgis.errors import OutputError, OutputIsInputError
+
+if TYPE_CHECKING:  # secrets, shutil and sqlite3 are imported where used: `hdgis CMD --help`
+    import sqlite3  # imports this module and should not pay for them
 
 #: How a temporary folder of hdgis is named: ``.hdgis-tmp-<pid>-<random>``.
 TEMP_PREFIX = ".hdgis-tmp-"
@@ -134,6 +135,8 @@ def clean_leftovers(folder_fd: int) -> list[str]:
     Only folders named as hdgis names them, owned by this user, whose process is
     gone. ``shutil.rmtree`` with ``dir_fd`` does not follow symlinks planted inside.
     """
+    import shutil
+
     removed = []
     for name in os.listdir(folder_fd):
         match = _TEMP_NAME.fullmatch(name)
@@ -156,6 +159,8 @@ def _private_folder(folder_fd: int, path: Path, tries: int = 20) -> tuple[str, i
     Between mkdir and open, a user who can write the folder may swap the name
     (for a symlink, or a folder of their own): that is detected and a new name tried.
     """
+    import secrets
+
     for _ in range(tries):
         name = f"{TEMP_PREFIX}{os.getpid()}-{secrets.token_hex(8)}"
         try:
@@ -183,6 +188,8 @@ def _fd_path(fd: int, fallback: Path) -> Path:
 
 
 def _remove_private(folder_fd: int, name: str, fd: int) -> None:
+    import shutil
+
     for entry in os.listdir(fd):  # the writer's file and any sidecar (sqlite journals)
         if stat.S_ISDIR(os.stat(entry, dir_fd=fd, follow_symlinks=False).st_mode):
             shutil.rmtree(entry, dir_fd=fd)
@@ -260,6 +267,8 @@ def atomic_output(path: str | Path, overwrite: bool = False,
                     # lazrs turns a KeyboardInterrupt raised in its write callback into
                     # LazrsError('IoError'): report the interrupt, not the wrapper.
                     raise KeyboardInterrupt from None
+                import sqlite3
+
                 if isinstance(error, OSError) or (isinstance(error, sqlite3.Error) and (getattr(
                         error, "sqlite_errorcode", 0) & 0xFF) in _SQLITE_IO):  # extended codes
                     raise output_error(path, error) from None

@@ -13,12 +13,11 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from hdgis.errors import InputError
 
-if TYPE_CHECKING:  # geopandas costs ~0.5 s to import: only where frames are made
-    import geopandas as gpd
+if TYPE_CHECKING:  # numpy and geopandas are imported where arrays and frames are made, so
+    import geopandas as gpd  # that `hdgis CMD --help` (which needs the names) stays fast
+    import numpy as np
 
 #: Dataset layer order of GDAL's XODR driver.
 LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
@@ -51,6 +50,7 @@ def triangles(layer: gpd.GeoDataFrame | gpd.GeoSeries) -> tuple[np.ndarray, np.n
     Polygons that are not triangles (4 ring vertices, closed) are dropped; a
     dissolved layer must be converted with ``dissolve_tin=False`` first.
     """
+    import numpy as np
     import shapely
 
     geoms = np.asarray(layer.geometry.values if hasattr(layer, "geometry") else layer.values)
@@ -69,10 +69,12 @@ def is_draped_surface(tri: np.ndarray, min_normal_z: float = 0.9, max_layers: fl
     (|n_z| >= ``min_normal_z``) and the faces' plan areas adding up to no more than
     ``max_layers`` times the area they cover (a box's top and bottom cover it twice).
 
+    >>> import numpy as np
     >>> flat = np.array([[[0, 0, 0], [4, 0, 0.2], [4, 2, 0.2]], [[0, 0, 0], [4, 2, 0.2], [0, 2, 0]]], float)
     >>> is_draped_surface(flat), is_draped_surface(np.concatenate([flat, flat + [0, 0, 1]]))
     (True, False)
     """
+    import numpy as np
     import shapely
 
     tri = np.asarray(tri, dtype=np.float64)
@@ -92,11 +94,14 @@ def level_faces(tri: np.ndarray, top: float | None = None) -> np.ndarray:
     """The near-horizontal faces (|n_z| >= 0.7) of a mesh (M, 3, 3), only those lying
     wholly below ``top`` when given: the footprint of a flat object drawn as a box.
 
+    >>> import numpy as np
     >>> box = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1], [1, 0, 1], [0, 1, 1]],
     ...                 [[0, 0, 0], [1, 0, 0], [1, 0, 1]]], float)
     >>> len(level_faces(box)), len(level_faces(box, top=0.5))
     (2, 1)
     """
+    import numpy as np
+
     tri = np.asarray(tri, dtype=np.float64)
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     keep = np.abs(normal[:, 2]) >= 0.7 * np.linalg.norm(normal, axis=1)
@@ -113,5 +118,7 @@ FILLER_LANE_TYPES = ("none", "")
 
 def is_filler_lane(types: np.ndarray) -> np.ndarray:
     """Mask of the Lane features whose type is a filler type (case-insensitive)."""
+    import numpy as np
+
     lowered = np.char.lower(np.char.strip(np.asarray(types, dtype=str)))
     return np.isin(lowered, FILLER_LANE_TYPES)

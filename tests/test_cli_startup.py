@@ -1,7 +1,10 @@
 """``hdgis CMD --help`` stays fast: a subcommand's module imports no heavy library.
 
-geopandas, pandas, scipy, trimesh, matplotlib and pyogrio together cost about a
-second of start-up; the commands import them inside the function that runs.
+numpy, geopandas, pandas, scipy, trimesh, matplotlib, pyogrio, laspy and the native
+stacks (torch, embreex, small_gicp, open3d) together cost seconds of start-up; the
+commands import them inside the function that runs, so neither importing a command's
+module nor its ``--help`` may load any of them. This checks what is imported, not
+how long it takes: bench/startup_bench.py prints the times.
 """
 
 from __future__ import annotations
@@ -11,17 +14,34 @@ import sys
 
 import pytest
 
-HEAVY = ("geopandas", "pandas", "pyogrio", "scipy", "trimesh", "matplotlib", "laspy")
-LIGHT_COMMANDS = ("main", "info", "synth", "simulate", "render", "pipeline", "xodr", "register",
-                  "annotate", "transfer", "evaluate")
+from hdgis.cli.main import SUBCOMMANDS
+
+HEAVY = ("numpy", "geopandas", "pandas", "pyogrio", "pyproj", "shapely", "scipy", "trimesh",
+         "matplotlib", "laspy", "lazrs", "lxml", "torch", "sklearn", "embreex", "small_gicp",
+         "open3d", "mapbox_earcut", "tqdm", "PIL", "sqlite3")
+COMMAND_MODULES = sorted({module for module, _, _ in SUBCOMMANDS.values()} | {"hdgis.cli.main"})
 
 
-@pytest.mark.parametrize("module", LIGHT_COMMANDS)
+def _heavy_after(code: str) -> list[str]:
+    probe = f"{code}\nimport sys\nprint('HEAVY:' + ','.join(m for m in {HEAVY!r} if m in sys.modules))"
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    line = result.stdout.strip().splitlines()[-1]  # after the help text, if any
+    assert line.startswith("HEAVY:"), result.stdout
+    return [name for name in line.removeprefix("HEAVY:").split(",") if name]
+
+
+@pytest.mark.parametrize("module", COMMAND_MODULES)
 def test_command_module_imports_no_heavy_library(module: str) -> None:
-    code = (f"import sys; import hdgis.cli.{module}\n"
-            f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))")
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert result.stdout.strip() == "", f"hdgis.cli.{module} imports {result.stdout.strip()}"
+    assert _heavy_after(f"import {module}") == [], f"{module} imports them at import time"
+
+
+@pytest.mark.parametrize("command", ["", *SUBCOMMANDS])
+def test_help_imports_no_heavy_library(command: str) -> None:
+    args = [command, "--help"] if command else ["--help"]
+    code = (f"import sys; sys.argv = ['hdgis', *{args!r}]\nfrom hdgis.cli.main import cli\n"
+            "try:\n    cli()\nexcept SystemExit as done:\n    assert done.code == 0, done.code")
+    assert _heavy_after(code) == [], f"hdgis {command} --help imports them"
 
 
 def test_synth_package_names_resolve_lazily() -> None:

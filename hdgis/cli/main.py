@@ -14,7 +14,6 @@ import signal
 import sys
 import threading
 import time
-import traceback
 import warnings
 
 import click
@@ -81,6 +80,8 @@ class LazyGroup(click.Group):
             raise  # usage errors, --help, Ctrl-C: click reports them
         except Exception as error:  # noqa: BLE001 - anything else is a bug in hdgis, not bad input
             if verbosity(ctx) > 0:
+                import traceback
+
                 traceback.print_exc()
             click.echo(internal_error_message(error), err=True)
             sys.exit(INTERNAL_ERROR_EXIT)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from hdgis._matrix import frozen_matrix4
 from hdgis.errors import InputError
 
 
@@ -213,6 +212,8 @@ class RegistrationConfig:
                 raise InputError(f"registration setting {name} = {value}: must be "
                                  f"{'>' if strict else '>='} {low}{'' if high is None else f' and <= {high}'}")
         if self.init is not None:
+            from hdgis._matrix import frozen_matrix4  # numpy: not for `hdgis register --help`
+
             object.__setattr__(self, "init", frozen_matrix4(self.init, "initial transform"))
         object.__setattr__(self, "schedule", tuple(self.schedule))
         for name in ("exclude_classes", "flat_classes", "planar_classes", "standing_classes", "mark_classes"):
