@@ -61,6 +61,16 @@ def min_fitness_option() -> Decorator:
                         show_default=True, help="Refuse a registration whose fitness is lower.")
 
 
+def config_option() -> Decorator:
+    """``--config FILE.toml``: the command's settings from a file (see :mod:`hdgis.cli._config`)."""
+    from hdgis.cli._config import read_config
+
+    return click.option("--config", "config", type=click.Path(dir_okay=False, path_type=Path),
+                        is_eager=True, expose_value=False, callback=read_config, metavar="FILE.toml",
+                        help="Settings from the [COMMAND] table of a TOML file, such as the "
+                             "<output>.config.toml every run writes; the command line wins.")
+
+
 def verbosity_options() -> Decorator:
     """``-v/--verbose`` and ``-q/--quiet`` (repeatable), before or after the subcommand.
 
@@ -182,8 +192,8 @@ class NumberList(click.ParamType):
         self.kind, self.count, self.zero_alone = kind, count, zero_alone
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> tuple:
-        if isinstance(value, tuple):
-            return value
+        if isinstance(value, (tuple, list)):  # a default, or a list from a --config file
+            value = ",".join(map(str, value))
         what = f"{self.count or 'comma-separated'} {'integers' if self.kind is int else 'numbers'}"
         items = [item.strip() for item in str(value).split(",") if item.strip()]
         try:

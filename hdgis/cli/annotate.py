@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import (assume_crs_option, classes_option, epsilon_option, icp_method_option, limited,
-                                min_fitness_option, output_option, overwrite_option, progress_option)
+from hdgis.cli._options import (assume_crs_option, classes_option, config_option, epsilon_option, icp_method_option,
+                                limited, min_fitness_option, output_option, overwrite_option, progress_option)
 from hdgis.register.config import LIMITS as REGISTER_LIMITS
 from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 
@@ -33,6 +33,7 @@ from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 @epsilon_option()
 @progress_option()
 @overwrite_option()
+@config_option()
 def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
              transform_path: Path | None, method: str, max_distance: float | None,
              min_fitness: float, transfer_method: str, density: float, assume_crs: str | None,
@@ -51,16 +52,18 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
     from hdgis._atomic import check_not_input, check_outputs
     from hdgis.annotate import REPORT_FILES, AnnotateConfig, annotate as run, write_report
     from hdgis.catalog import load_catalog
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.errors import OutputError
     from hdgis.lasio import write_cloud
     from hdgis.register import RegistrationConfig, write_transform
     from hdgis.synth import SynthConfig
     from hdgis.transfer import TransferConfig
 
-    inputs = [map_path, scan, classes]
-    check_outputs([output, transform_path], overwrite, inputs)
+    inputs = [map_path, scan, classes, config_input()]
+    resolved = resolved_config_path(output)
+    check_outputs([output, transform_path, resolved], overwrite, inputs)
     if report_dir is not None:
-        check_not_input([output, transform_path, *(report_dir / name for name in REPORT_FILES)], inputs)
+        check_not_input([output, transform_path, resolved, *(report_dir / name for name in REPORT_FILES)], inputs)
     if report_dir is not None and report_dir.exists() and (
             not report_dir.is_dir() or (any(report_dir.iterdir()) and not overwrite)):
         raise OutputError(f"{report_dir}: exists and is not an empty folder; pass --overwrite")
@@ -75,6 +78,7 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
     click.echo(result.registration.summary())
     write_cloud(output, result.labelled, overwrite=overwrite, class_table=catalog.lookup_table())
     click.echo(f"wrote {len(result.labelled):,} labelled points to {output}")
+    write_resolved_config(resolved, overwrite)
     if transform_path is not None:
         write_transform(transform_path, result.registration, overwrite)
         click.echo(f"wrote {transform_path}")

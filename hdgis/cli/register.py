@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import (assume_crs_option, classes_option, icp_method_option, limited, min_fitness_option,
-                                output_option, overwrite_option)
+from hdgis.cli._options import (assume_crs_option, classes_option, config_option, icp_method_option, limited,
+                                min_fitness_option, output_option, overwrite_option)
 from hdgis.register.config import LIMITS
 
 
@@ -29,6 +29,7 @@ from hdgis.register.config import LIMITS
 @assume_crs_option("a cloud")
 @classes_option(help="Class catalog TOML (class names in the per-class table).")
 @overwrite_option()
+@config_option()
 def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, method: str,
              max_distance: float | None, max_iterations: int | None, min_fitness: float,
              init_path: Path | None, assume_crs: str | None, classes: Path | None,
@@ -47,11 +48,14 @@ def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, m
     """
     from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.lasio import PointCloud, read_cloud, write_cloud
     from hdgis.register import (RegistrationConfig, apply_transform, format_class_table,
                                 per_class_rmse, read_transform, register as run, write_transform)
 
-    check_outputs([output, apply_to], overwrite, inputs=[synthetic, scan, init_path, classes])
+    resolved = resolved_config_path(output)
+    check_outputs([output, apply_to, resolved], overwrite,
+                  inputs=[synthetic, scan, init_path, classes, config_input()])
     init = None if init_path is None else read_transform(init_path)
     config = RegistrationConfig(method=method, max_distance=max_distance,
                                 max_iterations=max_iterations, min_fitness=min_fitness, init=init)
@@ -75,6 +79,7 @@ def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, m
     write_transform(output, result, overwrite, extra={"per_class": rows,
                                                       "source": str(synthetic), "target": str(scan)})
     click.echo(f"wrote {output}")
+    write_resolved_config(resolved, overwrite)
     if apply_to is not None:
         moved = PointCloud(apply_transform(source.xyz, result.transform), source.dims,
                            target.crs or source.crs)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import NumberList, classes_option, limited, output_option, overwrite_option
+from hdgis.cli._options import NumberList, classes_option, config_option, limited, output_option, overwrite_option
 from hdgis.errors import InputError
 
 log = logging.getLogger("hdgis.simulate")
@@ -56,6 +56,7 @@ LIMITS = "hdgis.simulate.config"
               help="Processes casting rays (default 1); the scan does not depend on it.")
 @classes_option("classes_path")
 @overwrite_option()
+@config_option()
 def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
              misregistration: tuple[float, float] | None,
              no_second_returns: bool, classes_path: Path | None, overwrite: bool, **options) -> None:
@@ -72,10 +73,13 @@ def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
     """
     from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.simulate import SimulationConfig, run_simulation, write_scan
     from hdgis.simulate.georef import transform_path
 
-    check_outputs([output, transform_path(output)], overwrite, inputs=[map_path, classes_path])
+    resolved = resolved_config_path(output)
+    check_outputs([output, transform_path(output), resolved], overwrite,
+                  inputs=[map_path, classes_path, config_input()])
     if output.suffix.lower() not in (".las", ".laz"):
         raise InputError(f"{output}: the scan must be written as .las or .laz")
     settings = {k: v for k, v in options.items() if v is not None}
@@ -90,6 +94,7 @@ def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
     start = time.perf_counter()
     sim = run_simulation(map_path, config, catalog)
     laz, sidecar = write_scan(output, sim, catalog, overwrite=overwrite)
+    write_resolved_config(resolved, overwrite)
     driven = sum(p.length for p in sim.passes)
     elapsed = time.perf_counter() - start
     click.echo(f"{laz}: {len(sim.cloud):,} points from {sim.rays:,} beams, {len(sim.passes)} pass(es), "

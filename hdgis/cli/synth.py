@@ -6,7 +6,8 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, epsilon_option, limited, output_option, overwrite_option
+from hdgis.cli._options import (classes_option, config_option, epsilon_option, limited, output_option,
+                                overwrite_option)
 from hdgis.synth.config import LIMITS, SAMPLING_METHODS
 
 
@@ -29,6 +30,7 @@ from hdgis.synth.config import LIMITS, SAMPLING_METHODS
 @classes_option()
 @epsilon_option()
 @overwrite_option()
+@config_option()
 def synth(map_path: Path, output: Path, sampling: str, density: float, volume_density: float,
           gaussian_sigma: float, seed: int, layers: str, classes: Path | None, epsilon: float,
           overwrite: bool) -> None:
@@ -46,6 +48,7 @@ def synth(map_path: Path, output: Path, sampling: str, density: float, volume_de
     """
     from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.lasio import write_cloud
     from hdgis.mapio import read_layers
     from hdgis.synth import SynthConfig, sample
@@ -53,9 +56,11 @@ def synth(map_path: Path, output: Path, sampling: str, density: float, volume_de
     config = SynthConfig(sampling=sampling, density=density, volume_density=volume_density,
                          seed=seed, gaussian_sigma=gaussian_sigma,
                          layers=tuple(name.strip() for name in layers.split(",") if name.strip()))
-    check_outputs([output], overwrite, inputs=[map_path, classes])  # before the work, not after it
+    resolved = resolved_config_path(output)
+    check_outputs([output, resolved], overwrite, inputs=[map_path, classes, config_input()])  # before the work
     catalog = load_catalog(classes)
     result = sample(read_layers(map_path, layers=config.layers, epsilon=epsilon), config, catalog)
     write_cloud(output, result.cloud, overwrite=overwrite, class_table=catalog.lookup_table())
     click.echo(result.summary.table())
     click.echo(f"wrote {len(result.cloud):,} points to {output}")
+    write_resolved_config(resolved, overwrite)

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import (assume_crs_option, classes_option, epsilon_option, limited, output_option,
-                                overwrite_option)
+from hdgis.cli._options import (assume_crs_option, classes_option, config_option, epsilon_option, limited,
+                                output_option, overwrite_option)
 
 #: Where the ranges of the settings live (imported when an option is parsed, not for --help).
 LIMITS = "hdgis.transfer.config"
@@ -33,6 +33,7 @@ LIMITS = "hdgis.transfer.config"
 @classes_option()
 @epsilon_option()
 @overwrite_option()
+@config_option()
 def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
              transform_path: Path | None, method: str | None, max_distance: float, k: int,
              ground_tolerance: float, assume_crs: str | None, classes: Path | None, epsilon: float,
@@ -52,12 +53,15 @@ def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
 
     from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.lasio import read_cloud, write_cloud
     from hdgis.mapio import read_layers
     from hdgis.register import map_in_scan_crs, read_transform
     from hdgis.transfer import TransferConfig, transfer_labels
 
-    check_outputs([output], overwrite, inputs=[scan, synthetic, map_path, transform_path, classes])
+    resolved = resolved_config_path(output)
+    check_outputs([output, resolved], overwrite,
+                  inputs=[scan, synthetic, map_path, transform_path, classes, config_input()])
     catalog = load_catalog(classes)
     transform = None if transform_path is None else read_transform(transform_path)
     method = method or ("map" if map_path is not None else "knn")
@@ -71,6 +75,7 @@ def transfer(scan: Path, synthetic: Path, map_path: Path | None, output: Path,
     synth, cloud, layers = map_in_scan_crs(synth, cloud, layers, assume_crs)
     labelled = transfer_labels(cloud, synth, layers, config, catalog)
     write_cloud(output, labelled, overwrite=overwrite, class_table=catalog.lookup_table())
+    write_resolved_config(resolved, overwrite)
     ids, counts = np.unique(labelled.dims["class_id"], return_counts=True)
     for cls, count in zip(ids, counts):
         name = catalog.by_id[int(cls)].name if int(cls) in catalog.by_id else str(cls)
