@@ -11,7 +11,7 @@ env: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev,learn]'
+	$(BIN)/pip install -q -e '.[dev,all]'
 	touch $@
 
 demo: env

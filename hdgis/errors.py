@@ -64,6 +64,12 @@ class RegistrationError(HdgisError):
     exit_code = 3
 
 
+class MissingExtraError(HdgisError):
+    """A command needs an optional extra that is not installed (``pip install 'hdgis[EXTRA]'``)."""
+
+    exit_code = 1
+
+
 class HdgisWarning(UserWarning):
     """Base of all warnings hdgis emits about questionable input."""
 

@@ -50,6 +50,7 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
       hdgis annotate town.xodr scan.laz -o labelled.laz --report report/
     """
     from hdgis._atomic import check_not_input, check_outputs
+    from hdgis._extras import require_extra
     from hdgis.annotate import REPORT_FILES, AnnotateConfig, annotate as run, write_report
     from hdgis.catalog import load_catalog
     from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
@@ -59,6 +60,7 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
     from hdgis.synth import SynthConfig
     from hdgis.transfer import TransferConfig
 
+    require_extra("register", "annotate")
     inputs = [map_path, scan, classes, config_input()]
     resolved = resolved_config_path(output)
     check_outputs([output, transform_path, resolved], overwrite, inputs)

@@ -31,7 +31,10 @@ def predict(scan: Path, output: Path, model: Path | None, device: str, chunk: in
       hdgis evaluate predicted.laz --truth truth --remap thesis9
     """
     from hdgis._atomic import check_output
+    from hdgis._extras import require_extra
     from hdgis.catalog import load_catalog
+
+    require_extra("learn", "predict")
     from hdgis.learn.predict import Predictor, predict_file
 
     check_output(output, overwrite)

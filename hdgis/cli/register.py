@@ -47,12 +47,14 @@ def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, m
       hdgis register town_synth.laz scan.laz -o T.json --apply-to synth_on_scan.laz
     """
     from hdgis._atomic import check_outputs
+    from hdgis._extras import require_extra
     from hdgis.catalog import load_catalog
     from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.lasio import PointCloud, read_cloud, write_cloud
     from hdgis.register import (RegistrationConfig, apply_transform, format_class_table,
                                 per_class_rmse, read_transform, register as run, write_transform)
 
+    require_extra("register", "register")
     resolved = resolved_config_path(output)
     check_outputs([output, apply_to, resolved], overwrite,
                   inputs=[synthetic, scan, init_path, classes, config_input()])

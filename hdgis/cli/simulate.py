@@ -72,11 +72,13 @@ def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
     points_scan = matrix @ points_true.
     """
     from hdgis._atomic import check_outputs
+    from hdgis._extras import require_extra
     from hdgis.catalog import load_catalog
     from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.simulate import SimulationConfig, run_simulation, write_scan
     from hdgis.simulate.georef import transform_path
 
+    require_extra("simulate", "simulate")
     resolved = resolved_config_path(output)
     check_outputs([output, transform_path(output), resolved], overwrite,
                   inputs=[map_path, classes_path, config_input()])

@@ -26,6 +26,9 @@ def train(config_path: Path, output: Path | None, epochs: int | None, device: st
     Example:
       hdgis train hdgis/data/models/context.toml -o build/context.pt
     """
+    from hdgis._extras import require_extra
+
+    require_extra("learn", "train")
     from hdgis.learn.train import load_config, train as run
 
     config = load_config(config_path)
