@@ -15,8 +15,8 @@ import shapely
 from hdgis.errors import PipelineError
 from hdgis.lasio import PointCloud, write_cloud
 from hdgis.pdal import parse_matrix, run_pipeline, validate_pipeline
+from hdgis.pdal.algorithms import icp, majority_vote, normals, umeyama
 from hdgis.pdal.expr import parse_assignment, parse_expression, parse_range
-from hdgis.pdal.stages import icp, majority_vote, normals, umeyama
 
 UTM32 = pyproj.CRS.from_epsg(25832)
 

@@ -23,11 +23,12 @@ from typing import Any
 from hdgis._atomic import check_output
 from hdgis.errors import PipelineError
 from hdgis.pdal import engines
+from hdgis.pdal.algorithms import IcpResult, icp, parse_matrix
 from hdgis.pdal.pipeline import (
     PipelineResult, apply_overrides, check_files, load_spec, native_only_options, normalise,
     parse_override_args, run_native, validate, validate_stages,
 )
-from hdgis.pdal.stages import NATIVE_STAGES, IcpResult, icp, parse_matrix
+from hdgis.pdal.stages import NATIVE_STAGES
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,194 @@
+"""The algorithms behind the native stages, on plain arrays (no pipeline, no options).
+
+:mod:`hdgis.pdal.stages` wires them to PDAL's stage names, options and metadata; here
+they follow PDAL 2.10's semantics (see that module's docstring) and can be called
+directly:
+
+>>> import numpy as np
+>>> xyz = np.random.default_rng(0).normal(size=(200, 3))
+>>> moved = apply_matrix(xyz, np.array([[1, 0, 0, 0.3], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]))
+>>> np.round(icp(moved, xyz).composed[:3, 3], 6).tolist()
+[0.3, 0.0, 0.0]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from hdgis._budget import check_memory
+from hdgis.errors import RegistrationError
+
+
+def voxel_groups(xyz: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(voxel index (N,3) of each point, group of each point, lower corner), PDAL-style.
+
+    Voxels count from the view's minimum corner, truncating; groups are
+    numbered in (Y, X, Z) voxel order, the order PDAL's std::map of
+    (row, column, depth) visits them.
+    """
+    corner = xyz.min(axis=0)
+    index = np.trunc((xyz - corner) / cell).astype(np.int64)
+    _, group = np.unique(voxel_keys(index[:, [1, 0, 2]]), return_inverse=True)
+    return index, group.ravel(), corner
+
+
+def voxel_keys(index: np.ndarray) -> np.ndarray:
+    """One sortable key per row of (N, 3) integer voxel indices, ordered like the rows
+    (lexicographically); a single int64 when the grid allows (1-D unique is fast)."""
+    low = index.min(axis=0)
+    shifted = index - low
+    extent = shifted.max(axis=0).astype(np.float64) + 1
+    if np.prod(extent) < 2.0 ** 62:
+        e = extent.astype(np.int64)
+        return (shifted[:, 0] * e[1] + shifted[:, 1]) * e[2] + shifted[:, 2]
+    return np.unique(index, axis=0, return_inverse=True)[1].ravel()  # huge grids: slower, exact
+
+
+def first_per_group(group: np.ndarray, score: np.ndarray) -> np.ndarray:
+    """Per group, the point with the lowest score (lowest index on ties), group order."""
+    order = np.lexsort((score, group))  # stable: equal scores keep index order
+    first = np.ones(len(order), bool)
+    first[1:] = group[order][1:] != group[order][:-1]
+    return order[first]
+
+
+def umeyama(source: np.ndarray, target: np.ndarray, with_scale: bool = False) -> np.ndarray:
+    """The similarity (4, 4) that maps ``source`` onto ``target`` in least squares.
+
+    Umeyama (1991), as Eigen::umeyama computes it (reflection-corrected SVD).
+    """
+    mean_s, mean_t = source.mean(axis=0), target.mean(axis=0)
+    s, t = source - mean_s, target - mean_t
+    sigma = t.T @ s / len(source)
+    u, singular, vt = np.linalg.svd(sigma)
+    d = np.ones(3)
+    if np.linalg.det(u) * np.linalg.det(vt) < 0:
+        d[2] = -1
+    rotation = (u * d) @ vt
+    scale = 1.0
+    if with_scale:
+        variance = (s ** 2).sum() / len(source)
+        scale = float(singular @ d / variance)
+    out = np.eye(4)
+    out[:3, :3] = scale * rotation
+    out[:3, 3] = mean_t - scale * rotation @ mean_s
+    return out
+
+
+@dataclass(frozen=True)
+class IcpResult:
+    """filters.icp's outcome: transforms in PDAL's conventions."""
+
+    transform: np.ndarray   # in the frame demeaned by the fixed centroid
+    composed: np.ndarray    # in the input coordinates
+    centroid: np.ndarray
+    converged: bool
+    fitness: float          # mean NN distance of the moved cloud (m), PDAL 2.10's "fitness"
+    iterations: int
+
+
+def icp(fixed: np.ndarray, moving: np.ndarray, *, max_iter: int = 100, rt: float = 0.99999,
+        tt: float = 9e-8, mse_abs: float = 1e-12, max_similar: int = 0,
+        max_dist: float | None = None, init: np.ndarray | None = None,
+        scale: bool = False) -> IcpResult:
+    """PDAL 2.10's filters.icp on two (N, 3) arrays; see the module docstring."""
+    centroid = fixed.mean(axis=0)
+    fixed_c, moving_c = fixed - centroid, moving - centroid
+    tree = cKDTree(fixed_c)
+    final = np.eye(4) if init is None else init.copy()
+    previous_mse, similar, converged, iteration = 0.0, 0, False, 0
+    for iteration in range(max_iter):
+        current = moving_c @ final[:3, :3].T + final[:3, 3]
+        distance, nearest = tree.query(current)
+        keep = distance <= max_dist if max_dist is not None else np.ones(len(current), bool)
+        if not keep.any():
+            raise RegistrationError(f"filters.icp: no moving point lies within max_dist "
+                                    f"{max_dist} of the fixed cloud (iteration {iteration + 1})")
+        mse = float(distance[keep].mean())
+        step = umeyama(current[keep], fixed_c[nearest[keep]], scale)
+        final = final @ step
+        cos_angle = 0.5 * (np.trace(step[:3, :3]) - 1)
+        translation_sqr = float(step[:3, 3] @ step[:3, 3])
+        is_similar = False
+        if abs(mse - previous_mse) < mse_abs:
+            if similar >= max_similar:
+                converged = True
+                break
+            is_similar = True
+        if cos_angle >= rt and translation_sqr <= tt:
+            if similar >= max_similar:
+                converged = True
+                break
+            is_similar = True
+        similar = similar + 1 if is_similar else 0
+        previous_mse = mse
+    moved_c = moving_c @ final[:3, :3].T + final[:3, 3]
+    fitness = float(tree.query(moved_c)[0].mean())
+    pre, post = np.eye(4), np.eye(4)
+    pre[:3, 3], post[:3, 3] = -centroid, centroid
+    return IcpResult(final, post @ final @ pre, centroid, converged, fitness, iteration + 1)
+
+
+def format_matrix(matrix: np.ndarray) -> str:
+    """Eigen's FullPrecision metadata format: rows on lines, columns by spaces."""
+    matrix = np.atleast_2d(matrix)
+    return "\n".join(" ".join(f"{v:.15g}" for v in row) for row in matrix)
+
+
+def parse_matrix(text: str) -> np.ndarray:
+    """Inverse of :func:`format_matrix` (reads PDAL's ``composed``/``transform``)."""
+    rows = [[float(v) for v in line.split()] for line in text.strip().splitlines()]
+    return np.array(rows)
+
+
+def majority_vote(labels: np.ndarray, valid: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Row-wise most frequent value (smallest on ties) and its count, vectorised.
+
+    >>> v, c = majority_vote(np.array([[2, 1, 2], [3, 1, 1], [5, 4, 6]]))
+    >>> v.tolist(), c.tolist()
+    ([2, 1, 4], [2, 2, 1])
+    """
+    labels = np.asarray(labels, np.int64)
+    if valid is None:
+        valid = np.ones(labels.shape, bool)
+    sentinel = np.iinfo(np.int64).max
+    work = np.where(valid, labels, sentinel)
+    order = np.sort(work, axis=1)
+    counts = (order[:, :, None] == order[:, None, :]).sum(axis=2)
+    counts[order == sentinel] = 0
+    best = counts.argmax(axis=1)  # sorted ascending: the first maximum is the smallest value
+    rows = np.arange(len(labels))
+    return order[rows, best], counts[rows, best]
+
+
+def apply_matrix(xyz: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """Apply a 4x4 homography to (N, 3) points (dividing by w when it is not 1)."""
+    homogeneous = np.column_stack([xyz, np.ones(len(xyz))]) @ matrix.T
+    w = homogeneous[:, 3:4]
+    return homogeneous[:, :3] if np.all(w == 1) else homogeneous[:, :3] / w
+
+
+def normals(xyz: np.ndarray, knn: int = 8, viewpoint: np.ndarray | None = None,
+            always_up: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """PDAL's filters.normal: (N, 3) normals and curvature λ0/Σλ of the knn neighbourhood."""
+    k = min(knn, len(xyz))
+    # distances, indices, the neighbourhood and its centred copy: 64 bytes per neighbour
+    check_memory(64.0 * len(xyz) * k, f"filters.normal: knn {knn} over {len(xyz):,} points")
+    _, nearest = cKDTree(xyz).query(xyz, k=k)
+    neighbourhood = xyz[nearest.reshape(len(xyz), k)]
+    centred = neighbourhood - neighbourhood.mean(axis=1, keepdims=True)
+    covariance = np.einsum("nki,nkj->nij", centred, centred) / max(k - 1, 1)
+    eigenvalues, eigenvectors = np.linalg.eigh(covariance)
+    normal = eigenvectors[:, :, 0]
+    if viewpoint is not None:
+        flip = ((viewpoint - xyz) * normal).sum(axis=1) < 0
+        normal[flip] *= -1
+    elif always_up:
+        normal[normal[:, 2] < 0] *= -1
+    total = eigenvalues.sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        curvature = np.where(total != 0, np.abs(eigenvalues[:, 0] / total), 0.0)
+    return normal, curvature
