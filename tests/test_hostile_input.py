@@ -388,7 +388,8 @@ def test_every_simulate_option_reaches_the_config() -> None:
     from hdgis.simulate.config import SimulationConfig
 
     settings = {f.name for f in fields(SimulationConfig)}
-    offered = {p.name for p in simulate.params} - _SIMULATE_NOT_SETTINGS
+    # --config, -v and -q are handled by their callbacks and never reach the function
+    offered = {p.name for p in simulate.params if p.expose_value} - _SIMULATE_NOT_SETTINGS
     assert offered - settings == set()
 
 
