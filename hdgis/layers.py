@@ -1,24 +1,23 @@
-"""The six map layers as GeoDataFrames: the contract between the stages.
+"""The six map layers: the contract between the stages (a leaf module).
 
-Every stage that reads a map (synth, simulate, transfer, mapbuild) takes either
-an OpenDRIVE file or a GeoPackage of the layers of GDAL's XODR driver, through
-:func:`read_layers`. Triangulated layers (Lane, RoadMark, RoadObject,
-RoadSignal) hold one MultiPolygon Z per feature, each polygon one triangle;
-:func:`triangles` turns such a layer into a vertex array in one vectorised pass.
+The layer names and their order, and what a layer's geometry means: triangulated
+layers (Lane, RoadMark, RoadObject, RoadSignal) hold one MultiPolygon Z per feature,
+each polygon one triangle; :func:`triangles` turns such a layer into a vertex array
+in one vectorised pass. Reading a map (OpenDRIVE or GeoPackage) into these layers is
+:func:`hdgis.mapio.read_layers`; the OpenDRIVE engine imports this contract, so this
+module imports no stage.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
+from hdgis.errors import InputError
 
-from hdgis.errors import InputError, refuse_special_file
-
-if TYPE_CHECKING:  # geopandas costs ~0.5 s to import: only where frames are made
-    import geopandas as gpd
+if TYPE_CHECKING:  # numpy and geopandas are imported where arrays and frames are made, so
+    import geopandas as gpd  # that `hdgis CMD --help` (which needs the names) stays fast
+    import numpy as np
 
 #: Dataset layer order of GDAL's XODR driver.
 LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
@@ -29,7 +28,7 @@ MESH_LAYERS = ("RoadMark", "RoadObject", "Lane", "RoadSignal")
 def check_layer_names(layers: Iterable[str] | None) -> list[str]:
     """``layers`` as a list (all of :data:`LAYER_ORDER` for None), every name a known layer.
 
-    The one check behind every ``layers=`` argument (:func:`read_layers`, both
+    The one check behind every ``layers=`` argument (:func:`hdgis.mapio.read_layers`, both
     OpenDRIVE engines), so an unknown name is refused with the same message.
 
     >>> check_layer_names(["Lane", "RoadMark"])
@@ -45,42 +44,13 @@ def check_layer_names(layers: Iterable[str] | None) -> list[str]:
     return wanted
 
 
-def read_layers(path: str | Path, layers: Iterable[str] | None = None,
-                **xodr_options) -> dict[str, gpd.GeoDataFrame]:
-    """The map's layers, from an ``.xodr`` (converted on the fly) or a GeoPackage.
-
-    ``xodr_options`` (``epsilon``, ``compat``, ...) apply to OpenDRIVE input only.
-    """
-    path = Path(path)
-    wanted = check_layer_names(layers)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    refuse_special_file(path)
-    if path.suffix.lower() not in (".xodr", ".gpkg"):
-        raise InputError(f"{path}: expected a map: OpenDRIVE (.xodr) or GeoPackage (.gpkg)")
-    if path.suffix.lower() == ".xodr":
-        from hdgis.xodr import read_xodr
-
-        return read_xodr(path, layers=wanted, **xodr_options)
-    import pyogrio
-
-    try:
-        present = {name for name, _ in pyogrio.list_layers(path)}
-    except Exception as error:  # pyogrio raises its own DataSourceError family
-        raise InputError(f"{path}: not a readable GeoPackage: {error}") from None
-    out = {}
-    for name in wanted:
-        if name in present:
-            out[name] = pyogrio.read_dataframe(path, layer=name)
-    return out
-
-
 def triangles(layer: gpd.GeoDataFrame | gpd.GeoSeries) -> tuple[np.ndarray, np.ndarray]:
     """All triangles of a mesh layer: ``(vertices (M, 3, 3), feature row (M,))``.
 
     Polygons that are not triangles (4 ring vertices, closed) are dropped; a
     dissolved layer must be converted with ``dissolve_tin=False`` first.
     """
+    import numpy as np
     import shapely
 
     geoms = np.asarray(layer.geometry.values if hasattr(layer, "geometry") else layer.values)
@@ -99,10 +69,12 @@ def is_draped_surface(tri: np.ndarray, min_normal_z: float = 0.9, max_layers: fl
     (|n_z| >= ``min_normal_z``) and the faces' plan areas adding up to no more than
     ``max_layers`` times the area they cover (a box's top and bottom cover it twice).
 
+    >>> import numpy as np
     >>> flat = np.array([[[0, 0, 0], [4, 0, 0.2], [4, 2, 0.2]], [[0, 0, 0], [4, 2, 0.2], [0, 2, 0]]], float)
     >>> is_draped_surface(flat), is_draped_surface(np.concatenate([flat, flat + [0, 0, 1]]))
     (True, False)
     """
+    import numpy as np
     import shapely
 
     tri = np.asarray(tri, dtype=np.float64)
@@ -122,11 +94,14 @@ def level_faces(tri: np.ndarray, top: float | None = None) -> np.ndarray:
     """The near-horizontal faces (|n_z| >= 0.7) of a mesh (M, 3, 3), only those lying
     wholly below ``top`` when given: the footprint of a flat object drawn as a box.
 
+    >>> import numpy as np
     >>> box = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1], [1, 0, 1], [0, 1, 1]],
     ...                 [[0, 0, 0], [1, 0, 0], [1, 0, 1]]], float)
     >>> len(level_faces(box)), len(level_faces(box, top=0.5))
     (2, 1)
     """
+    import numpy as np
+
     tri = np.asarray(tri, dtype=np.float64)
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     keep = np.abs(normal[:, 2]) >= 0.7 * np.linalg.norm(normal, axis=1)
@@ -143,5 +118,7 @@ FILLER_LANE_TYPES = ("none", "")
 
 def is_filler_lane(types: np.ndarray) -> np.ndarray:
     """Mask of the Lane features whose type is a filler type (case-insensitive)."""
+    import numpy as np
+
     lowered = np.char.lower(np.char.strip(np.asarray(types, dtype=str)))
     return np.isin(lowered, FILLER_LANE_TYPES)

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, epsilon_option, limited
-from hdgis.register import METHODS
+from hdgis.cli._options import (assume_crs_option, classes_option, config_option, epsilon_option, icp_method_option,
+                                limited, min_fitness_option, output_option, overwrite_option, progress_option)
 from hdgis.register.config import LIMITS as REGISTER_LIMITS
 from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 
@@ -15,8 +15,7 @@ from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 @click.command()
 @click.argument("map_path", metavar="MAP", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("scan", metavar="SCAN", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Labelled scan, .las or .laz.")
+@output_option("Labelled scan, .las or .laz.")
 @click.option("--report", "report_dir", type=click.Path(file_okay=False, path_type=Path),
               help="Folder for the report (figures.json, PNGs, index.html).")
 @click.option("--transform", "transform_path", type=click.Path(dir_okay=False, path_type=Path),
@@ -24,25 +23,24 @@ from hdgis.synth.config import LIMITS as SYNTH_LIMITS
 @click.option("--truth-transform", "truth_path", type=click.Path(dir_okay=False, path_type=Path),
               help="The true map -> scan transform (JSON, e.g. a simulated scan's .transform.json): "
                    "the report gives the registration's error against it.")
-@click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
-              help="ICP variant.")
+@icp_method_option()
 @click.option("--max-distance", type=limited(REGISTER_LIMITS, "max_distance"),
               help="Final ICP correspondence distance (m).  [default: 0.1]")
-@click.option("--min-fitness", type=limited(REGISTER_LIMITS, "min_fitness"), default=0.15, show_default=True,
-              help="Refuse a registration whose fitness is lower.")
+@min_fitness_option()
 @click.option("--transfer", "transfer_method", type=click.Choice(["map", "knn"]), default="map",
               show_default=True, help="Label transfer method.")
 @click.option("--density", type=limited(SYNTH_LIMITS, "density"), default=100.0, show_default=True,
               help="Synthetic cloud: surface points per m².")
-@click.option("--assume-crs", help="CRS of the scan or the map when it has none (EPSG code, WKT, PROJ).")
+@assume_crs_option()
 @classes_option()
 @epsilon_option()
-@click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@progress_option()
+@overwrite_option()
+@config_option()
 def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
              transform_path: Path | None, truth_path: Path | None, method: str, max_distance: float | None,
              min_fitness: float, transfer_method: str, density: float, assume_crs: str | None,
-             classes: Path | None, epsilon: float, no_progress: bool, overwrite: bool) -> None:
+             classes: Path | None, epsilon: float, progress: bool, overwrite: bool) -> None:
     """Label SCAN from MAP (.xodr or .gpkg): layers -> synthetic cloud -> decimate ->
     register -> transfer, with a progress bar per stage.
 
@@ -55,21 +53,25 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
       hdgis annotate town.xodr scan.laz -o labelled.laz --report report/
     """
     from hdgis._atomic import check_not_input, check_outputs
+    from hdgis._extras import require_extra
     from hdgis.annotate import REPORT_FILES, AnnotateConfig, annotate as run, write_report
     from hdgis.catalog import load_catalog
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.errors import OutputError
     from hdgis.lasio import write_cloud
     from hdgis.register import RegistrationConfig, read_transform, write_transform
     from hdgis.synth import SynthConfig
     from hdgis.transfer import TransferConfig
 
-    inputs = [map_path, scan, classes, truth_path]
-    check_outputs([output, transform_path], overwrite, inputs)
+    require_extra("register", "annotate")
+    inputs = [map_path, scan, classes, truth_path, config_input()]
+    resolved = resolved_config_path(output)
+    check_outputs([output, transform_path, resolved], overwrite, inputs)
     if truth_path is not None and report_dir is None:
         raise click.UsageError("--truth-transform is reported in --report FOLDER; give one")
     truth = None if truth_path is None else read_transform(truth_path)
     if report_dir is not None:
-        check_not_input([output, transform_path, *(report_dir / name for name in REPORT_FILES)], inputs)
+        check_not_input([output, transform_path, resolved, *(report_dir / name for name in REPORT_FILES)], inputs)
     if report_dir is not None and report_dir.exists() and (
             not report_dir.is_dir() or (any(report_dir.iterdir()) and not overwrite)):
         raise OutputError(f"{report_dir}: exists and is not an empty folder; pass --overwrite")
@@ -79,11 +81,12 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
         registration=RegistrationConfig(method=method, max_distance=max_distance, min_fitness=min_fitness),
         transfer=TransferConfig(method=transfer_method),
         epsilon=epsilon, catalog=None if classes is None else str(classes), assume_crs=assume_crs,
-        progress=not no_progress)
+        progress=progress)
     result = run(map_path, scan, config)
     click.echo(result.registration.summary())
     write_cloud(output, result.labelled, overwrite=overwrite, class_table=catalog.lookup_table())
     click.echo(f"wrote {len(result.labelled):,} labelled points to {output}")
+    write_resolved_config(resolved, overwrite)
     if transform_path is not None:
         write_transform(transform_path, result.registration, overwrite)
         click.echo(f"wrote {transform_path}")

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, limited
-from hdgis.register import METHODS
+from hdgis.cli._options import (assume_crs_option, classes_option, config_option, icp_method_option, limited,
+                                min_fitness_option, output_option, overwrite_option)
 from hdgis.register.config import LIMITS
 
 
@@ -19,20 +19,19 @@ from hdgis.register.config import LIMITS
                    "the figures then on stderr.")
 @click.option("--apply-to", type=click.Path(dir_okay=False, path_type=Path),
               help="Also write SYNTH moved onto SCAN to this .las/.laz.")
-@click.option("--method", type=click.Choice(list(METHODS)), default="point_to_plane", show_default=True,
-              help="ICP variant.")
+@icp_method_option()
 @click.option("--max-distance", type=limited(LIMITS, "max_distance"),
               help="Final maximum correspondence distance (m); "
               "fitness and inlier RMSE are measured at it.  [default: 0.1]")
 @click.option("--max-iterations", type=limited(LIMITS, "max_iterations", int),
               help="Iteration cap of the final stage.  [default: 60]")
-@click.option("--min-fitness", type=limited(LIMITS, "min_fitness"), default=0.15, show_default=True,
-              help="Refuse a registration whose fitness is lower.")
+@min_fitness_option()
 @click.option("--init", "init_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Initial guess: a transform JSON (default identity).")
-@click.option("--assume-crs", help="CRS of a cloud that has none (EPSG code, WKT, PROJ).")
+@assume_crs_option("a cloud")
 @classes_option(help="Class catalog TOML (class names in the per-class table).")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@overwrite_option()
+@config_option()
 def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, method: str,
              max_distance: float | None, max_iterations: int | None, min_fitness: float,
              init_path: Path | None, assume_crs: str | None, classes: Path | None,
@@ -51,15 +50,20 @@ def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, m
       hdgis register town_synth.laz scan.laz -o - | jq .composed
     """
     from hdgis._atomic import check_outputs
+    from hdgis._extras import require_extra
     from hdgis.catalog import load_catalog
     from hdgis.cli._stdio import check_moving_fixed, files, is_stdio, write_text
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.lasio import PointCloud, read_cloud, write_cloud
     from hdgis.register import (RegistrationConfig, apply_transform, format_class_table,
                                 per_class_rmse, read_transform, register as run)
     from hdgis.register.figures import transform_json
 
+    require_extra("register", "register")
     err = is_stdio(output)  # the transform on stdout: what people read goes to stderr
-    check_outputs(files([output, apply_to]), overwrite, inputs=[synthetic, scan, init_path, classes])
+    resolved = None if err else resolved_config_path(output)
+    check_outputs(files([output, apply_to, resolved]), overwrite,
+                  inputs=[synthetic, scan, init_path, classes, config_input()])
     init = None if init_path is None else read_transform(init_path)
     config = RegistrationConfig(method=method, max_distance=max_distance,
                                 max_iterations=max_iterations, min_fitness=min_fitness, init=init)
@@ -90,3 +94,5 @@ def register(synthetic: Path, scan: Path, output: Path, apply_to: Path | None, m
                                                "target": str(scan)}), overwrite)
     if not err:
         click.echo(f"wrote {output}")
+    if resolved is not None:
+        write_resolved_config(resolved, overwrite)

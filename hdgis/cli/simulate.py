@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import NumberList, classes_option, limited
+from hdgis.cli._options import NumberList, classes_option, config_option, limited, output_option, overwrite_option
 from hdgis.errors import InputError
 
 log = logging.getLogger("hdgis.simulate")
@@ -18,8 +18,7 @@ LIMITS = "hdgis.simulate.config"
 
 @click.command("simulate")
 @click.argument("map_path", metavar="MAP.xodr|MAP.gpkg", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Scan to write (.laz or .las); SCAN.transform.json is written beside it.")
+@output_option("Scan to write (.laz or .las); SCAN.transform.json is written beside it.")
 @click.option("--speed", type=limited(LIMITS, "speed"), default=None, help="Vehicle speed, m/s (default 12).")
 @click.option("--rate", "rotation_rate", type=limited(LIMITS, "rotation_rate"), default=None,
               help="Scanner revolutions per second (default 10).")
@@ -56,7 +55,8 @@ LIMITS = "hdgis.simulate.config"
 @click.option("--workers", type=limited(LIMITS, "workers", int), default=None,
               help="Processes casting rays (default 1); the scan does not depend on it.")
 @classes_option("classes_path")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@overwrite_option()
+@config_option()
 def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
              misregistration: tuple[float, float] | None,
              no_second_returns: bool, classes_path: Path | None, overwrite: bool, **options) -> None:
@@ -72,11 +72,16 @@ def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
     points_scan = matrix @ points_true.
     """
     from hdgis._atomic import check_outputs
+    from hdgis._extras import require_extra
     from hdgis.catalog import load_catalog
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.simulate import SimulationConfig, run_simulation, write_scan
     from hdgis.simulate.georef import transform_path
 
-    check_outputs([output, transform_path(output)], overwrite, inputs=[map_path, classes_path])
+    require_extra("simulate", "simulate")
+    resolved = resolved_config_path(output)
+    check_outputs([output, transform_path(output), resolved], overwrite,
+                  inputs=[map_path, classes_path, config_input()])
     if output.suffix.lower() not in (".las", ".laz"):
         raise InputError(f"{output}: the scan must be written as .las or .laz")
     settings = {k: v for k, v in options.items() if v is not None}
@@ -91,6 +96,7 @@ def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
     start = time.perf_counter()
     sim = run_simulation(map_path, config, catalog)
     laz, sidecar = write_scan(output, sim, catalog, overwrite=overwrite)
+    write_resolved_config(resolved, overwrite)
     driven = sum(p.length for p in sim.passes)
     elapsed = time.perf_counter() - start
     click.echo(f"{laz}: {len(sim.cloud):,} points from {sim.rays:,} beams, {len(sim.passes)} pass(es), "

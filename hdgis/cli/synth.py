@@ -6,14 +6,14 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option, epsilon_option, limited
+from hdgis.cli._options import (classes_option, config_option, epsilon_option, limited, output_option,
+                                overwrite_option)
 from hdgis.synth.config import LIMITS, SAMPLING_METHODS
 
 
 @click.command()
 @click.argument("map_path", metavar="MAP", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Output cloud, .las or .laz.")
+@output_option("Output cloud, .las or .laz.")
 @click.option("--sampling", type=click.Choice(SAMPLING_METHODS), default="uniform", show_default=True,
               help="uniform: lattice; random: i.i.d.; gaussian: dense near triangle edges.")
 @click.option("--density", type=limited(LIMITS, "density"), default=100.0, show_default=True,
@@ -29,7 +29,8 @@ from hdgis.synth.config import LIMITS, SAMPLING_METHODS
               help="Comma-separated mesh layers to sample.")
 @classes_option()
 @epsilon_option()
-@click.option("--overwrite", is_flag=True, help="Replace an existing output.")
+@overwrite_option()
+@config_option()
 def synth(map_path: Path, output: Path, sampling: str, density: float, volume_density: float,
           gaussian_sigma: float, seed: int, layers: str, classes: Path | None, epsilon: float,
           overwrite: bool) -> None:
@@ -47,16 +48,19 @@ def synth(map_path: Path, output: Path, sampling: str, density: float, volume_de
     """
     from hdgis._atomic import check_outputs
     from hdgis.catalog import load_catalog
+    from hdgis.cli._config import config_input, resolved_config_path, write_resolved_config
     from hdgis.lasio import write_cloud
-    from hdgis.layers import read_layers
+    from hdgis.mapio import read_layers
     from hdgis.synth import SynthConfig, sample
 
     config = SynthConfig(sampling=sampling, density=density, volume_density=volume_density,
                          seed=seed, gaussian_sigma=gaussian_sigma,
                          layers=tuple(name.strip() for name in layers.split(",") if name.strip()))
-    check_outputs([output], overwrite, inputs=[map_path, classes])  # before the work, not after it
+    resolved = resolved_config_path(output)
+    check_outputs([output, resolved], overwrite, inputs=[map_path, classes, config_input()])  # before the work
     catalog = load_catalog(classes)
     result = sample(read_layers(map_path, layers=config.layers, epsilon=epsilon), config, catalog)
     write_cloud(output, result.cloud, overwrite=overwrite, class_table=catalog.lookup_table())
     click.echo(result.summary.table())
     click.echo(f"wrote {len(result.cloud):,} points to {output}")
+    write_resolved_config(resolved, overwrite)
