@@ -36,6 +36,9 @@ SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
     "evaluate": ("hdgis.cli.evaluate", "evaluate", "Score labels against a truth dimension or file."),
     "train": ("hdgis.cli.train", "train", "Train a point classifier on labelled scans (TOML config)."),
     "predict": ("hdgis.cli.predict", "predict", "Label a scan with a trained model (no map needed)."),
+    "qa": ("hdgis.cli.qa", "qa", "Check a map for gaps, overlaps, kinks, broken links and schema errors."),
+    "mapbuild": ("hdgis.cli.mapbuild", "mapbuild", "Build HD-map elements (GeoPackage) from a labelled cloud."),
+    "mapdiff": ("hdgis.cli.mapdiff", "mapdiff", "Compare built elements with a map: missing, extra, moved."),
 }
 
 
