@@ -1,0 +1,50 @@
+"""Area elements: building footprints and road-mark polygons, from a cluster's points."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["footprint", "mark_polygon"]
+
+
+def footprint(xy: np.ndarray):
+    """A building's footprint: the minimum rotated rectangle of its points (a scan from the
+    street sees facades, rarely the back: the rectangle closes what one or two walls show).
+
+    >>> round(footprint(np.array([[0, 0], [10, 0], [10, 5], [0, 5], [5, 2]])).area, 6)
+    50.0
+    """
+    import shapely
+
+    return shapely.minimum_rotated_rectangle(shapely.multipoints(np.asarray(xy, dtype=float)))
+
+
+def mark_polygon(xy: np.ndarray, gap: float):
+    """A road mark's area: its points grown by ``gap``, then shrunk by 0.8 ``gap``.
+
+    Between two points ``gap`` apart the grown disks overlap by a waist of half-width
+    0.87 ``gap``, so shrinking by 0.8 ``gap`` keeps the mark connected across the gaps
+    between scan lines; it stays about 0.2 ``gap`` wider than the points on each side.
+
+    >>> p = mark_polygon(np.array([[x, y] for x in np.arange(0, 3, 0.5) for y in (0, 0.05, 0.1)]), 0.5)
+    >>> p.geom_type, round(p.bounds[2] - p.bounds[0], 1)
+    ('Polygon', 2.7)
+    """
+    import shapely
+
+    grown = shapely.buffer(shapely.multipoints(np.asarray(xy, dtype=float)), gap, quad_segs=8)
+    return shapely.buffer(grown, -0.8 * gap, quad_segs=8).simplify(0.02)
+
+
+def elongation(poly) -> float:
+    """Length over width of a thin shape, from perimeter and area (curved lines too):
+    for an L x W rectangle ``(L + W)**2 / (L W) - 2``, about L / W.
+
+    >>> import shapely
+    >>> round(elongation(shapely.box(0, 0, 10, 1)), 6)
+    10.1
+    """
+    area = float(getattr(poly, "area", 0.0))
+    if area <= 0:
+        return 0.0
+    return poly.length ** 2 / (4 * area) - 2

@@ -1,0 +1,199 @@
+"""The elements of a map (.xodr, or xodr2gpkg's .gpkg) in the form :mod:`hdgis.mapbuild.diff` compares.
+
+:class:`Elements` holds point-like elements (class, position, ground height, height),
+areas (buildings: footprint, height) and linear elements (lane lines, curbs) as sample
+points along them, each sample knowing its feature. Built elements (``mapbuild``'s
+GeoPackage) and map elements become the same structure, so that one matcher serves both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Elements", "from_built", "from_map", "sample_lines", "POINT_CLASSES", "AREA_CLASSES"]
+
+POINT_CLASSES = ("pole", "streetLamp", "trafficSign", "trafficLight", "tree")
+AREA_CLASSES = ("building",)
+#: Spacing (m) of the samples along linear elements.
+STEP = 0.25
+
+
+@dataclass
+class Elements:
+    """Elements of one source, by kind."""
+
+    points: dict[str, np.ndarray] = field(default_factory=dict)  # id, class_id, x, y, z, height
+    areas: list[tuple[str, int, object, float]] = field(default_factory=list)  # id, class, polygon, height
+    lines: dict[str, tuple[np.ndarray, np.ndarray, list[str]]] = field(default_factory=dict)
+    # kind -> (samples (n, 2), feature index per sample, feature ids)
+    crs: object = None
+
+
+def sample_lines(geoms, ids: list[str]) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Points every :data:`STEP` m along lines or polygon outlines, with their feature index.
+
+    >>> import shapely
+    >>> xy, owner, _ = sample_lines([shapely.LineString([(0, 0), (1, 0)])], ["a"])
+    >>> len(xy), owner.tolist()
+    (5, [0, 0, 0, 0, 0])
+    """
+    import shapely
+
+    geoms = np.asarray(geoms, dtype=object)
+    if not len(geoms):
+        return np.empty((0, 2)), np.zeros(0, np.int64), list(ids)
+    rings = shapely.boundary(geoms)
+    rings = np.where(shapely.get_type_id(geoms) >= 3, rings, geoms)  # polygons: their outline
+    dense = shapely.segmentize(shapely.force_2d(rings), STEP)
+    xy, owner = shapely.get_coordinates(dense, return_index=True)
+    return xy, owner.astype(np.int64), list(ids)
+
+
+def _point_table(rows: list[tuple]) -> dict[str, np.ndarray]:
+    cols = list(zip(*rows)) if rows else [[] for _ in range(6)]
+    return {"id": np.array(cols[0], dtype=object), "class_id": np.array(cols[1], dtype=np.int64),
+            "x": np.array(cols[2], dtype=float), "y": np.array(cols[3], dtype=float),
+            "z": np.array(cols[4], dtype=float), "height": np.array(cols[5], dtype=float)}
+
+
+def from_built(path: str | Path, catalog) -> Elements:
+    """Elements of a ``hdgis mapbuild`` GeoPackage."""
+    from hdgis.mapbuild import read_elements
+
+    layers = read_elements(path)
+    names = {c.id: c.name for c in catalog.classes}
+    rows = []
+    areas = []
+    for layer in ("RoadObject", "RoadSignal"):
+        f = layers[layer]
+        for rec, geom in zip(f.itertuples(), f.geometry):
+            if names.get(rec.ClassID) in AREA_CLASSES:
+                areas.append((str(rec.ObjectID), int(rec.ClassID), _flat(geom), float(rec.Height)))
+            elif names.get(rec.ClassID) in POINT_CLASSES:
+                rows.append((str(getattr(rec, "ObjectID", None) or rec.SignalID), int(rec.ClassID), rec.X, rec.Y,
+                             rec.Z, rec.Height))
+    borders = layers["LaneBorder"]
+    lines = {}
+    for kind in ("laneLine", "curb"):
+        sel = borders[borders["Type"] == kind]
+        lines[kind] = sample_lines(sel.geometry.values, [str(i) for i in sel["ID"]])
+    return Elements(_point_table(rows), areas, lines, crs=layers["RoadObject"].crs)
+
+
+def _flat(geom):
+    import shapely
+
+    return shapely.force_2d(geom)
+
+
+def from_map(path: str | Path, catalog, epsilon: float = 0.1) -> Elements:
+    """Elements of an OpenDRIVE map or of its xodr2gpkg GeoPackage."""
+    from hdgis.layers import read_layers
+
+    wanted = ["Lane", "RoadMark", "RoadObject", "RoadSignal"]
+    options = {"epsilon": epsilon} if Path(path).suffix.lower() == ".xodr" else {}
+    layers = read_layers(path, wanted, **options)
+    return _map_elements(layers, catalog)
+
+
+def _map_elements(layers: dict, catalog) -> Elements:
+    import shapely
+
+    from hdgis.mapbuild import LINE_ASPECT
+    from hdgis.mapbuild.footprints import elongation
+
+    names = {c.id: c.name for c in catalog.classes}
+    rows, areas = [], []
+    objects = layers["RoadObject"]
+    classes = catalog.classify("RoadObject", objects["Type"].astype(str).values, objects["Name"].astype(str).values)
+    for oid, cid, geom in zip(objects["ObjectID"].astype(str), classes, objects.geometry.values):
+        name = names.get(int(cid))
+        if name in POINT_CLASSES:
+            for k, part in enumerate(_instances(geom)):
+                rows.append((f"{oid}#{k}" if k else oid, int(cid), *part))
+        elif name in AREA_CLASSES and geom is not None:
+            z = shapely.get_coordinates(geom, include_z=True)[:, 2]
+            areas.append((oid, int(cid), _footprint(geom), float(z.max() - z.min())))
+    signals = layers["RoadSignal"]
+    sclasses = catalog.classify("RoadSignal", signals["Type"].astype(str).values, signals["Name"].astype(str).values,
+                                dynamic=signals["Dynamic"].values)
+    for sid, cid, geom in zip(signals["SignalID"].astype(str), sclasses, signals.geometry.values):
+        if names.get(int(cid)) in POINT_CLASSES and geom is not None:
+            xyz = shapely.get_coordinates(geom, include_z=True)
+            rows.append((sid, int(cid), float(xyz[:, 0].mean()), float(xyz[:, 1].mean()), float(xyz[:, 2].min()),
+                         float(np.ptp(xyz[:, 2]))))
+    marks = layers["RoadMark"]
+    outlines = _dissolved(marks.geometry.values)
+    elongated = np.array([elongation(o) >= LINE_ASPECT for o in outlines], dtype=bool)
+    ids = [f"{r}/{l}/{i}" for i, (r, l) in enumerate(zip(marks["RoadID"], marks["LaneID"]))]
+    lines = {"laneLine": sample_lines(outlines[elongated], [i for i, e in zip(ids, elongated) if e])}
+    lanes = layers["Lane"]
+    curb = lanes[lanes["Type"].astype(str) == "curb"]
+    lines["curb"] = sample_lines(_dissolved(curb.geometry.values),
+                                 [f"{r}/{l}" for r, l in zip(curb["RoadID"], curb["LaneID"])])
+    return Elements(_point_table(rows), areas, lines, crs=objects.crs)
+
+
+def _dissolved(geoms) -> np.ndarray:
+    """One 2-D outline per mesh feature (its triangles merged)."""
+    import shapely
+
+    out = []
+    for g in geoms:
+        if g is None or g.is_empty:
+            out.append(shapely.Polygon())
+            continue
+        tris = shapely.get_parts(shapely.force_2d(g))
+        out.append(shapely.union_all(shapely.buffer(tris[shapely.area(tris) > 1e-9], 1e-4, quad_segs=1)))
+    return np.array(out, dtype=object)
+
+
+def _footprint(geom):
+    return _dissolved([geom])[0]
+
+
+def _instances(geom) -> list[tuple[float, float, float, float]]:
+    """(x, y, ground z, height) of each connected part of a mesh (a repeated object has many):
+    x, y from the part's lower 40 %, as the builder measures a post rather than its arm."""
+    import shapely
+
+    if geom is None or geom.is_empty:
+        return []
+    tris = shapely.get_parts(geom)
+    xyz = shapely.get_coordinates(tris, include_z=True).reshape(len(tris), -1, 3)[:, :3]
+    flat = shapely.force_2d(tris)
+    merged = shapely.get_parts(shapely.union_all(shapely.buffer(flat, 0.05, quad_segs=1)))
+    tree = shapely.STRtree(merged)
+    owner = tree.query(shapely.centroid(flat), predicate="within")
+    part = np.full(len(tris), -1)
+    part[owner[0]] = owner[1]
+    out = []
+    for k in range(len(merged)):
+        p = xyz[part == k].reshape(-1, 3)
+        if not len(p):
+            continue
+        g, top = float(p[:, 2].min()), float(p[:, 2].max())
+        low = p[p[:, 2] <= g + max(0.4 * (top - g), 0.5)]
+        lo, hi = low[:, :2].min(axis=0), low[:, :2].max(axis=0)
+        out.append((float((lo[0] + hi[0]) / 2), float((lo[1] + hi[1]) / 2), g, top - g))
+    return out
+
+
+def transformed(el: Elements, matrix: np.ndarray) -> Elements:
+    """``el`` moved by the 4x4 rigid ``matrix`` (points, footprints and line samples)."""
+    import shapely
+
+    m = np.asarray(matrix, dtype=float)
+    p = el.points
+    xyz = np.column_stack([p["x"], p["y"], p["z"]]) @ m[:3, :3].T + m[:3, 3]
+    points = {**p, "x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2]}
+
+    def xy(c: np.ndarray) -> np.ndarray:
+        return c @ m[:2, :2].T + m[:2, 3]
+
+    areas = [(i, c, shapely.transform(g, xy), h) for i, c, g, h in el.areas]
+    lines = {k: (xy(s) if len(s) else s, o, ids) for k, (s, o, ids) in el.lines.items()}
+    return Elements(points, areas, lines, el.crs)
