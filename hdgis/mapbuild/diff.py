@@ -22,6 +22,8 @@ __all__ = ["MapDiff", "compare", "THRESHOLDS"]
 
 #: Distances (m) at which linear elements are scored.
 THRESHOLDS = (0.5, 1.0, 1.5)
+#: Matches a class needs for its own "moved" threshold.
+MIN_MATCHES = 10
 #: Groups reported besides the classes: the issue's "pole-like" elements.
 GROUPS = {"pole-like": ("pole", "streetLamp", "trafficSign", "trafficLight")}
 
@@ -85,10 +87,13 @@ def compare(built: Elements, ref: Elements, catalog, *, radius: float = 1.0, mov
         parts = [out.classes[m] for m in members if m in out.classes]
         if parts:
             out.classes[group] = _pooled(parts)
+    pooled = np.concatenate([p[6] for p in pairs.values()]) if pairs else np.zeros(0)
     for cid, (ridx, bidx, rxy, bxy, i, j, d) in pairs.items():
-        # a move is a displacement beyond what matching the same element costs in this class:
-        # 3x its median matched distance, at least 0.25 m
-        limit = moved if moved is not None else max(0.25, 3 * float(np.median(d)) if len(d) else 0.25)
+        # a move is a displacement beyond what matching the same element costs: 3x the median
+        # matched distance (of the class where it has MIN_MATCHES matches, else of all
+        # classes: a few moves must not set their own threshold), at least 0.25 m
+        base = d if len(d) >= MIN_MATCHES else pooled
+        limit = moved if moved is not None else max(0.25, 3 * float(np.median(base)) if len(base) else 0.25)
         out.moved_threshold[names.get(cid, str(cid))] = limit
         out.changes += _changes(names.get(cid, str(cid)), ref, built, ridx, bidx, rxy, bxy, move_radius, limit)
     out.areas = _areas(built, ref, names, out.changes)

@@ -48,4 +48,13 @@ def polyline(xyz: np.ndarray, cell: float = 0.25) -> np.ndarray:
     path = [end]
     while path[-1] != far:
         path.append(int(pred[path[-1]]))
-    return nodes[path[::-1]]
+    import shapely
+
+    # the path steps between cells across the line's width: a running mean over 5 cells
+    # (edges repeated, so the ends stay put along the line) takes the steps out
+    pts = nodes[path[::-1]]
+    if len(pts) >= 5:
+        padded = np.vstack([pts[:1].repeat(2, axis=0), pts, pts[-1:].repeat(2, axis=0)])
+        pts = np.stack([np.convolve(padded[:, k], np.ones(5) / 5, mode="valid") for k in range(3)], axis=1)
+    line = shapely.simplify(shapely.LineString(pts), cell / 4)
+    return shapely.get_coordinates(line, include_z=True)

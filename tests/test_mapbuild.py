@@ -1,0 +1,181 @@
+"""hdgis mapbuild / mapdiff on a small synthetic labelled cloud (fast, exact truth)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import SAMPLE_DATA
+from hdgis.catalog import load_catalog
+from hdgis.lasio import PointCloud
+from hdgis.mapbuild import build_elements, read_elements, write_elements
+from hdgis.mapbuild.diff import compare
+from hdgis.mapbuild.reference import Elements, from_built, sample_lines
+
+CAT = load_catalog()
+ID = {c.name: c.id for c in CAT.classes}
+RNG = np.random.default_rng(7)
+POLES = [(5.0, 4.0), (25.0, 4.0), (45.0, -4.0)]
+LAMPS = [(15.0, -4.5)]
+TREES = [(35.0, 6.0)]
+BUILDING = (10.0, 8.0, 30.0, 16.0)  # x0, y0, x1, y1: its south and west facades are scanned
+GROUND_Z = 50.0
+
+
+def _cylinder(x, y, r, z0, z1, n):
+    a = RNG.uniform(0, 2 * np.pi, n)
+    return np.column_stack([x + r * np.cos(a), y + r * np.sin(a), RNG.uniform(z0, z1, n)])
+
+
+def _cloud() -> PointCloud:
+    parts = []
+
+    def add(xyz, name):
+        parts.append((np.asarray(xyz, float), ID[name]))
+
+    g = np.column_stack([RNG.uniform(-5, 55, 40000), RNG.uniform(-8, 8, 40000)])
+    add(np.column_stack([g, np.full(len(g), GROUND_Z)]), "driving")
+    for x, y in POLES:
+        add(_cylinder(x, y, 0.08, GROUND_Z, GROUND_Z + 4.0, 300), "pole")
+    for x, y in LAMPS:  # a post and a head on a 1.5 m arm, the arm not scanned
+        add(_cylinder(x, y, 0.1, GROUND_Z, GROUND_Z + 7.0, 400), "streetLamp")
+        add(_cylinder(x + 1.5, y, 0.2, GROUND_Z + 6.6, GROUND_Z + 7.0, 60), "streetLamp")
+    for x, y in TREES:
+        add(_cylinder(x, y, 0.2, GROUND_Z, GROUND_Z + 3.0, 300), "tree")
+        crown = RNG.normal(size=(2000, 3))
+        crown = crown / np.linalg.norm(crown, axis=1, keepdims=True) * 2.5
+        add(crown + [x, y, GROUND_Z + 5.0], "tree")
+    x0, y0, x1, y1 = BUILDING
+    s = RNG.uniform(0, 1, 6000)
+    z = RNG.uniform(GROUND_Z, GROUND_Z + 9.0, 6000)
+    south = np.column_stack([x0 + s[:3000] * (x1 - x0), np.full(3000, y0), z[:3000]])
+    west = np.column_stack([np.full(3000, x0), y0 + s[3000:] * (y1 - y0), z[3000:]])
+    back = np.column_stack([np.full(300, x1), y0 + RNG.uniform(0, 1, 300) * (y1 - y0), RNG.uniform(GROUND_Z + 6, GROUND_Z + 9, 300)])
+    add(np.vstack([south, west, back]), "building")
+    # a lane line of 3 m dashes every 12 m at y = 0, scan lines 0.3 m apart along x
+    xs = np.concatenate([np.arange(d, d + 3.0, 0.3) for d in range(0, 48, 12)])
+    line = np.column_stack([np.repeat(xs, 6), np.tile(np.linspace(-0.06, 0.06, 6), len(xs))])
+    add(np.column_stack([line, np.full(len(line), GROUND_Z + 0.002)]), "roadmark")
+    curb = np.column_stack([np.repeat(np.arange(0, 50, 0.3), 4), np.tile(np.linspace(-7.1, -6.9, 4), 167)])
+    add(np.column_stack([curb, np.full(len(curb), GROUND_Z + 0.1)]), "curb")
+    xyz = np.vstack([p for p, _ in parts])
+    labels = np.concatenate([np.full(len(p), c, np.int16) for p, c in parts])
+    return PointCloud(xyz, {"class_id": labels})
+
+
+@pytest.fixture(scope="module")
+def layers():
+    return build_elements(_cloud(), CAT)
+
+
+def test_point_elements_positions_heights(layers):
+    obj = layers["RoadObject"]
+    poles = obj[obj.Type == "pole"].sort_values("X")
+    assert len(poles) == 3
+    assert np.hypot(poles.X - [p[0] for p in POLES], poles.Y - [p[1] for p in POLES]).max() < 0.02
+    assert poles.Radius.to_numpy() == pytest.approx(0.08, abs=0.01)
+    assert poles.Height.to_numpy() == pytest.approx(4.0, abs=0.05)
+    assert poles.Z.to_numpy() == pytest.approx(GROUND_Z, abs=0.01)
+    lamp = obj[obj.Type == "streetLamp"]
+    assert len(lamp) == 1, "the detached head joins its post"
+    assert (lamp.X.iloc[0], lamp.Y.iloc[0]) == pytest.approx(LAMPS[0], abs=0.03)  # the post, not the arm
+    tree = obj[obj.Type == "tree"]
+    assert len(tree) == 1 and (tree.X.iloc[0], tree.Y.iloc[0]) == pytest.approx(TREES[0], abs=0.05)
+    assert tree.Height.iloc[0] == pytest.approx(7.5, abs=0.1) and tree.Crown.iloc[0] == pytest.approx(2.5, abs=0.3)
+
+
+def test_building_footprint(layers):
+    import shapely
+
+    obj = layers["RoadObject"]
+    build = obj[obj.Type == "building"]
+    assert len(build) == 1
+    truth = shapely.box(*BUILDING)
+    got = shapely.force_2d(build.geometry.iloc[0])
+    assert got.intersection(truth).area / got.union(truth).area > 0.97
+    assert build.Height.iloc[0] == pytest.approx(9.0, abs=0.05)
+
+
+def test_lines_marks_and_curbs(layers):
+    borders = layers["LaneBorder"]
+    lines = borders[borders.Type == "laneLine"]
+    assert len(lines) == 4  # one per dash
+    assert lines.Length.to_numpy() == pytest.approx(2.7, abs=0.15)
+    coords = np.vstack([np.asarray(g.coords) for g in lines.geometry])
+    assert np.abs(coords[:, 1]).max() < 0.06
+    curbs = borders[borders.Type == "curb"]
+    assert len(curbs) == 1 and curbs.Length.iloc[0] == pytest.approx(49.7, abs=0.3)
+    marks = layers["RoadMark"]
+    assert (marks.Type == "line").sum() == 4
+
+
+def test_written_gpkg_has_styles_and_reads_back(layers, tmp_path):
+    import sqlite3
+
+    out = write_elements(layers, tmp_path / "e.gpkg")
+    back = read_elements(out)
+    assert {k: len(v) for k, v in back.items()} == {k: len(v) for k, v in layers.items()}
+    with sqlite3.connect(out) as con:
+        styled = {r[0] for r in con.execute("SELECT f_table_name FROM layer_styles")}
+    assert {"RoadObject", "RoadMark", "LaneBorder", "RoadSignal"} <= styled
+
+
+def _as_map(built: Elements) -> Elements:
+    """The built elements as a 'map' to edit: copies of the arrays."""
+    return Elements({k: v.copy() for k, v in built.points.items()}, list(built.areas), dict(built.lines))
+
+
+def test_change_detection(layers, tmp_path):
+    built = from_built(write_elements(layers, tmp_path / "e.gpkg"), CAT)
+    same = compare(built, _as_map(built), CAT)
+    assert same.changes == [] and same.line_changes == []
+    assert same.classes["pole-like"]["f1"] == 1.0 and same.lines["laneLine"]["recall@0.5"] == 1.0
+    edited = _as_map(built)
+    p = edited.points
+    poles = np.flatnonzero(p["class_id"] == ID["pole"])
+    p["x"][poles[0]] += 1.5  # moved 1.5 m in the map: the scan shows it elsewhere
+    p["y"][poles[1]] += 0.6  # moved 0.6 m
+    keep = np.ones(len(p["x"]), bool)
+    keep[poles[2]] = False  # removed from the map: the scan shows a new pole
+    edited.points = {k: v[keep] for k, v in p.items()}
+    xy, own, ids = edited.lines["laneLine"]
+    edited.lines["laneLine"] = (xy + [0, 1.0] * (own == 0)[:, None], own, ids)  # dash 0 repainted 1 m over
+    diff = compare(built, edited, CAT)
+    got = sorted((c["kind"], c["cls"]) for c in diff.changes)
+    assert got == [("extra", "pole"), ("moved", "pole"), ("moved", "pole")]
+    moved = sorted(c["distance"] for c in diff.changes if c["kind"] == "moved")
+    assert moved == pytest.approx([0.6, 1.5], abs=1e-6)
+    assert sorted(c["kind"] for c in diff.line_changes) == ["extra", "missing"]
+
+
+def test_sample_lines_polygon_outline():
+    import shapely
+
+    xy, own, ids = sample_lines([shapely.box(0, 0, 1, 1)], ["sq"])
+    assert ids == ["sq"] and len(xy) == 17 and set(own.tolist()) == {0}
+
+
+def test_cli_mapbuild_mapdiff(layers, tmp_path):
+    from click.testing import CliRunner
+
+    from hdgis.cli.main import cli
+    from hdgis.lasio import write_cloud
+
+    laz = tmp_path / "labelled.laz"
+    write_cloud(laz, _cloud())
+    out = tmp_path / "e.gpkg"
+    runner = CliRunner()
+    res = runner.invoke(cli, ["mapbuild", str(laz), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "RoadObject: 6 (building 1, pole 3, streetLamp 1, tree 1)" in res.output
+    res = runner.invoke(cli, ["mapbuild", str(laz), "-o", str(out), "--dim", "truth", "--overwrite"])
+    assert res.exit_code == 2 and "no dimension 'truth'" in res.output
+    # against the sample town (elsewhere): every element of both is a change
+    diff, html = tmp_path / "d.gpkg", tmp_path / "d.html"
+    res = runner.invoke(cli, ["mapdiff", str(out), str(SAMPLE_DATA / "town.xodr"), "-o", str(diff), "--html", str(html)])
+    assert res.exit_code == 0, res.output
+    import pyogrio
+
+    frame = pyogrio.read_dataframe(diff, layer="MapDiff")
+    assert (frame.Change == "extra").sum() == 6 + 4 + 1  # objects, lane-line dashes, the curb
+    assert "Point-like elements" in html.read_text()
