@@ -58,6 +58,9 @@ def ours(path: Path) -> Counter:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--asam", default=shutil.which("qc_opendrive"), help="the qc_opendrive executable")
+    parser.add_argument("--as-1.7", dest="as17", action="store_true",
+                        help="give ASAM a copy whose header says revMinor=7, so that it runs the rules it "
+                             "skips for older files (the content is not changed otherwise)")
     parser.add_argument("maps", nargs="*", type=Path, help="maps (default: defect maps, sample town, ../shared)")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp())
@@ -76,6 +79,13 @@ def main() -> None:
         maps = [(p.name, p) for p in maps]
     for name, path in maps:
         mine = ours(path)
+        if args.as17:
+            tree = etree.parse(str(path))
+            header = tree.getroot().find("header")
+            if header is not None and header.get("revMinor") not in (None, "7", "8"):
+                header.set("revMinor", "7")
+                path = work / f"as17_{Path(path).name}"
+                tree.write(str(path))
         theirs = asam(args.asam, path, work) if args.asam else {}
         found = {k: v for k, v in theirs.items() if v not in (0, "skip")}
         skipped = sum(v == "skip" for v in theirs.values())

@@ -179,3 +179,40 @@ def test_cli_mapbuild_mapdiff(layers, tmp_path):
     frame = pyogrio.read_dataframe(diff, layer="MapDiff")
     assert (frame.Change == "extra").sum() == 6 + 4 + 1  # objects, lane-line dashes, the curb
     assert "Point-like elements" in html.read_text()
+
+
+def test_write_xodr_round_trip(tmp_path):
+    import shapely
+
+    from hdgis.mapbuild.writeback import Addition, write_xodr
+    from hdgis.qa import check_map
+    from hdgis.xodr import read_xodr
+
+    town = SAMPLE_DATA / "town.xodr"
+    adds = [Addition("pole", 603990.0, 5791995.0, 70.0, 4.0, 0.08),
+            Addition("tree", 603930.0, 5792013.0, 70.2, 9.0, 0.3),
+            Addition("trafficLight", 604010.0, 5792010.0, 72.0, 0.9)]
+    out = tmp_path / "town_plus.xodr"
+    edits = write_xodr(town, out, adds)
+    raw, new = town.read_bytes(), out.read_bytes()
+    # only insertions (the town's roads all have <objects>/<signals>): without them, the original
+    pieces, shift = [], 0
+    for at, text in edits:
+        assert new[at + shift:at + shift + len(text)] == text
+        pieces.append((at + shift, len(text)))
+        shift += len(text)
+    stripped = new
+    for at, n in reversed(pieces):
+        stripped = stripped[:at] + stripped[at + n:]
+    assert stripped == raw and len(new) == len(raw) + shift
+    layers = read_xodr(out, layers=["RoadObject", "RoadSignal"], dissolve_tin=True)
+    objs = layers["RoadObject"][layers["RoadObject"].ObjectID.str.startswith("hdgis_")]
+    got = sorted((g.centroid.x, g.centroid.y) for g in objs.geometry)
+    assert np.allclose(got, sorted([(a.x, a.y) for a in adds[:2]]), atol=0.05)
+    sig = layers["RoadSignal"][layers["RoadSignal"].SignalID.str.startswith("hdgis_")]
+    p = sig.geometry.iloc[0]
+    assert (p.x, p.y, p.z) == pytest.approx((604010.0, 5792010.0, 72.0), abs=0.05)
+    assert check_map(out).findings == []
+    assert CAT.classify("RoadSignal", sig["Type"].values, sig["Name"].values, sig["Dynamic"].values).tolist() \
+        == [ID["trafficLight"]]
+    assert shapely.force_2d(objs.geometry.iloc[0]).area > 0

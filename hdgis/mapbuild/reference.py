@@ -197,3 +197,36 @@ def transformed(el: Elements, matrix: np.ndarray) -> Elements:
     areas = [(i, c, shapely.transform(g, xy), h) for i, c, g, h in el.areas]
     lines = {k: (xy(s) if len(s) else s, o, ids) for k, (s, o, ids) in el.lines.items()}
     return Elements(points, areas, lines, el.crs)
+
+
+def covered(el: Elements, xy: np.ndarray, reach: float = 2.0, cell: float = 1.0) -> Elements:
+    """The part of ``el`` that a cloud covering ``xy`` can show: elements with a cloud
+    point within about ``reach`` m (cells of ``cell`` m). A map is often larger than a scan
+    of it; elements it never came near are neither found nor missing."""
+    from scipy.ndimage import binary_dilation
+
+    if not len(xy):
+        return Elements({k: v[:0] for k, v in el.points.items()}, [], {}, el.crs)
+    lo = xy.min(axis=0) - reach - cell
+    keys = np.floor((xy - lo) / cell).astype(np.int64)
+    grid = np.zeros(keys.max(axis=0) + int(np.ceil(reach / cell)) + 2, bool)
+    grid[keys[:, 0], keys[:, 1]] = True
+    r = int(np.ceil(reach / cell))
+    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+    grid = binary_dilation(grid, structure=(xx ** 2 + yy ** 2) <= r * r)
+
+    def inside(pts: np.ndarray) -> np.ndarray:
+        k = np.floor((np.asarray(pts, dtype=float).reshape(-1, 2) - lo) / cell).astype(np.int64)
+        ok = (k >= 0).all(axis=1) & (k < grid.shape).all(axis=1)
+        out = np.zeros(len(k), bool)
+        out[ok] = grid[k[ok, 0], k[ok, 1]]
+        return out
+
+    p = el.points
+    keep = inside(np.column_stack([p["x"], p["y"]]))
+    areas = [a for a in el.areas if inside(sample_lines([a[2]], [a[0]])[0]).any()]
+    lines = {}
+    for kind, (s, own, ids) in el.lines.items():
+        m = inside(s) if len(s) else np.zeros(0, bool)
+        lines[kind] = (s[m], own[m], ids)
+    return Elements({k: v[keep] for k, v in p.items()}, areas, lines, el.crs)

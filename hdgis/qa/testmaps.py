@@ -1,6 +1,7 @@
 """Small OpenDRIVE maps with defects made on purpose: what each QA check must find.
 
-Two straight roads, A (two lane sections) and B, A's end linked to B's start; each
+Two straight roads, 1 ("A", two lane sections) and 2 ("B"), A's end linked to B's start
+(integer ids: ASAM's checker skips roads with other ids); each
 keyword of :func:`make_map` adds one defect. :data:`DEFECTS` names them with the check
 id that must find them, and nothing else (the tests and ``bench/qa_vs_asam.py`` use it).
 
@@ -42,12 +43,12 @@ def make_map(*, b_x: float = 100.0, b_hdg: float = 0.0, b_lane1: float = 3.5, a_
         right2 = [(0, 2.0), (10, 2.0, 0, -7.5 / 400, 5 / 8000), (30, -0.5, 0, 7.5 / 400, -5 / 8000), (50, 2.0)]
     extra_a = _lane(-3, [(0, 0.0)], succ=-3) if zero_lane else ""
     extra_b = _lane(-3, [(0, 0.0, 0, 0.001)], pred=-3) if zero_lane else ""
-    a = _road("A", 0.0, 0.0, '<successor elementType="road" elementId="B" contactPoint="start"/>', [
+    a = _road("1", 0.0, 0.0, '<successor elementType="road" elementId="2" contactPoint="start"/>', [
         (0, _lane(1, [(0, 3.5)], succ=1), _lane(-1, [(0, 3.5)], succ=-1) + _lane(-2, [(0, 2.0)], succ=-2)),
         (40, _lane(1, [(0, 3.5)], pred=1, succ=1),
          _lane(-1, [(0, 3.5)], pred=-1, succ=-1) + _lane(-2, right2, pred=-2, succ=-2) + extra_a)])
-    links = ('<predecessor elementType="road" elementId="A" contactPoint="end"/>' if b_pred else "") + b_succ
-    b = _road("B", b_x, b_hdg, links, [
+    links = ('<predecessor elementType="road" elementId="1" contactPoint="end"/>' if b_pred else "") + b_succ
+    b = _road("2", b_x, b_hdg, links, [
         (0, _lane(1, [(0, 3.5)], pred=1), _lane(-1, [(0, b_lane1)], pred=-1) + _lane(-2, [(0, 2.0)], pred=-2)
          + extra_b)])
     return _HEADER.format(minor=minor) + a + b + "</OpenDRIVE>\n"
@@ -59,13 +60,13 @@ KINK = dict(b_x=100.0, b_hdg=0.002)
 
 #: defect -> (make_map keywords, the check id that must find it, its road, its lane).
 DEFECTS: dict[str, tuple[dict, str, str, str | None]] = {
-    "gap between roads (B 0.3 m further on)": (dict(b_x=100.3), "road.link.gap", "A", None),
-    "gap across the link (B's lane -1 0.2 m narrower)": (dict(b_lane1=3.3), "lane.link.gap", "A", "-1"),
-    "overlap (A's lane -2 narrows to -0.5 m)": (dict(a_dip=True), "lane.overlap", "A", "-2"),
+    "gap between roads (B 0.3 m further on)": (dict(b_x=100.3), "road.link.gap", "1", None),
+    "gap across the link (B's lane -1 0.2 m narrower)": (dict(b_lane1=3.3), "lane.link.gap", "1", "-1"),
+    "overlap (A's lane -2 narrows to -0.5 m)": (dict(a_dip=True), "lane.overlap", "1", "-2"),
     "broken link (B's successor is a missing road)": (
-        dict(b_succ='<successor elementType="road" elementId="C" contactPoint="start"/>'),
-        "link.missing_road", "B", None),
-    "one-way link (B does not link back to A)": (dict(b_pred=False), "link.one_way", "A", None),
-    "kink (B turned by 0.002 rad)": (KINK, "road.link.kink", "A", None),
-    "zero-width lane with links": (dict(zero_lane=True), "lane.width.zero", "A", "-3"),
+        dict(b_succ='<successor elementType="road" elementId="3" contactPoint="start"/>'),
+        "link.missing_road", "2", None),
+    "one-way link (B does not link back to A)": (dict(b_pred=False), "link.one_way", "1", None),
+    "kink (B turned by 0.002 rad)": (KINK, "road.link.kink", "1", None),
+    "zero-width lane with links": (dict(zero_lane=True), "lane.width.zero", "1", "-3"),
 }
