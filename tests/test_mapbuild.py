@@ -179,6 +179,10 @@ def test_cli_mapbuild_mapdiff(layers, tmp_path):
     frame = pyogrio.read_dataframe(diff, layer="MapDiff")
     assert (frame.Change == "extra").sum() == 6 + 4 + 1  # objects, lane-line dashes, the curb
     assert "Point-like elements" in html.read_text()
+    out_xodr = tmp_path / "plus.xodr"
+    res = runner.invoke(cli, ["mapdiff", str(out), str(SAMPLE_DATA / "town.xodr"), "--write-xodr", str(out_xodr)])
+    assert res.exit_code == 0 and "0 of 5 unmapped" in res.output  # the synthetic ones, far from the town:
+    assert out_xodr.read_bytes() == (SAMPLE_DATA / "town.xodr").read_bytes()  # none written
 
 
 def test_write_xodr_round_trip(tmp_path):
@@ -193,7 +197,8 @@ def test_write_xodr_round_trip(tmp_path):
             Addition("tree", 603930.0, 5792013.0, 70.2, 9.0, 0.3),
             Addition("trafficLight", 604010.0, 5792010.0, 72.0, 0.9)]
     out = tmp_path / "town_plus.xodr"
-    edits = write_xodr(town, out, adds)
+    edits, written = write_xodr(town, out, adds)
+    assert written == adds
     raw, new = town.read_bytes(), out.read_bytes()
     # only insertions (the town's roads all have <objects>/<signals>): without them, the original
     pieces, shift = [], 0

@@ -79,5 +79,5 @@ def mapdiff(elements: Path, map_path: Path, output: Path | None, html_path: Path
         from hdgis.mapbuild.writeback import additions_from, write_xodr
 
         additions = additions_from(diff, elements, to_map)
-        write_xodr(map_path, xodr_out, additions, overwrite=overwrite)
-        click.echo(f"wrote {xodr_out} ({len(additions)} element(s) added)")
+        _, written = write_xodr(map_path, xodr_out, additions, overwrite=overwrite)
+        click.echo(f"wrote {xodr_out} ({len(written)} of {len(additions)} unmapped element(s) added)")

@@ -162,8 +162,21 @@ def _splice(raw: bytes, start: int, end: int, tag: bytes, items: list[str],
     return at, block(ind) + b"\n" + ind, at
 
 
+#: Additions farther (m) from every reference line are not written: no road of the map is theirs.
+MAX_T = 50.0
+
+
 def write_xodr(source: str | Path, output: str | Path, additions: list[Addition], *, overwrite: bool = False):
-    """Copy ``source`` to ``output`` with ``additions``; returns the (offset, bytes) spliced in."""
+    """Copy ``source`` to ``output`` with ``additions``; returns the (offset, bytes) spliced in
+    and the additions written.
+
+    Additions more than :data:`MAX_T` m from every reference line are left out with a
+    warning.
+    """
+    import warnings
+
+    from hdgis.errors import HdgisWarning
+
     from hdgis._atomic import atomic_output, check_output
     from hdgis.xodr.model import load_root, parse_xodr
 
@@ -175,6 +188,12 @@ def write_xodr(source: str | Path, output: str | Path, additions: list[Addition]
     taken = {o.get("id") or "" for o in root.iter("object", "signal")}
     if additions:
         ids, s, t, z = road_coordinates(odr, np.array([[a.x, a.y, a.z] for a in additions]))
+        near = np.abs(t) <= MAX_T
+        if not near.all():
+            warnings.warn(f"{int((~near).sum())} element(s) more than {MAX_T:g} m from every road of {source} "
+                          "not written", HdgisWarning, stacklevel=2)
+        additions = [a for a, k in zip(additions, near) if k]
+        ids, s, t, z = [i for i, k in zip(ids, near) if k], s[near], t[near], z[near]
     else:
         ids, s, t, z = [], [], [], []
     line_starts = np.concatenate([[0], np.flatnonzero(np.frombuffer(raw, np.uint8) == 10) + 1])
@@ -193,4 +212,4 @@ def write_xodr(source: str | Path, output: str | Path, additions: list[Addition]
     out.append(raw[last:])
     with atomic_output(output, overwrite, [source]) as tmp:
         tmp.write_bytes(b"".join(out))
-    return [(at, text) for at, text, _ in sorted(edits)]
+    return [(at, text) for at, text, _ in sorted(edits)], additions

@@ -117,9 +117,10 @@ def _road_lane_pairs(ev: RoadEvaluator, a: str, a_end: str, b: str, b_end: str, 
             continue
         pairs.append((lane.id, target))
         if check_back and _lane_link(sec_b.lanes[target], b_end) != lane.id:
-            out.append(_f("link.one_way", f"road {a} lane {lane.id} links to road {b} lane {target}, which links "
-                          f"back to lane {_lane_link(sec_b.lanes[target], b_end)} (line {lane.sourceline})",
-                          ev, a, a_end, lane=str(lane.id)))
+            back_id = _lane_link(sec_b.lanes[target], b_end)
+            back_text = f"links back to lane {back_id}" if back_id else "has no link back"
+            out.append(_f("link.one_way", f"road {a} lane {lane.id} links to road {b} lane {target}, which "
+                          f"{back_text} (line {lane.sourceline})", ev, a, a_end, lane=str(lane.id)))
     return tuple(pairs)
 
 
