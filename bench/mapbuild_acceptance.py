@@ -9,7 +9,8 @@ Inputs are labelled scans made first (each command prints its own figures too):
     hdgis annotate ../shared/data/xodr/NAME.xodr build/sim/NAME.laz -o build/sim/NAME.labelled.laz \\
         --transform build/sim/NAME.annotate.json
 
-then ``PYTHONPATH=$PWD .venv/bin/python bench/mapbuild_acceptance.py``. Each scan is scored
+then ``PYTHONPATH=$PWD .venv/bin/python bench/mapbuild_acceptance.py [NAME ...]`` (names: only
+the cases whose name contains one). Each scan is scored
 twice: from the transferred labels (class_id, with annotate's estimated registration) and
 from the simulator's truth labels (truth, with the simulated misregistration). Map elements
 the scan never came near (no point within 2 m) are left out (``mapdiff --coverage``).
@@ -145,6 +146,8 @@ def main() -> None:
     print("| scan, labels | pole-like F1 (TP/map) | trees F1 | building IoU (matched/map) | lane lines P/R @0.5 m "
           "| curbs correctness/completeness @0.5 m |")
     print("|---|---|---|---|---|---|")
+    only = sys.argv[1:]  # optional: score only the cases whose name contains one of these
+    cases = [c for c in cases if not only or any(o in c[0] for o in only)]
     town_built = None
     for name, xodr, labelled, dim, transform in cases:
         if not labelled.exists() or not transform.exists():

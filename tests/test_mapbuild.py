@@ -221,3 +221,9 @@ def test_write_xodr_round_trip(tmp_path):
     assert CAT.classify("RoadSignal", sig["Type"].values, sig["Name"].values, sig["Dynamic"].values).tolist() \
         == [ID["trafficLight"]]
     assert shapely.force_2d(objs.geometry.iloc[0]).area > 0
+
+
+def test_polyline_of_isolated_cells_is_empty():
+    from hdgis.mapbuild.lines import polyline
+
+    assert polyline(np.array([[0.0, 0, 0], [5.0, 0, 0], [10.0, 0, 0]])).shape == (0, 3)

@@ -53,6 +53,8 @@ def polyline(xyz: np.ndarray, cell: float = 0.25) -> np.ndarray:
     # the path steps between cells across the line's width: a running mean over 5 cells
     # (edges repeated, so the ends stay put along the line) takes the steps out
     pts = nodes[path[::-1]]
+    if len(pts) < 2:  # the points fill one cell, or no two cells are neighbours
+        return np.empty((0, 3))
     if len(pts) >= 5:
         padded = np.vstack([pts[:1].repeat(2, axis=0), pts, pts[-1:].repeat(2, axis=0)])
         pts = np.stack([np.convolve(padded[:, k], np.ones(5) / 5, mode="valid") for k in range(3)], axis=1)
