@@ -121,7 +121,7 @@ def _map_elements(layers: dict, catalog) -> Elements:
     sclasses = catalog.classify("RoadSignal", signals["Type"].astype(str).values, signals["Name"].astype(str).values,
                                 dynamic=signals["Dynamic"].values)
     for sid, cid, geom in zip(signals["SignalID"].astype(str), sclasses, signals.geometry.values):
-        if names.get(int(cid)) in POINT_CLASSES and geom is not None:
+        if names.get(int(cid)) in POINT_CLASSES and geom is not None and not geom.is_empty:
             xyz = shapely.get_coordinates(geom, include_z=True)
             rows.append((sid, int(cid), float(xyz[:, 0].mean()), float(xyz[:, 1].mean()), float(xyz[:, 2].min()),
                          float(np.ptp(xyz[:, 2]))))
