@@ -139,7 +139,7 @@ def test_change_detection(layers, tmp_path):
     keep[poles[2]] = False  # removed from the map: the scan shows a new pole
     edited.points = {k: v[keep] for k, v in p.items()}
     xy, own, ids = edited.lines["laneLine"]
-    edited.lines["laneLine"] = (xy + [0, 1.0] * (own == 0)[:, None], own, ids)  # dash 0 repainted 1 m over
+    edited.lines["laneLine"] = (xy + [0, 1.0, 0] * (own == 0)[:, None], own, ids)  # dash 0 repainted 1 m over
     diff = compare(built, edited, CAT)
     got = sorted((c["kind"], c["cls"]) for c in diff.changes)
     assert got == [("extra", "pole"), ("moved", "pole"), ("moved", "pole")]

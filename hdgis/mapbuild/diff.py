@@ -173,6 +173,7 @@ def _areas(built: Elements, ref: Elements, names: dict, changes: list) -> dict:
 def _lines(built: tuple, ref: tuple, kind: str) -> tuple[dict, list]:
     bxy, bown, bids = built
     rxy, rown, rids = ref
+    bxy, rxy = bxy[:, :2], rxy[:, :2]  # scored in the plane
     out: dict = {"map": len(rids), "built": len(bids)}
     if not len(bxy) or not len(rxy):
         for t in THRESHOLDS:

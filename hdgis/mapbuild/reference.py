@@ -33,23 +33,25 @@ class Elements:
 
 
 def sample_lines(geoms, ids: list[str]) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Points every :data:`STEP` m along lines or polygon outlines, with their feature index.
+    """Points (x, y, z) every :data:`STEP` m along lines or polygon outlines, with their feature index.
 
     >>> import shapely
-    >>> xy, owner, _ = sample_lines([shapely.LineString([(0, 0), (1, 0)])], ["a"])
-    >>> len(xy), owner.tolist()
-    (5, [0, 0, 0, 0, 0])
+    >>> xyz, owner, _ = sample_lines([shapely.LineString([(0, 0, 5), (1, 0, 5)])], ["a"])
+    >>> xyz.shape, owner.tolist(), float(xyz[0, 2])
+    ((5, 3), [0, 0, 0, 0, 0], 5.0)
     """
     import shapely
 
     geoms = np.asarray(geoms, dtype=object)
     if not len(geoms):
-        return np.empty((0, 2)), np.zeros(0, np.int64), list(ids)
+        return np.empty((0, 3)), np.zeros(0, np.int64), list(ids)
     rings = shapely.boundary(geoms)
     rings = np.where(shapely.get_type_id(geoms) >= 3, rings, geoms)  # polygons: their outline
-    dense = shapely.segmentize(shapely.force_2d(rings), STEP)
-    xy, owner = shapely.get_coordinates(dense, return_index=True)
-    return xy, owner.astype(np.int64), list(ids)
+    dense = shapely.segmentize(rings, STEP)
+    xyz, owner = shapely.get_coordinates(dense, include_z=True, return_index=True)
+    # heights kept (0 where the geometry has none): a registration's tilt moves x, y with z
+    xyz[:, 2] = np.nan_to_num(xyz[:, 2])
+    return xyz, owner.astype(np.int64), list(ids)
 
 
 def _point_table(rows: list[tuple]) -> dict[str, np.ndarray]:
@@ -71,7 +73,7 @@ def from_built(path: str | Path, catalog) -> Elements:
         f = layers[layer]
         for rec, geom in zip(f.itertuples(), f.geometry):
             if names.get(rec.ClassID) in AREA_CLASSES:
-                areas.append((str(rec.ObjectID), int(rec.ClassID), _flat(geom), float(rec.Height)))
+                areas.append((str(rec.ObjectID), int(rec.ClassID), geom, float(rec.Height)))
             elif names.get(rec.ClassID) in POINT_CLASSES:
                 rows.append((str(getattr(rec, "ObjectID", None) or rec.SignalID), int(rec.ClassID), rec.X, rec.Y,
                              rec.Z, rec.Height))
@@ -81,12 +83,6 @@ def from_built(path: str | Path, catalog) -> Elements:
         sel = borders[borders["Type"] == kind]
         lines[kind] = sample_lines(sel.geometry.values, [str(i) for i in sel["ID"]])
     return Elements(_point_table(rows), areas, lines, crs=layers["RoadObject"].crs)
-
-
-def _flat(geom):
-    import shapely
-
-    return shapely.force_2d(geom)
 
 
 def from_map(path: str | Path, catalog, epsilon: float = 0.1) -> Elements:
@@ -191,11 +187,11 @@ def transformed(el: Elements, matrix: np.ndarray) -> Elements:
     xyz = np.column_stack([p["x"], p["y"], p["z"]]) @ m[:3, :3].T + m[:3, 3]
     points = {**p, "x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2]}
 
-    def xy(c: np.ndarray) -> np.ndarray:
-        return c @ m[:2, :2].T + m[:2, 3]
+    def move(c: np.ndarray) -> np.ndarray:  # the full 3-D motion: a tilt moves x, y with z
+        return c @ m[:3, :3].T + m[:3, 3]
 
-    areas = [(i, c, shapely.transform(g, xy), h) for i, c, g, h in el.areas]
-    lines = {k: (xy(s) if len(s) else s, o, ids) for k, (s, o, ids) in el.lines.items()}
+    areas = [(i, c, shapely.force_2d(shapely.transform(g, move, include_z=True)), h) for i, c, g, h in el.areas]
+    lines = {k: (move(s) if len(s) else s, o, ids) for k, (s, o, ids) in el.lines.items()}
     return Elements(points, areas, lines, el.crs)
 
 
@@ -224,9 +220,9 @@ def covered(el: Elements, xy: np.ndarray, reach: float = 2.0, cell: float = 1.0)
 
     p = el.points
     keep = inside(np.column_stack([p["x"], p["y"]]))
-    areas = [a for a in el.areas if inside(sample_lines([a[2]], [a[0]])[0]).any()]
+    areas = [a for a in el.areas if inside(sample_lines([a[2]], [a[0]])[0][:, :2]).any()]
     lines = {}
     for kind, (s, own, ids) in el.lines.items():
-        m = inside(s) if len(s) else np.zeros(0, bool)
+        m = inside(s[:, :2]) if len(s) else np.zeros(0, bool)
         lines[kind] = (s[m], own[m], ids)
     return Elements({k: v[keep] for k, v in p.items()}, areas, lines, el.crs)
