@@ -148,7 +148,6 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     only = sys.argv[1:]  # optional: score only the cases whose name contains one of these
     cases = [c for c in cases if not only or any(o in c[0] for o in only)]
-    town_built = None
     for name, xodr, labelled, dim, transform in cases:
         if not labelled.exists() or not transform.exists():
             print(f"| {name} | (missing {labelled.name} or {transform.name}) |")
@@ -156,10 +155,8 @@ def main() -> None:
         built, xy = built_elements(labelled, dim, transform, work)
         print(row(name, compare(built, covered(from_map(xodr, CAT), xy), CAT)), flush=True)
         if name == "town, transferred":
-            town_built = (built, xy)
-    if town_built is not None:
-        print("\nchange detection (town, transferred labels):")
-        print(change_detection(*town_built, work))
+            print("\nchange detection (town, transferred labels):")
+            print(change_detection(built, xy, work) + "\n", flush=True)
 
 
 if __name__ == "__main__":
