@@ -4,7 +4,7 @@ Inputs are labelled scans made first (each command prints its own figures too):
 
     hdgis annotate sample_data/town.xodr sample_data/town_scan.laz -o build/town_labelled.laz \\
         --transform build/town_annotate_transform.json
-    # per shared map NAME (bench: build/sim/run.sh does these):
+    # per shared map NAME (FourWaySignal, MarcelBruckner, Testfeld, multi_intersections tried):
     hdgis simulate ../shared/data/xodr/NAME.xodr -o build/sim/NAME.laz --max-length 600
     hdgis annotate ../shared/data/xodr/NAME.xodr build/sim/NAME.laz -o build/sim/NAME.labelled.laz \\
         --transform build/sim/NAME.annotate.json
