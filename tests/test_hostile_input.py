@@ -293,6 +293,10 @@ CASES: list[Case] = [
                                     ("empty", "no training tile"))],
     *[Case("predict", "option range", ("predict", "{good.las}", "-o", "OUT/p.laz", "--device", device),
            f"device {device!r}") for device in ("bogus", "cuda:99", "meta")],
+    Case("qa", "not a map", ("qa", "{good.las}"), "good.las"),
+    *_las_cases("mapbuild", ("mapbuild", "{las}", "-o", "OUT/e.gpkg"), SOME_LAS),
+    Case("mapdiff", "not an elements GeoPackage", ("mapdiff", "{good.las}", "{road.xodr}"), "good.las"),
+    Case("mapdiff", "FIFO input", ("mapdiff", "{fifo.gpkg}", "{road.xodr}"), "fifo.gpkg"),
 ]
 
 

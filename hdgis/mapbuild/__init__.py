@@ -151,7 +151,15 @@ def read_elements(path: str | Path) -> dict[str, "gpd.GeoDataFrame"]:
     """The layers :func:`write_elements` wrote."""
     import pyogrio
 
-    present = {name for name, _ in pyogrio.list_layers(path)}
+    from hdgis.errors import refuse_special_file
+
+    if not Path(path).is_file():
+        raise InputError(f"{path}: no such file")
+    refuse_special_file(path)
+    try:
+        present = {name for name, _ in pyogrio.list_layers(path)}
+    except pyogrio.errors.DataSourceError as error:
+        raise InputError(f"{path}: not a GeoPackage of hdgis mapbuild ({error})") from None
     missing = [n for n in LAYERS if n not in present]
     if missing:
         raise InputError(f"{path}: lacks layer(s) {', '.join(missing)}; expected the output of hdgis mapbuild")
