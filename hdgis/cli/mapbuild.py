@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import classes_option
+from hdgis.cli._options import classes_option, overwrite_option
 
 
 @click.command()
@@ -18,7 +18,7 @@ from hdgis.cli._options import classes_option
 @click.option("--min-points", type=click.IntRange(2), default=8, show_default=True,
               help="Fewest points an element is built from.")
 @classes_option()
-@click.option("--overwrite", is_flag=True, help="Replace an existing output.")
+@overwrite_option("Replace an existing output.")
 def mapbuild(labelled: Path, output: Path, dim: str, min_points: int, classes: Path | None, overwrite: bool) -> None:
     """Build poles, lamps, signs, lights, trees, buildings, road marks, lane lines and curbs
     from the labelled points of LABELLED (layers and fields of xodr2gpkg, the cloud's CRS).

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import FiniteRange, classes_option
+from hdgis.cli._options import classes_option, FiniteRange, overwrite_option
 
 
 @click.command()
@@ -29,7 +29,7 @@ from hdgis.cli._options import FiniteRange, classes_option
               help="Write a copy of MAP.xodr with the extra (detected, unmapped) poles, lamps, trees, signs "
                    "and lights added as <object>/<signal> in road coordinates; all else byte for byte.")
 @classes_option()
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@overwrite_option()
 def mapdiff(elements: Path, map_path: Path, output: Path | None, html_path: Path | None,
             transform_path: Path | None, coverage_path: Path | None, radius: float, move_radius: float,
             xodr_out: Path | None, classes: Path | None, overwrite: bool) -> None:

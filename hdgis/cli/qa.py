@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import FiniteRange
+from hdgis.cli._options import FiniteRange, overwrite_option
 
 #: Exit status when the map has errors (warnings alone exit 0), for map makers' CI.
 ERRORS_FOUND = 1
@@ -25,7 +25,7 @@ ERRORS_FOUND = 1
               help="Largest kink (rad) where they meet.")
 @click.option("--show", type=click.IntRange(0), default=50, show_default=True,
               help="How many findings to print.")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@overwrite_option()
 def qa(map_path: Path, output: Path | None, html_path: Path | None, position_tol: float,
        heading_tol: float, show: int, overwrite: bool) -> None:
     """Check MAP for gaps, overlaps, kinks, broken links, zero-width lanes and schema errors.

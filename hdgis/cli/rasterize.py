@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from hdgis.cli._options import FiniteRange, classes_option
+from hdgis.cli._options import classes_option, FiniteRange, overwrite_option
 
 
 @click.command()
@@ -17,7 +17,7 @@ from hdgis.cli._options import FiniteRange, classes_option
 @click.option("--cell", type=FiniteRange(0, min_open=True), default=0.5, show_default=True,
               help="Cell size (m, the cloud's CRS units).")
 @classes_option(help="Class catalog TOML for codes, colours and ground classes (default: the shipped one).")
-@click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
+@overwrite_option()
 def rasterize(cloud_path: Path, output: Path, cell: float, classes: Path | None, overwrite: bool) -> None:
     """Grid CLOUD (.las/.laz) into COG rasters in its CRS.
 

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hdgis.errors import InputError
+from hdgis.mapbuild.footprints import LINE_ASPECT  # noqa: F401  (the package's threshold; a leaf)
 
 if TYPE_CHECKING:
     import geopandas as gpd
@@ -43,9 +44,6 @@ SIGNAL_CLASSES = ("trafficSign", "trafficLight")
 MARK_CLASSES = ("roadmark", "crosswalk")
 #: Building pieces whose footprints come this close (m) are one building.
 BUILDING_JOIN = 0.5
-#: A mark at least this many times longer than wide is a line (its centre line is kept):
-#: dashes, solid lines, stop lines; not arrows or symbols.
-LINE_ASPECT = 4.0
 
 
 def build_elements(cloud: "PointCloud", catalog: "Catalog | None" = None, dim: str = "class_id",

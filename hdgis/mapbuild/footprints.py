@@ -6,6 +6,10 @@ import numpy as np
 
 __all__ = ["footprint", "mark_polygon"]
 
+#: A mark at least this many times longer than wide is a line (its centre line is kept):
+#: dashes, solid lines, stop lines; not arrows or symbols.
+LINE_ASPECT = 4.0
+
 
 def footprint(xy: np.ndarray):
     """A building's footprint: the minimum rotated rectangle of its points (a scan from the

@@ -81,7 +81,7 @@ def mark_frames(points: dict[str, np.ndarray], ids: dict[str, int], ground, min_
     """RoadMark polygons of every mark cluster, and the centre lines of the elongated ones."""
     import shapely
 
-    from hdgis.mapbuild import LINE_ASPECT
+    from hdgis.mapbuild.footprints import LINE_ASPECT
     from hdgis.mapbuild.footprints import elongation, mark_polygon
     from hdgis.mapbuild.instances import clusters, voxel_thin
     from hdgis.mapbuild.lines import polyline

@@ -87,7 +87,7 @@ def from_built(path: str | Path, catalog) -> Elements:
 
 def from_map(path: str | Path, catalog, epsilon: float = 0.1) -> Elements:
     """Elements of an OpenDRIVE map or of its xodr2gpkg GeoPackage."""
-    from hdgis.layers import read_layers
+    from hdgis.mapio import read_layers
 
     wanted = ["Lane", "RoadMark", "RoadObject", "RoadSignal"]
     options = {"epsilon": epsilon} if Path(path).suffix.lower() == ".xodr" else {}
@@ -98,7 +98,7 @@ def from_map(path: str | Path, catalog, epsilon: float = 0.1) -> Elements:
 def _map_elements(layers: dict, catalog) -> Elements:
     import shapely
 
-    from hdgis.mapbuild import LINE_ASPECT
+    from hdgis.mapbuild.footprints import LINE_ASPECT
     from hdgis.mapbuild.footprints import elongation
 
     names = {c.id: c.name for c in catalog.classes}
