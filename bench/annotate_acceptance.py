@@ -28,6 +28,16 @@ on clutter >= 0.90. The exit status is 1 when a drift-free scene misses its gate
     python bench/annotate_acceptance.py                 # all scenes
     python bench/annotate_acceptance.py --scenes perfect marcel-nodrift --oracle
     python bench/annotate_acceptance.py --drift-free    # the drift-free scenes only
+    python bench/annotate_acceptance.py --scenes parking parking+all   # effects off and on
+
+Scanner intensity (issue 14): every scene but ``perfect`` and the drift-free ones has a
+variant per intensity effect, ``SCENE+EFFECT``, simulated with that effect alone
+(``range``: 40 m range decay, ``speckle``: 20 % echo-to-echo, ``worn``: 20 % of the
+paint worn, ``gain``: +-30 % per-channel gains, ``curb``: curb marks not painted) or
+all together (``all``: the simulator's ``realistic`` intensity model, which adds
+incidence fall-off and saturation); the sample town's variants re-simulate its
+committed scan's settings. The summary then gives each variant's OA change against
+its scene with the effects off; the goal is no loss of more than 1 point.
 """
 
 from __future__ import annotations
@@ -89,6 +99,27 @@ for _scene in _SCENES.values():
     if _scene.scan_path is None and _scene.name != "perfect":
         SCENES[f"{_scene.name}-nodrift"] = Scene(f"{_scene.name}-nodrift", _scene.map_path,
                                                  settings=_scene.settings + NO_DRIFT)
+
+#: The settings the sample town's committed scan was made with (README, ``hdgis simulate``).
+TOWN_SURVEY = (("lanes", "right"), ("beams", 16), ("intensity_bits", 8), ("point_order", "frame"))
+#: Intensity effects (issue 14), each alone, and all together (the realistic model).
+EFFECTS = {"range": {"range_decay": 40.0}, "speckle": {"speckle": 0.2}, "worn": {"worn_fraction": 0.2},
+           "gain": {"channel_gain": 0.3}, "curb": {"unpainted_marks": True}, "all": None}
+
+
+def _with_effect(scene: Scene, effect: str) -> Scene:
+    from hdgis.simulate import intensity_model
+
+    changes = EFFECTS[effect]
+    model = intensity_model("realistic") if changes is None else intensity_model("basic", **changes)
+    settings = TOWN_SURVEY if scene.scan_path is not None else scene.settings
+    return Scene(f"{scene.name}+{effect}", scene.map_path, settings=settings + (("intensity", model),))
+
+
+for _scene in _SCENES.values():
+    if _scene.name != "perfect":
+        for _effect in EFFECTS:
+            SCENES[f"{_scene.name}+{_effect}"] = _with_effect(_scene, _effect)
 
 
 def load_scene(scene: Scene, cache: Path):
@@ -249,8 +280,12 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1, default=float) + "\n")
+    by_name = {r["scene"]: r for r in rows if "failed" not in r}
+    deltas = {name: by_name[name]["labels"]["oa"] - by_name[name.split("+")[0]]["labels"]["oa"]
+              for name in by_name if "+" in name and name.split("+")[0] in by_name}
     print("\n                  known error       drawn alone")
-    print("scene             err cm  rot deg   err cm  rot deg  p2plRMSE  gate  OA      mIoU    unk rec  wall s")
+    print("scene             err cm  rot deg   err cm  rot deg  p2plRMSE  gate  OA      mIoU    unk rec  "
+          "mark IoU  dOA vs off  wall s")
     for r in rows:
         gate = drift_free_gate(r)
         mark = "-" if gate is None else verdict(gate)
@@ -258,9 +293,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{r['scene']:<17} registration failed{'':>34}{mark:<4}")
             continue
         lab, d = r["labels"], r["drawn"]
+        road_mark = lab["classes"].get("roadmark", (float("nan"),))[0]
+        delta = deltas.get(r["scene"])
+        change = "" if delta is None else f"{delta * 100:+.2f} [{verdict(delta >= -0.01)}]"
         print(f"{r['scene']:<17} {r['mean_3d'] * 100:6.2f}  {r['rotation_deg']:7.4f}   {d['mean_3d'] * 100:6.2f}  "
               f"{d['rotation_deg']:7.4f}  {r['plane_rmse']:.4f}    {mark:<4}  "
-              f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {r['wall_s']:6.1f}")
+              f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {road_mark:8.4f}  "
+              f"{change:<11} {r['wall_s']:6.1f}")
     return 1 if any(drift_free_gate(r) is False for r in rows) else 0
 
 

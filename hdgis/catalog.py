@@ -62,6 +62,7 @@ class Rule:
     types: tuple[str, ...] | None = None  # lower-cased shell patterns; None = any
     names: tuple[str, ...] | None = None
     dynamic: bool | None = None
+    painted: bool = True  # False: a mark that is no paint (a kerb): its echo is not bright
 
     def matches(self, type_: str, name: str, dynamic: bool) -> bool:
         if self.dynamic is not None and bool(dynamic) != self.dynamic:
@@ -124,6 +125,24 @@ class Catalog:
         Rules are evaluated once per distinct (type, name, dynamic) triple, so a
         layer of a million features with a dozen types costs a dozen matches.
         """
+        rule = self._rule_index(layer, types, names, dynamic)
+        lut = np.array([r.class_id for r in self.rules] + [UNMAPPED], np.int64)
+        return lut[rule]
+
+    def painted(self, layer: str, types: Sequence[str] | np.ndarray,
+                names: Sequence[str] | np.ndarray | None = None,
+                dynamic: Sequence[bool] | np.ndarray | None = None) -> np.ndarray:
+        """Per feature of ``layer``: False where its rule says ``painted = false`` (a mark
+        that is a kerb or a grass strip, not paint: the scan's intensity shows nothing of it).
+
+        >>> load_catalog().painted("RoadMark", ["solid", "curb", "broken"]).tolist()
+        [True, False, True]
+        """
+        rule = self._rule_index(layer, types, names, dynamic)
+        return np.array([r.painted for r in self.rules] + [True], bool)[rule]
+
+    def _rule_index(self, layer: str, types, names, dynamic) -> np.ndarray:
+        """Index in ``self.rules`` of the first rule each feature matches (``len(rules)``: none)."""
         types = np.asarray(types, dtype=object).astype(str)
         n = len(types)
         names = np.full(n, "", object) if names is None else np.asarray(names, dtype=object)
@@ -132,11 +151,11 @@ class Catalog:
         keys = np.char.add(np.char.add(np.char.lower(types), "\x1f"),
                            np.char.add(np.char.lower(names), np.where(dynamic, "\x1fd", "\x1fs")))
         unique, inverse = np.unique(keys, return_inverse=True)
-        rules = [r for r in self.rules if r.layer == layer]
+        rules = [(i, r) for i, r in enumerate(self.rules) if r.layer == layer]
         lut = np.empty(len(unique), np.int64)
         for i, key in enumerate(unique):
             type_, name, dyn = key.split("\x1f")
-            lut[i] = next((r.class_id for r in rules if r.matches(type_, name, dyn == "d")), UNMAPPED)
+            lut[i] = next((j for j, r in rules if r.matches(type_, name, dyn == "d")), len(self.rules))
         return lut[inverse.reshape(-1)] if n else np.zeros(0, np.int64)
 
     def asprs(self, class_ids: np.ndarray) -> np.ndarray:
@@ -251,9 +270,12 @@ def parse_catalog(text: str, source: str = "<catalog>") -> Catalog:
         else:
             class_id = by_name[entry["class"]].id
         dynamic = entry.get("dynamic")
+        painted = entry.get("painted", True)
+        if not isinstance(painted, bool):
+            raise InputError(f"{where}: painted must be true or false, got {painted!r}")
         rules.append(Rule(layer, class_id, _patterns(entry.get("type"), where),
                           _patterns(entry.get("name"), where),
-                          None if dynamic is None else bool(dynamic)))
+                          None if dynamic is None else bool(dynamic), painted))
     remaps = {}
     min_id = min(c.id for c in classes)
     for name, entry in doc.get("remap", {}).items():

@@ -35,7 +35,7 @@ from hdgis.lasio import PointCloud, read_cloud
 from hdgis.render.figure import plain_text
 from hdgis.register import (RegistrationConfig, RegistrationResult, apply_transform, map_in_scan_crs,
                             per_class_rmse, register, voxel_decimate)
-from hdgis.transfer import TransferConfig, transfer_labels, with_transform
+from hdgis.transfer import IntensityFit, TransferConfig, transfer_labels, with_transform
 
 __all__ = ["AnnotateConfig", "AnnotationResult", "annotate", "write_report"]
 
@@ -95,6 +95,7 @@ class AnnotationResult:
     evaluation: object | None = None
     per_class: list[dict] = field(default_factory=list)
     catalog: Catalog | None = None
+    intensity: IntensityFit | None = None  # the transfer's intensity calibration, if any
 
     def figures(self) -> dict:
         """The report's numbers as one JSON-ready dict."""
@@ -109,6 +110,7 @@ class AnnotationResult:
                         "points": int(c), "fraction": float(c / len(self.labelled))}
                        for i, c in zip(ids, counts)],
             "evaluation": None if self.evaluation is None else self.evaluation.as_dict(),
+            "intensity_calibration": None if self.intensity is None else self.intensity.as_dict(),
             "timings_s": self.timings,
             "peak_memory_mb": self.peak_memory_mb,
         }
@@ -189,9 +191,10 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
                                 progress=lambda entry: bar.update(1), catalog=catalog)
         rows = per_class_rmse(registration, synthetic.dims["class_id"],
                               {c.id: c.name for c in catalog.classes})
+    details: dict = {}
     with stages.stage("transfer"):
         labelled = transfer_labels(scan, synthetic, layers,
-                                   with_transform(config.transfer, registration.transform), catalog)
+                                   with_transform(config.transfer, registration.transform), catalog, details)
     evaluation = None
     if "truth" in scan.dims:
         from hdgis.evaluate import evaluate
@@ -201,7 +204,7 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
             evaluation = evaluate(scan.dims["truth"], labelled.dims["class_id"],
                                   {c.id: c.name for c in catalog.classes}, score_labels=mapped)
     return AnnotationResult(labelled, synthetic, registration, layers, stages.timings,
-                            stages.memory, evaluation, rows, catalog)
+                            stages.memory, evaluation, rows, catalog, details.get("intensity"))
 
 
 # ---------------------------------------------------------------------------- report
@@ -391,6 +394,14 @@ def _html(figures: dict, written: dict[str, str]) -> str:
         parts.append("</table>")
         if "confusion" in written:
             parts.append(f"<img src='{written['confusion']}'>")
+    fit = figures.get("intensity_calibration")
+    if fit:
+        decay = "not estimated" if fit["decay_length_m"] is None else f"{fit['decay_length_m']:.1f} m"
+        gains = list(fit["channel_gain"].values())
+        parts.append(f"<h2>Intensity calibration</h2><p>{fit['ground_points']:,} ground points; sensor track "
+                     f"{esc(fit['track'])}; ground intensity falls by e every {esc(decay)} of distance "
+                     f"(range and incidence); channel gains {min(gains):.3f}..{max(gains):.3f}; "
+                     f"residual log spread {fit['log_spread']:.3f}.</p>")
     parts.append("<h2>Timings</h2><table>")
     for name, seconds in figures["timings_s"].items():
         parts.append(f"<tr><th>{esc(name)}</th><td>{seconds:.2f} s</td></tr>")

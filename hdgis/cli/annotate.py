@@ -76,6 +76,8 @@ def annotate(map_path: Path, scan: Path, output: Path, report_dir: Path | None,
         progress=not no_progress)
     result = run(map_path, scan, config)
     click.echo(result.registration.summary())
+    if result.intensity is not None:
+        click.echo(result.intensity.summary())
     write_cloud(output, result.labelled, overwrite=overwrite, class_table=catalog.lookup_table())
     click.echo(f"wrote {len(result.labelled):,} labelled points to {output}")
     if transform_path is not None:

@@ -14,6 +14,10 @@ from hdgis.errors import InputError
 log = logging.getLogger("hdgis.simulate")
 #: Where the ranges of the settings live (imported when an option is parsed, not for --help).
 LIMITS = "hdgis.simulate.config"
+INTENSITY_LIMITS = "hdgis.simulate.intensity"
+#: The intensity options: each overrides its setting of --intensity-model's preset.
+INTENSITY_OPTIONS = ("range_decay", "incidence", "channel_gain", "speckle", "worn_fraction", "worn_contrast",
+                     "unpainted_marks", "saturation")
 
 
 @click.command("simulate")
@@ -48,6 +52,26 @@ LIMITS = "hdgis.simulate.config"
               help="Georeferencing error applied to the scan (default 1.5,1.0); 0 for none.")
 @click.option("--intensity-bits", type=limited(LIMITS, "intensity_bits", int), default=None,
               help="Intensity resolution, 8-16 bits, scaled to 16-bit LAS (default 16; 8 like a Velodyne).")
+@click.option("--intensity-model", type=click.Choice(["basic", "realistic"]), default="basic", show_default=True,
+              help="Intensity preset: basic (mild fall-off, all marks painted) or realistic (40 m range decay, "
+                   "incidence fall-off, +-30 % channel gains, 20 % speckle, 20 % worn paint, kerb marks unpainted, "
+                   "saturation). The options below override single settings.")
+@click.option("--range-decay", type=limited(INTENSITY_LIMITS, "range_decay"), default=None,
+              help="Range over which intensity falls by e, m (basic 250, realistic 40).")
+@click.option("--incidence-falloff", "incidence", type=limited(INTENSITY_LIMITS, "incidence"), default=None,
+              help="Weight of the incidence fall-off, 0 none .. 1 Lambertian (basic 0.75, realistic 0.9).")
+@click.option("--channel-gain", type=limited(INTENSITY_LIMITS, "channel_gain"), default=None,
+              help="Spread of the laser channels' gains, +- fraction (basic 0, realistic 0.3).")
+@click.option("--speckle", type=limited(INTENSITY_LIMITS, "speckle"), default=None,
+              help="Echo-to-echo spread of log intensity (basic 0.15, realistic 0.2).")
+@click.option("--worn-paint", "worn_fraction", type=limited(INTENSITY_LIMITS, "worn_fraction"), default=None,
+              help="Share of the paint that is worn (basic 0, realistic 0.2).")
+@click.option("--worn-contrast", type=limited(INTENSITY_LIMITS, "worn_contrast"), default=None,
+              help="Share of paint's extra brightness over asphalt that worn paint keeps (default 0.2).")
+@click.option("--unpainted-marks/--painted-marks", default=None,
+              help="Marks the catalog says are no paint (curb) reflect as concrete (realistic) or as paint (basic).")
+@click.option("--saturation", type=limited(INTENSITY_LIMITS, "saturation"), default=None,
+              help="Receiver saturation, fraction of the 16-bit range (basic 1, realistic 0.6).")
 @click.option("--point-order", type=click.Choice(["time", "frame"]), default=None,
               help="Firing order (default), or each revolution ring by ring (smaller LAZ).")
 @click.option("--no-second-returns", is_flag=True, help="Record first returns only.")
@@ -59,7 +83,8 @@ LIMITS = "hdgis.simulate.config"
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
              misregistration: tuple[float, float] | None,
-             no_second_returns: bool, classes_path: Path | None, overwrite: bool, **options) -> None:
+             no_second_returns: bool, classes_path: Path | None, overwrite: bool, intensity_model: str,
+             **options) -> None:
     """Simulate a mobile-mapping LiDAR survey of MAP and write it to the -o scan.
 
     The map is made real first (rough roads, curbs, terrain, real tree crowns,
@@ -75,11 +100,14 @@ def simulate(map_path: Path, output: Path, fov: tuple[float, float] | None,
     from hdgis.catalog import load_catalog
     from hdgis.simulate import SimulationConfig, run_simulation, write_scan
     from hdgis.simulate.georef import transform_path
+    from hdgis.simulate.intensity import intensity_model as preset
 
     check_outputs([output, transform_path(output)], overwrite, inputs=[map_path, classes_path])
     if output.suffix.lower() not in (".las", ".laz"):
         raise InputError(f"{output}: the scan must be written as .las or .laz")
-    settings = {k: v for k, v in options.items() if v is not None}
+    settings = {k: v for k, v in options.items() if v is not None and k not in INTENSITY_OPTIONS}
+    settings["intensity"] = preset(intensity_model, **{k: options[k] for k in INTENSITY_OPTIONS
+                                                       if options.get(k) is not None})
     if fov is not None:
         settings["fov"] = fov
     if misregistration is not None:

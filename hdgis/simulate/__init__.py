@@ -6,7 +6,7 @@
 
 ``simulate(map, config)`` builds the map made real (:mod:`.world`), drives a
 spinning multi-beam scanner along the driving lanes (:mod:`.trajectory`,
-:mod:`.scanner`, Embree ray casting) and displaces the scan by a known rigid
+:mod:`.scanner`, Embree ray casting; intensity after :mod:`.intensity`) and displaces the scan by a known rigid
 georeferencing error (:mod:`.georef`).
 """
 
@@ -15,6 +15,7 @@ from __future__ import annotations
 from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.core import Simulation, run_simulation, simulate, write_scan
 from hdgis.simulate.georef import read_transform, transform_path
+from hdgis.simulate.intensity import INTENSITY_MODELS, IntensityModel, intensity_model
 
 __all__ = ["SimulationConfig", "Simulation", "simulate", "run_simulation", "write_scan",
-           "read_transform", "transform_path"]
+           "read_transform", "transform_path", "IntensityModel", "INTENSITY_MODELS", "intensity_model"]

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
+
+from hdgis.simulate.intensity import IntensityModel
 
 #: Range of each numeric setting: (lowest, lowest excluded, highest or None), checked by
 #: the config and offered by the CLI's option types (``hdgis.cli._options.limited``).
@@ -87,6 +89,10 @@ class SimulationConfig:
     detection_falloff : float
         Received-power scale below which returns become unlikely: dark surfaces at
         long range and grazing incidence drop out (larger = more dropouts).
+    intensity : IntensityModel
+        How reflectivity becomes recorded intensity: range and incidence fall-off,
+        channel gains, speckle, worn paint, unpainted marks, saturation
+        (:mod:`hdgis.simulate.intensity`; default the ``basic`` model).
     intensity_bits : int
         Resolution of the recorded intensity, 8..16 bits, scaled to LAS's 16-bit range
         (8: the calibrated reflectivity byte of Velodyne-class scanners).
@@ -148,6 +154,7 @@ class SimulationConfig:
     detection_falloff: float = 0.01
     second_return_probability: float = 0.4
     mixed_pixels: float = 0.1
+    intensity: IntensityModel = field(default_factory=IntensityModel)
     intensity_bits: int = 16
     point_order: str = "time"
     roughness: float = 0.005
@@ -171,6 +178,8 @@ class SimulationConfig:
             if not (value > low if strict else value >= low) or (high is not None and not value <= high) \
                     or (isinstance(value, float) and not math.isfinite(value)):
                 raise InputError(f"simulation setting {name} must be {describe_limit(name)}, got {value}")
+        if not isinstance(self.intensity, IntensityModel):
+            raise InputError(f"simulation setting intensity must be an IntensityModel, got {self.intensity!r}")
         if not isinstance(self.intensity_bits, int):
             raise InputError(f"simulation setting intensity_bits must be an integer in 8..16, got {self.intensity_bits}")
         low, high = self.fov
@@ -191,4 +200,5 @@ class SimulationConfig:
         return replace(self, **changes)
 
     def as_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return {f.name: getattr(self, f.name).as_dict() if f.name == "intensity" else getattr(self, f.name)
+                for f in fields(self)}

@@ -22,7 +22,8 @@ import numpy as np
 
 from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.trajectory import Pass
-from hdgis.simulate.world import MATERIAL_ID, POROUS, REFLECTIVITY, World
+from hdgis.simulate.intensity import channel_gains, recorded_intensity, surface_reflectivity
+from hdgis.simulate.world import MATERIAL_ID, PART_ID, POROUS, REFLECTIVITY, World
 
 _BATCH_RAYS = 400_000
 _MIN_CAST_PIECE = 50_000  # rays: smaller casts are not worth splitting over threads
@@ -138,6 +139,7 @@ class _Setup:
     heading: list[np.ndarray]
     pitch: list[np.ndarray]
     casting: tuple[ThreadPoolExecutor, int] | None = None  # (pool, threads) splitting large casts
+    channel_gain: np.ndarray | None = None  # per laser channel; None: all alike
 
     def __post_init__(self) -> None:
         self.normal_rows = np.ascontiguousarray(self.tri_normal.T)
@@ -177,10 +179,16 @@ def scan(world: World, passes: list[Pass], config: SimulationConfig, workers: in
         total_columns = int(trajectory.length / config.speed * column_rate)
         tasks += [(pass_index, c0, min(c0 + chunk_columns, total_columns))
                   for c0 in range(0, total_columns, chunk_columns)]
+    model = config.intensity
+    reflect = surface_reflectivity(REFLECTIVITY[world.material], world.material == MATERIAL_ID["paint"],
+                                   world.part == PART_ID["unpainted_mark"], REFLECTIVITY[MATERIAL_ID["asphalt"]],
+                                   REFLECTIVITY[MATERIAL_ID["concrete"]], model, seed,
+                                   world.triangles[:, :, :2].mean(axis=1) if model.worn_fraction > 0 else None)
     setup = _Setup(world, passes, config, world.normals(),
-                   REFLECTIVITY[world.material], POROUS[world.material], world.material == MATERIAL_ID["glass"],
+                   reflect, POROUS[world.material], world.material == MATERIAL_ID["glass"],
                    np.cos(elevation).astype(np.float32), np.sin(elevation).astype(np.float32), azimuth_offset,
-                   columns, column_rate, drifts, starts, t_starts, headings, pitches)
+                   columns, column_rate, drifts, starts, t_starts, headings, pitches,
+                   channel_gain=channel_gains(model, config.beams, seed) if model.channel_gain > 0 else None)
     workers = config.workers if workers is None else workers
     scene = world.scene()
     _cast(scene, np.zeros((1, 3)), np.array([[0.0, 0.0, -1.0]]), np.ones(1))  # commit the scene before any fork
@@ -366,7 +374,7 @@ def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[
     origin_rows = np.ascontiguousarray(origin.T)
     flat_az = az.reshape(-1)
     class_of = world.class_id
-    intensity_step = 65535 / (2 ** config.intensity_bits - 1)
+    channel_gain = setup.channel_gain
 
     def record(pos, sel, prim_sel, dist_sel, cos_sel, rho_sel, rn, nr, gain):
         # ``pos``: a slice where the echoes keep their order (no second returns in the
@@ -388,12 +396,10 @@ def _scan_batch(setup: _Setup, pass_index: int, c0: int, c1: int) -> tuple[dict[
             offset += np.take(drift_rows[j], column, mode="clip", out=term)
             np.add(np.take(origin_rows[j], column, mode="clip", out=xyz[j]), offset, out=xyz[j])
         out["xyz"][pos] = xyz.T
-        speckle = np.exp(0.15 * (speckle_draw[sel] - 0.5) * 3.464)  # unit-variance uniform, cheap speckle
-        inten = rho_sel * (0.25 + 0.75 * cos_sel) * np.exp(dist_sel * (-1 / 250.0)) * speckle * (40000 * gain)
+        out["intensity"][pos] = recorded_intensity(
+            rho_sel, cos_sel, dist_sel, speckle_draw[sel], gain if channel_gain is None else gain * channel_gain[beam],
+            config.intensity, config.intensity_bits)
         out["class_id"][pos] = np.where(prim_sel >= 0, class_of[np.maximum(prim_sel, 0)], -1)
-        if intensity_step > 1:  # an n-bit sensor's levels, spread over LAS's 16-bit range
-            inten = np.round(np.minimum(inten, 65535) / intensity_step) * intensity_step
-        out["intensity"][pos] = np.minimum(inten, 65535).astype(np.uint16)
         out["gps_time"][pos] = t_start + t[column]
         out["scan_angle"][pos] = np.degrees((flat_az[sel] + np.pi) % (2 * np.pi) - np.pi)
         out["beam"][pos] = beam

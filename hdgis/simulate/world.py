@@ -55,7 +55,7 @@ POROUS = np.array([v[1] for v in MATERIALS.values()], bool)
 
 #: What each triangle was built as (for diagnostics and tests; not written to LAS).
 PARTS = ("lane", "roadmark", "curb", "terrain", "flat_object", "object", "tree", "vegetation",
-         "building", "pole", "sign", "car", "pedestrian", "bush", "furniture")
+         "building", "pole", "sign", "car", "pedestrian", "bush", "furniture", "unpainted_mark")
 PART_ID = {name: i for i, name in enumerate(PARTS)}
 CLUTTER_PARTS = ("car", "pedestrian", "bush", "furniture")
 
@@ -123,7 +123,7 @@ class _Parts:
         self.mat: list[np.ndarray] = []
         self.part: list[np.ndarray] = []
 
-    def add(self, tri: np.ndarray, class_id, material, part: str) -> None:
+    def add(self, tri: np.ndarray, class_id, material, part: str | np.ndarray) -> None:
         tri = np.asarray(tri, float).reshape(-1, 3, 3)
         if not len(tri):
             return
@@ -132,7 +132,8 @@ class _Parts:
         self.cls.append(np.broadcast_to(np.asarray(class_id, np.int16), (n,)).copy())
         mat = np.asarray([MATERIAL_ID[material]] if isinstance(material, str) else material, np.uint8)
         self.mat.append(np.broadcast_to(mat, (n,)).copy())
-        self.part.append(np.full(n, PART_ID[part], np.uint8))
+        self.part.append(np.full(n, PART_ID[part], np.uint8) if isinstance(part, str)
+                         else np.asarray(part, np.uint8).copy())
 
     def world(self, origin: np.ndarray) -> World:
         if not self.tri:
@@ -211,6 +212,12 @@ def _classify(catalog: Catalog, layer: str, gdf: gpd.GeoDataFrame) -> np.ndarray
     dynamic = gdf["Dynamic"].fillna(0).astype(bool).to_numpy() if "Dynamic" in gdf else None
     ids = catalog.classify(layer, types, col("Name"), dynamic)
     return np.where(ids == UNMAPPED, UNKNOWN, ids).astype(np.int16)
+
+
+def _painted(catalog: Catalog, gdf: gpd.GeoDataFrame) -> np.ndarray:
+    """Per mark feature: False where the catalog says it is no paint (a kerb)."""
+    types = gdf["Type"].fillna("").astype(str).to_numpy() if "Type" in gdf else np.full(len(gdf), "")
+    return catalog.painted("RoadMark", types)
 
 
 def _components(tri: np.ndarray, feature: np.ndarray) -> np.ndarray:
@@ -449,9 +456,11 @@ class WorldBuilder:
             cls = _classify(self.catalog, "RoadMark", gdf)[row]
             painted = np.isin(cls, [self._id(n, -2) for n in PAINTED_CLASSES])
             self._add_paint(tri[painted], row[painted])
-            tri, cls = shapes.subdivide(tri, 1.5, cls)
+            # kerb and grass marks (catalog: painted = false) are told apart for the intensity model
+            part = np.where(_painted(self.catalog, gdf)[row], PART_ID["roadmark"], PART_ID["unpainted_mark"])
+            tri, cls, part = shapes.subdivide(tri, 1.5, cls, part)
             tri[..., 2] += self._surface(tri[..., :2].reshape(-1, 2)).reshape(-1, 3) + _PAINT_LIFT
-            self.out.add(tri, cls, "paint", "roadmark")
+            self.out.add(tri, cls, "paint", part)
         self.lane_tri = lane_tri
         road = GroundProbe(lane_tri)
         terrain = self._terrain(lane_tri, road)

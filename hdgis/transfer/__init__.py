@@ -24,6 +24,11 @@ Two methods (:attr:`TransferConfig.method`):
        against the local ground of each class: a kerb's face and a kerb the map draws
        too low join the raised lane, and the bottom few centimetres of whatever stands
        on the ground (cars, barriers, walls) leave the ground for the objects below.
+       The intensity is first calibrated (:mod:`hdgis.transfer.intensity`: the ground's
+       distance and channel dependence divided out), and a point changes side only where
+       the paint around it is significantly brighter than the local asphalt. Marks the
+       catalog says are no paint (``painted = false``: kerb marks) and worn paint keep
+       the map's geometry.
     2. **Solids** (buildings, barriers, obstacles...) and **vegetation** (trees, bushes):
        containment in the object's footprint buffered by ``object_buffer`` (vegetation:
        ``vegetation_buffer``) up to its height (vegetation: plus ``vegetation_top_margin``),
@@ -59,12 +64,14 @@ from hdgis.errors import InputError
 from hdgis.lasio import PointCloud
 from hdgis.transfer.config import TransferConfig, with_transform  # noqa: F401
 from hdgis.transfer.ground import _mark_edges_by_intensity
+from hdgis.transfer.intensity import IntensityFit, calibrate_intensity
 from hdgis.transfer.index import PRIORITY_FLAT, PRIORITY_LANE, PRIORITY_MARK, PRIORITY_PAINT, MapIndex, _Grid2D  # noqa: F401
 from hdgis.transfer import relief
 from hdgis.transfer.knn import knn_labels
 from hdgis.transfer.objects import _claim
 
-__all__ = ["TransferConfig", "transfer_labels", "knn_labels", "MapIndex"]
+__all__ = ["TransferConfig", "transfer_labels", "knn_labels", "MapIndex", "calibrate_intensity", "IntensityFit",
+           "scan_channel"]
 
 
 # ---------------------------------------------------------------------------- transfer
@@ -72,12 +79,14 @@ __all__ = ["TransferConfig", "transfer_labels", "knn_labels", "MapIndex"]
 def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
                     layers: dict[str, gpd.GeoDataFrame] | None,
                     config: TransferConfig | None = None,
-                    catalog: Catalog | str | Path | None = None) -> PointCloud:
+                    catalog: Catalog | str | Path | None = None,
+                    details: dict | None = None) -> PointCloud:
     """Label ``scan`` from the map: a copy of it with ``class_id``, ``confidence``,
     ``distance`` and ``classification`` set (see the module docstring).
 
     With ``layers`` None (or ``config.method == "knn"``) the k-NN baseline on the
-    ``synthetic`` cloud is used.
+    ``synthetic`` cloud is used. ``details``, a dict, receives what the transfer
+    estimated: ``"intensity"``, the :class:`IntensityFit` of the scan's calibration.
     """
     if not isinstance(catalog, Catalog):
         catalog = load_catalog(catalog)
@@ -96,13 +105,23 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
         label, conf, dist = knn_labels(xyz, synthetic, config.k, config.max_distance)
     else:
         intensity = scan.dims.get("intensity") if config.mark_intensity else None
-        label, conf, dist = map_labels(scan.xyz, layers, config, catalog, intensity, transform=to_map)
+        label, conf, dist = map_labels(scan.xyz, layers, config, catalog, intensity, transform=to_map,
+                                       gps_time=scan.dims.get("gps_time"), channel=scan_channel(scan),
+                                       details=details)
     dims = dict(scan.dims)
     dims["class_id"] = label.astype(np.int16)
     dims["confidence"] = conf.astype(np.float32)
     dims["distance"] = dist.astype(np.float32)
     dims["classification"] = catalog.asprs(label).astype(np.uint8)
     return PointCloud(scan.xyz, dims, scan.crs)
+
+
+def scan_channel(scan: PointCloud) -> np.ndarray | None:
+    """The laser channel of each point, where the file keeps it: LAS ``user_data`` (as
+    multi-beam drivers and hdgis' simulator write it), else None. A user_data that is
+    something else costs nothing: its "channels" then show no gain of their own."""
+    values = scan.dims.get("user_data")
+    return None if values is None or not len(values) else np.asarray(values)
 
 
 def _check_overlap(scan: PointCloud, synthetic: PointCloud | None,
@@ -138,12 +157,31 @@ def _check_overlap(scan: PointCloud, synthetic: PointCloud | None,
                          f"the map {_bbox_text(reference)}); check --transform and the CRS")
 
 
+def _refine_marks(pts: np.ndarray, label: np.ndarray, intensity: np.ndarray, mark_classes: np.ndarray,
+                  index: MapIndex, config: TransferConfig, gps_time: np.ndarray | None,
+                  channel: np.ndarray | None, details: dict | None) -> None:
+    """Calibrate the intensity on the ground off the marks, then decide the marks' edges by it."""
+    on_mark = np.isin(label, mark_classes)
+    if config.intensity_calibration:
+        road = (label != UNKNOWN) & ~on_mark
+        intensity, fit = calibrate_intensity(pts, intensity, road, gps_time, channel, label)
+        if details is not None:
+            details["intensity"] = fit
+    marks = np.flatnonzero(on_mark)
+    unpainted = np.zeros(len(label), bool)
+    unpainted[marks] = index.unpainted(pts[marks], np.inf)
+    _mark_edges_by_intensity(pts, label, intensity, mark_classes, config, unpainted)
+
+
 def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: TransferConfig,
                catalog: Catalog, intensity: np.ndarray | None = None, *,
-               transform: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The ``"map"`` method (``intensity``: the scan's, to sharpen road-mark edges; see
-    :class:`TransferConfig`). ``transform`` (4x4) maps ``xyz`` into the map frame; None:
-    they are in it already.
+               transform: np.ndarray | None = None, gps_time: np.ndarray | None = None,
+               channel: np.ndarray | None = None,
+               details: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ``"map"`` method (``intensity``: the scan's, to sharpen road-mark edges, with
+    ``gps_time`` and the laser ``channel`` to calibrate it; see :class:`TransferConfig`).
+    ``transform`` (4x4) maps ``xyz`` into the map frame; None: they are in it already.
+    ``details`` (a dict) receives the intensity calibration's :class:`IntensityFit`.
 
     Memory: one shifted float64 copy of the coordinates, dropped once the ground is done
     (1.3 GB on a 54 M point scan), plus a few bytes per point of labels and heights."""
@@ -200,7 +238,8 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
     if intensity is not None and len(index.g_cls):
         mark_classes = np.unique(index.g_cls[index.g_pri == PRIORITY_MARK])
         if len(mark_classes):
-            _mark_edges_by_intensity(pts, label, np.asarray(intensity), mark_classes, config)
+            _refine_marks(pts, label, np.asarray(intensity), mark_classes, index, config, gps_time, channel,
+                          details)
     # 1b. relief: the bottoms of standing things leave the ground, kerb faces join the kerb
     hloc = relief.local_height(pts[:, :2], height, label, raised, config.relief_cell,
                                tol + config.raised_margin)

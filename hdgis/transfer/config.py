@@ -85,9 +85,16 @@ class TransferConfig:
         registration's), which on 0.12 m wide lines costs a third of their IoU; paint
         reflects several times more than asphalt, so the point's own echo says which
         surface it hit. Brightness is relative to the median intensity of the ground in
-        a ``mark_background_cell`` (m) grid cell (intensity falls with range and
-        incidence), thresholded halfway (geometrically) between the marks' and the
-        lanes' typical ratios away from the edges.
+        a ``mark_background_cell`` (m) grid cell, thresholded halfway (geometrically)
+        between that road level and the paint around the point (the upper quartile of
+        its nearest mark points), and only where that threshold lies above the 98th
+        percentile of the road's own brightness: worn paint and kerb marks
+        (``painted = false`` in the catalog) keep the map's geometry.
+    intensity_calibration : bool
+        Before the edges are decided, divide out the ground's dependence of intensity on
+        the distance from the sensor (its track estimated from ``gps_time``) and on the
+        laser channel (``user_data``), fitted on the scan's own ground
+        (:func:`hdgis.transfer.intensity.calibrate_intensity`).
     raised_classes : tuple of str
         Ground classes that stand a kerb above the road (curb, sidewalk). Their step's
         face belongs to them; see :mod:`hdgis.transfer.relief`.
@@ -148,6 +155,7 @@ class TransferConfig:
     mark_intensity: bool = True
     mark_edge_band: float = 0.2
     mark_background_cell: float = 1.0
+    intensity_calibration: bool = True
     raised_classes: tuple[str | int, ...] = ("curb", "sidewalk")
     raised_margin: float = 0.15
     step_min: float = 0.04

@@ -9,13 +9,31 @@ from hdgis.catalog import UNKNOWN
 from hdgis.transfer.config import TransferConfig
 from hdgis.transfer.relief import _cell_key, near_cells
 
+#: Mark points around an edge point whose brightness says how bright the paint is there.
+_PAINT_NEIGHBOURS = 12
+#: Percentile of the road's brightness (over its local median) that the threshold halfway
+#: to the paint must exceed for intensity to decide an edge: else the map's geometry does.
+_ROAD_QUANTILE = 98.0
+
 
 def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.ndarray,
-                             mark_classes: np.ndarray, config: TransferConfig) -> None:
-    """Relabel ground points at road-mark edges by their brightness (in place)."""
+                             mark_classes: np.ndarray, config: TransferConfig,
+                             unpainted: np.ndarray | None = None) -> None:
+    """Relabel ground points at road-mark edges by their brightness (in place).
+
+    ``intensity`` should be calibrated (:func:`hdgis.transfer.intensity.calibrate_intensity`).
+    Marks flagged ``unpainted`` (kerb marks) keep their geometry and are nobody's edge. A
+    point changes side only where the paint around it is significantly brighter than the
+    local asphalt: halfway (geometrically) between the road median of its cell and its
+    nearby mark points' upper quartile must lie above the 98th percentile of the road's
+    own ratios. Worn paint that is not stays as the map draws it.
+    """
     ground = np.flatnonzero(label != UNKNOWN)
     is_mark = np.isin(label[ground], mark_classes)
-    if is_mark.sum() < 20 or (~is_mark).sum() < 20:
+    fixed = np.zeros(len(ground), bool) if unpainted is None else unpainted[ground] & is_mark
+    paint = is_mark & ~fixed
+    road = ~is_mark
+    if paint.sum() < 20 or road.sum() < 20:
         return
     xy = pts[ground, :2]
     xy -= xy.min(axis=0)
@@ -23,52 +41,63 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     # Only ground near a mark can be on its edge: a cheap cell test (cells of the band's
     # size, 3 x 3 around each point) keeps the trees and the medians off the rest.
     maybe = np.zeros(len(ground), bool)
-    lane_idx, mark_idx = np.flatnonzero(~is_mark), np.flatnonzero(is_mark)
+    lane_idx, mark_idx = np.flatnonzero(road), np.flatnonzero(paint)
     maybe[lane_idx] = near_cells(xy[lane_idx], xy[mark_idx], band)
     maybe[mark_idx] = near_cells(xy[mark_idx], xy[lane_idx], band)
     # the edge band: points with a point of the other side within the band
-    mark_xy = xy[is_mark]
-    lane_near = np.flatnonzero(~is_mark & maybe)
+    mark_tree = cKDTree(xy[mark_idx])
+    lane_near = np.flatnonzero(road & maybe)
     if len(lane_near) == 0:
         return
-    lane_xy = xy[lane_near]
-    d_to_mark, _ = cKDTree(mark_xy).query(lane_xy, k=1, distance_upper_bound=band, workers=-1)
-    lane_tree = cKDTree(lane_xy)
-    mark_near = np.flatnonzero(is_mark & maybe)
+    d_to_mark, _ = mark_tree.query(xy[lane_near], k=1, distance_upper_bound=band, workers=-1)
+    lane_tree = cKDTree(xy[lane_near])
+    mark_near = np.flatnonzero(paint & maybe)
     d_to_lane, _ = lane_tree.query(xy[mark_near], k=1, distance_upper_bound=band, workers=-1)
     edge = np.zeros(len(ground), bool)
     edge[lane_near[np.isfinite(d_to_mark)]] = True
     edge[mark_near[np.isfinite(d_to_lane)]] = True
+    if edge.sum() < 40:
+        return
     # brightness relative to the local road: the median intensity of the cell's lane
     # points (not its marks: where paint fills a cell, its median is paint), for the
     # cells that hold a mark or an edge point
-    near = edge | is_mark
+    near = edge | paint
     cell = _cell_key(xy, config.mark_background_cell)
     in_cells = np.isin(cell, np.unique(cell[near]))
-    ratio = np.full(len(ground), np.nan)
+    log_ratio = np.full(len(ground), np.nan)
     sub = np.flatnonzero(in_cells)
-    ratio[sub] = _ratio_to_road_median(intensity[ground[sub]].astype(np.float64), cell[sub],
-                                       ~is_mark[sub], label[ground[sub]])
-    # Two populations near the marks (paint, road): Otsu's threshold on the log ratio.
-    # Marks are often narrower than the band, so there may be no "deep" mark points.
-    if near.sum() < 40:
+    ratio = _ratio_to_road_median(intensity[ground[sub]].astype(np.float64), cell[sub], road[sub],
+                                  label[ground[sub]])
+    log_ratio[sub] = np.log(np.maximum(ratio, 1e-6))
+    # the road's own spread around its local median (speckle, what calibration left)
+    background = log_ratio[road & in_cells & ~edge]
+    if len(background) < 20:
         return
-    log_ratio = np.log(np.maximum(ratio[near], 1e-6))
-    # dropouts and saturated echoes must not stretch the histogram Otsu bins
-    log_ratio = np.clip(log_ratio, *np.percentile(log_ratio, [1, 99]))
-    threshold, low, high = _otsu(log_ratio)
-    if not high - low > np.log(1.5):  # paint not clearly brighter than the road here
-        return
-    bright = np.log(np.maximum(ratio, 1e-6)) >= threshold  # NaN (far from marks): False
+    road_top = float(np.percentile(background, _ROAD_QUANTILE))
+    # paint level around each edge point: its nearest mark points' upper quartile (up to
+    # half of the points the map calls mark at an edge are road)
+    at = np.flatnonzero(edge)
+    k = min(_PAINT_NEIGHBOURS, len(mark_idx))
+    _, j = mark_tree.query(xy[at], k=k, workers=-1)
+    level = np.percentile(log_ratio[mark_idx[np.asarray(j).reshape(len(at), k)]], 75, axis=1)
+    # paint separable from the road here: halfway between them (geometrically) lies
+    # beyond all but the road's brightest few per cent
+    threshold = level / 2
+    clear = threshold > road_top
+    value = log_ratio[at]
+    bright = clear & (value >= threshold)
+    # a mark point goes to the road only when it looks like the road (worn paint may lie
+    # beside fresh paint, halfway between the two)
+    dull = clear & (value < threshold) & (value <= road_top)
     # dark mark-labelled edge points take the nearest lane point's class
-    to_lane = edge & is_mark & ~bright
-    if to_lane.any():
+    to_lane = at[dull & paint[at]]
+    if len(to_lane):
         _, j = lane_tree.query(xy[to_lane], k=1, workers=-1)
         label[ground[to_lane]] = label[ground[lane_near[j]]]
     # bright lane-labelled edge points take the nearest mark point's class
-    to_mark = edge & ~is_mark & bright
-    if to_mark.any():
-        _, j = cKDTree(mark_xy).query(xy[to_mark], k=1, workers=-1)
+    to_mark = at[bright & road[at]]
+    if len(to_mark):
+        _, j = mark_tree.query(xy[to_mark], k=1, workers=-1)
         label[ground[to_mark]] = label[ground[mark_idx[j]]]
 
 
@@ -97,26 +126,3 @@ def _group_median(values: np.ndarray, groups: np.ndarray, query: np.ndarray, fal
     per_group = sorted_values[(start + stop - 1) // 2]
     pos = np.minimum(np.searchsorted(keys, query), len(keys) - 1)
     return np.where(keys[pos] == query, per_group[pos], fallback)
-
-
-def _otsu(values: np.ndarray, bins: int = 256) -> tuple[float, float, float]:
-    """Otsu's two-class threshold of ``values`` and the two classes' means.
-
-    >>> t, lo, hi = _otsu(np.r_[np.zeros(50), np.ones(50)])
-    >>> bool(0 < t <= 1), round(lo, 3), round(hi, 3)
-    (True, 0.0, 1.0)
-    """
-    counts, edges = np.histogram(values, bins=bins)
-    centres = (edges[:-1] + edges[1:]) / 2
-    w0 = np.cumsum(counts)
-    w1 = w0[-1] - w0
-    m0 = np.cumsum(counts * centres) / np.maximum(w0, 1)
-    m1 = ((counts * centres).sum() - np.cumsum(counts * centres)) / np.maximum(w1, 1)
-    between = w0 * w1 * (m0 - m1) ** 2
-    best = int(np.argmax(between))
-    threshold = float(edges[best + 1])
-    below = values < threshold
-    if below.all() or not below.any():  # one population (constant values): no split
-        mean = float(values.mean())
-        return threshold, mean, mean
-    return threshold, float(values[below].mean()), float(values[~below].mean())

@@ -76,7 +76,7 @@ class MapIndex:
 
         self.origin = np.asarray(origin, dtype=np.float64)
         self.config = config = with_class_ids(config, catalog)
-        ground_tris, ground_cls, ground_pri = [], [], []
+        ground_tris, ground_cls, ground_pri, ground_unpainted = [], [], [], []
         self.features: list[_Feature] = []
         for name in ("RoadMark", "Lane", "RoadObject", "RoadSignal"):
             df = layers.get(name)
@@ -91,7 +91,10 @@ class MapIndex:
                 ground_cls.append(cls[row[ok]])
                 if name == "RoadMark":
                     ground_pri.append(np.full(ok.sum(), PRIORITY_MARK))
+                    types = df["Type"].fillna("").astype(str).to_numpy() if "Type" in df else np.full(len(df), "")
+                    ground_unpainted.append(~catalog.painted(name, types)[row[ok]])
                 else:
+                    ground_unpainted.append(np.zeros(ok.sum(), bool))
                     filler = is_filler_lane(df["Type"].fillna("").astype(str).to_numpy()) if "Type" in df \
                         else np.zeros(len(df), bool)
                     ground_pri.append(np.where(filler[row[ok]], PRIORITY_FILLER, PRIORITY_LANE))
@@ -117,6 +120,7 @@ class MapIndex:
                     ground_cls.append(np.full(len(t), cls[f]))
                     painted = cls[f] in config.painted_classes
                     ground_pri.append(np.full(len(t), PRIORITY_PAINT if painted else PRIORITY_FLAT))
+                    ground_unpainted.append(np.zeros(len(t), bool))
                     continue
                 footprint = _footprint(t)
                 if footprint is None:
@@ -133,17 +137,20 @@ class MapIndex:
             tri = np.concatenate(ground_tris)
             cls = np.concatenate(ground_cls)
             pri = np.concatenate(ground_pri)
+            unpainted = np.concatenate(ground_unpainted)
         else:
             tri, cls, pri = np.zeros((0, 3, 3)), np.zeros(0, np.int64), np.zeros(0, np.int64)
-        self._prepare_ground(tri, cls, pri)
+            unpainted = np.zeros(0, bool)
+        self._prepare_ground(tri, cls, pri, unpainted)
 
     # ---- ground triangles: 2D barycentric tests through a cell index
-    def _prepare_ground(self, tri: np.ndarray, cls: np.ndarray, pri: np.ndarray) -> None:
+    def _prepare_ground(self, tri: np.ndarray, cls: np.ndarray, pri: np.ndarray, unpainted: np.ndarray) -> None:
         e1 = tri[:, 1, :2] - tri[:, 0, :2]
         e2 = tri[:, 2, :2] - tri[:, 0, :2]
         det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
         ok = np.abs(det) > 1e-10  # vertical faces have no 2D area
         tri, cls, pri, e1, e2, det = tri[ok], cls[ok], pri[ok], e1[ok], e2[ok], det[ok]
+        self.g_unpainted = unpainted[ok]  # marks that are no paint (catalog: painted = false)
         self.g_v0 = tri[:, 0, :]
         self.g_inv = np.stack([np.stack([e2[:, 1], -e2[:, 0]], -1),
                                np.stack([-e1[:, 1], e1[:, 0]], -1)], 1) / det[:, None, None]
@@ -188,6 +195,39 @@ class MapIndex:
         under = np.full(n, UNKNOWN, np.int16)
         if n == 0 or len(self.g_keys) == 0:
             return label, height, np.full(n, np.nan), under
+        point, tri, h = self._pairs(xyz)
+        absh = np.abs(h)
+        # height above ground: the containing triangle nearest in z
+        nearest = _best_per_point(point, absh)
+        height[point[nearest]] = h[nearest]
+        raised = np.isin(self.g_cls[tri], self.config.raised_classes)
+        under[point[raised]] = self.g_cls[tri[raised]]
+        # ground class: highest priority among triangles within tolerance, then nearest in z
+        on = absh <= tolerance
+        point, tri, absh = point[on], tri[on], absh[on]
+        best = _best_per_point(point, absh, -self.g_pri[tri])
+        label[point[best]] = self.g_cls[tri[best]]
+        out_h = np.full(n, np.nan)
+        out_h[point[best]] = absh[best]
+        return label, height, out_h, under
+
+    def unpainted(self, xyz: np.ndarray, tolerance: float) -> np.ndarray:
+        """Per point: whether the ground triangle :meth:`ground` labels it from is a mark
+        that is no paint (a kerb mark; False where none is)."""
+        out = np.zeros(len(xyz), bool)
+        if len(xyz) == 0 or len(self.g_keys) == 0 or not self.g_unpainted.any():
+            return out
+        point, tri, h = self._pairs(xyz)
+        on = np.abs(h) <= tolerance
+        point, tri, absh = point[on], tri[on], np.abs(h[on])
+        best = _best_per_point(point, absh, -self.g_pri[tri])
+        out[point[best]] = self.g_unpainted[tri[best]]
+        return out
+
+    def _pairs(self, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(point, triangle, height above it) for every ground triangle containing a point in 2D,
+        grouped by ascending point."""
+        n = len(xyz)
         cell = self.g_cell
         c = np.floor((xyz[:, :2] - self.g_origin) / cell).astype(np.int64)
         inside_grid = (c[:, 0] >= 0) & (c[:, 0] < self.g_nx) & (c[:, 1] >= 0) & (c[:, 1] < self.g_ny)
@@ -204,20 +244,7 @@ class MapIndex:
         inside = (uv[:, 0] >= -eps) & (uv[:, 1] >= -eps) & (uv.sum(axis=1) <= 1 + eps)
         point, tri, uv = point[inside], tri[inside], uv[inside]
         h = xyz[point, 2] - (self.g_v0[tri, 2] + np.einsum("ni,ni->n", uv, self.g_dz[tri]))
-        absh = np.abs(h)
-        # height above ground: the containing triangle nearest in z
-        nearest = _best_per_point(point, absh)
-        height[point[nearest]] = h[nearest]
-        raised = np.isin(self.g_cls[tri], self.config.raised_classes)
-        under[point[raised]] = self.g_cls[tri[raised]]
-        # ground class: highest priority among triangles within tolerance, then nearest in z
-        on = absh <= tolerance
-        point, tri, absh = point[on], tri[on], absh[on]
-        best = _best_per_point(point, absh, -self.g_pri[tri])
-        label[point[best]] = self.g_cls[tri[best]]
-        out_h = np.full(n, np.nan)
-        out_h[point[best]] = absh[best]
-        return label, height, out_h, under
+        return point, tri, h
 
 
 def _best_per_point(point: np.ndarray, *keys: np.ndarray) -> np.ndarray:
