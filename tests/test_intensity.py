@@ -159,3 +159,15 @@ def test_intensity_settings_are_validated():
         intensity_model("realistic", channel_gain=1.5)
     with pytest.raises(InputError, match="intensity model"):
         intensity_model("photoreal")
+
+
+def test_the_catalog_says_which_marks_are_no_paint():
+    from hdgis.catalog import load_catalog, parse_catalog
+
+    catalog = load_catalog()
+    assert catalog.painted("RoadMark", ["solid", "CURB", "grass", "botts dots"]).tolist() == [True, False, False, True]
+    assert catalog.classify("RoadMark", ["curb"]).tolist() == [catalog.by_name["roadmark"].id]
+    text = '[[class]]\nid = 0\nname = "m"\nasprs = 64\ncolor = "#ffffff"\n' \
+           '[[rule]]\nlayer = "RoadMark"\ntype = "*"\nclass = "m"\npainted = "no"\n'
+    with pytest.raises(InputError, match="painted must be true or false"):
+        parse_catalog(text)

@@ -159,7 +159,7 @@ def _check_overlap(scan: PointCloud, synthetic: PointCloud | None,
 
 def _refine_marks(pts: np.ndarray, label: np.ndarray, intensity: np.ndarray, mark_classes: np.ndarray,
                   index: MapIndex, config: TransferConfig, gps_time: np.ndarray | None,
-                  channel: np.ndarray | None, details: dict | None) -> None:
+                  channel: np.ndarray | None, details: dict | None, raised_under: np.ndarray) -> None:
     """Calibrate the intensity on the ground off the marks, then decide the marks' edges by it."""
     on_mark = np.isin(label, mark_classes)
     if config.intensity_calibration:
@@ -170,7 +170,7 @@ def _refine_marks(pts: np.ndarray, label: np.ndarray, intensity: np.ndarray, mar
     marks = np.flatnonzero(on_mark)
     unpainted = np.zeros(len(label), bool)
     unpainted[marks] = index.unpainted(pts[marks], np.inf)
-    _mark_edges_by_intensity(pts, label, intensity, mark_classes, config, unpainted)
+    _mark_edges_by_intensity(pts, label, intensity, mark_classes, config, unpainted, raised_under)
 
 
 def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: TransferConfig,
@@ -234,12 +234,12 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
         del shift, moved
     raised = np.asarray(config.raised_classes, np.int16)
     relief.raise_kerbs(label, height, under, raised, config)
-    del under
     if intensity is not None and len(index.g_cls):
         mark_classes = np.unique(index.g_cls[index.g_pri == PRIORITY_MARK])
         if len(mark_classes):
             _refine_marks(pts, label, np.asarray(intensity), mark_classes, index, config, gps_time, channel,
-                          details)
+                          details, under)
+    del under
     # 1b. relief: the bottoms of standing things leave the ground, kerb faces join the kerb
     hloc = relief.local_height(pts[:, :2], height, label, raised, config.relief_cell,
                                tol + config.raised_margin)

@@ -18,7 +18,8 @@ _ROAD_QUANTILE = 98.0
 
 def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.ndarray,
                              mark_classes: np.ndarray, config: TransferConfig,
-                             unpainted: np.ndarray | None = None) -> None:
+                             unpainted: np.ndarray | None = None,
+                             raised_under: np.ndarray | None = None) -> None:
     """Relabel ground points at road-mark edges by their brightness (in place).
 
     ``intensity`` should be calibrated (:func:`hdgis.transfer.intensity.calibrate_intensity`).
@@ -26,7 +27,9 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     point changes side only where the paint around it is significantly brighter than the
     local asphalt: halfway (geometrically) between the road median of its cell and its
     nearby mark points' upper quartile must lie above the 98th percentile of the road's
-    own ratios. Worn paint that is not stays as the map draws it.
+    own ratios. Worn paint that is not stays as the map draws it. Paint the map lays over
+    a raised lane (``raised_under``: its class, -1 where none) is hidden under the kerb
+    where the echo looks like that lane and not like the scan's paint: it goes to the lane.
     """
     ground = np.flatnonzero(label != UNKNOWN)
     is_mark = np.isin(label[ground], mark_classes)
@@ -86,19 +89,37 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     clear = threshold > road_top
     value = log_ratio[at]
     bright = clear & (value >= threshold)
-    # a mark point goes to the road only when it looks like the road (worn paint may lie
-    # beside fresh paint, halfway between the two)
-    dull = clear & (value < threshold) & (value <= road_top)
-    # dark mark-labelled edge points take the nearest lane point's class
-    to_lane = at[dull & paint[at]]
-    if len(to_lane):
-        _, j = lane_tree.query(xy[to_lane], k=1, workers=-1)
-        label[ground[to_lane]] = label[ground[lane_near[j]]]
+    # A dark mark-labelled edge point goes to the lane beside it only when it looks like
+    # that lane: no brighter than the road's brightest few per cent over the road's median
+    # (worn paint may lie beside fresh paint, halfway between the two) or over that
+    # lane's own median (a concrete kerb is brighter than asphalt).
+    cand = np.flatnonzero(clear & (value < threshold) & paint[at])
+    if len(cand):
+        _, j = lane_tree.query(xy[at[cand]], k=1, workers=-1)
+        target = label[ground[lane_near[j]]]
+        own = _own_median(intensity[ground].astype(np.float64), cell, road, label[ground],
+                          at[cand], target)
+        alike = (value[cand] <= road_top) | (np.log(np.maximum(intensity[ground[at[cand]]], 1e-6) / own) <= road_top)
+        label[ground[at[cand[alike]]]] = target[alike]
     # bright lane-labelled edge points take the nearest mark point's class
     to_mark = at[bright & road[at]]
     if len(to_mark):
         _, j = mark_tree.query(xy[to_mark], k=1, workers=-1)
         label[ground[to_mark]] = label[ground[mark_idx[j]]]
+    if raised_under is not None:
+        _hidden_paint(label, ground, np.flatnonzero(paint & (raised_under[ground] != UNKNOWN)), raised_under,
+                      log_ratio, float(np.percentile(log_ratio[mark_idx], 75)), road_top)
+
+
+def _hidden_paint(label: np.ndarray, ground: np.ndarray, over: np.ndarray, raised_under: np.ndarray,
+                  log_ratio: np.ndarray, paint_level: float, road_top: float) -> None:
+    """Mark points ``over`` a raised lane whose echo is nearer the road's than the scan's
+    paint (``paint_level``: its upper quartile over the road, clearly brighter than the
+    road) take that lane's class (in place): the map's paint there is under the kerb."""
+    if not len(over) or not paint_level / 2 > road_top:
+        return
+    kerb = log_ratio[over] < paint_level / 2
+    label[ground[over[kerb]]] = raised_under[ground[over[kerb]]]
 
 
 def _ratio_to_road_median(intensity: np.ndarray, cell: np.ndarray, road: np.ndarray,
@@ -115,6 +136,14 @@ def _ratio_to_road_median(intensity: np.ndarray, cell: np.ndarray, road: np.ndar
     median[road] = _group_median(intensity[road], own[road], own[road], fallback)
     median[~road] = _group_median(intensity[road], cell[road], cell[~road], fallback)
     return intensity / np.maximum(median, 1e-9)
+
+
+def _own_median(intensity: np.ndarray, cell: np.ndarray, road: np.ndarray, label: np.ndarray,
+                where: np.ndarray, cls: np.ndarray) -> np.ndarray:
+    """The median intensity of the lane points of class ``cls`` in the cell of each of ``where``."""
+    own = cell * 256 + (label.astype(np.int64) + 1)  # class ids are small catalog ids
+    query = cell[where] * 256 + (cls.astype(np.int64) + 1)
+    return np.maximum(_group_median(intensity[road], own[road], query, float(np.median(intensity[road]))), 1e-9)
 
 
 def _group_median(values: np.ndarray, groups: np.ndarray, query: np.ndarray, fallback: float) -> np.ndarray:
