@@ -193,7 +193,8 @@ def run_scene(scene: Scene, cache: Path, oracle: bool) -> dict:
            "fitness": reg.fitness, "inlier_rmse": reg.inlier_rmse, "plane_rmse": reg.plane_rmse,
            **registration_errors(reg.transform, truth_t, scan.xyz),
            "drawn": registration_errors(reg.transform, drawn_t, scan.xyz),
-           "labels": label_scores(scan.dims["truth"], result.labelled.dims["class_id"], names)}
+           "labels": label_scores(scan.dims["truth"], result.labelled.dims["class_id"], names),
+           "intensity": None if result.intensity is None else result.intensity.summary()}
     if oracle:
         labelled = transfer_labels(scan, None, result.layers,
                                    with_transform(TransferConfig(), truth_t), catalog)
@@ -233,6 +234,8 @@ def print_row(row: dict) -> None:
           f"{dc[0] * 100:+.2f} {dc[1] * 100:+.2f} {dc[2] * 100:+.2f} cm; rotation {d['rotation_deg']:.4f} deg")
     print(f"  fitness {row['fitness']:.3f}, inlier RMSE {row['inlier_rmse']:.4f} m, "
           f"point-to-plane RMSE {row['plane_rmse']:.4f} m (1.2 x noise = {1.2 * NOISE:.3f} m)")
+    if row.get("intensity"):
+        print("  " + row["intensity"])
     gate = drift_free_gate(row)
     if gate is not None:
         print(f"  drift-free gate (drawn error <= 2 cm, <= 0.01 deg, point-to-plane RMSE <= 1.2 x noise): "

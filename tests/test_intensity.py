@@ -171,3 +171,29 @@ def test_the_catalog_says_which_marks_are_no_paint():
            '[[rule]]\nlayer = "RoadMark"\ntype = "*"\nclass = "m"\npainted = "no"\n'
     with pytest.raises(InputError, match="painted must be true or false"):
         parse_catalog(text)
+
+
+def test_cli_presets_and_overrides_reach_the_simulator(tmp_path, monkeypatch):
+    from click.testing import CliRunner
+
+    import hdgis.simulate
+    from hdgis.cli.main import cli
+
+    seen = {}
+
+    def capture(map_path, config, catalog):
+        seen["config"] = config
+        raise InputError("captured")
+
+    monkeypatch.setattr(hdgis.simulate, "run_simulation", capture)
+    xodr = tmp_path / "m.xodr"
+    xodr.write_text("<OpenDRIVE/>")
+    args = ["simulate", str(xodr), "-o", str(tmp_path / "s.laz"), "--intensity-model", "realistic",
+            "--worn-paint", "0.35", "--painted-marks"]
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 2 and "captured" in result.output
+    assert seen["config"].intensity == intensity_model("realistic", worn_fraction=0.35, unpainted_marks=False)
+    CliRunner().invoke(cli, args[:4])
+    assert seen["config"].intensity == IntensityModel()  # the default: scans as before
+    bad = CliRunner().invoke(cli, args[:4] + ["--channel-gain", "2"])
+    assert bad.exit_code == 2 and "channel-gain" in bad.output

@@ -6,7 +6,7 @@
 2. **synthesize**: the labelled synthetic cloud (:func:`hdgis.synth.sample`), cropped to the
    scan's extent plus ``crop_margin``;
 3. **decimate**: the scan thinned to ``decimate_voxel`` for the registration (one real
-   point per voxel);
+   point per voxel), its intensity calibrated (:func:`hdgis.transfer.calibrate_intensity`);
 4. **register**: the synthetic cloud aligned onto the scan (:func:`hdgis.register.register`);
 5. **transfer**: every scan point labelled from the map (:func:`hdgis.transfer.transfer_labels`);
 6. **evaluate** (when the scan has a ``truth`` dimension): one global confusion matrix.
@@ -35,7 +35,8 @@ from hdgis.lasio import PointCloud, read_cloud
 from hdgis.render.figure import plain_text
 from hdgis.register import (RegistrationConfig, RegistrationResult, apply_transform, map_in_scan_crs,
                             per_class_rmse, register, voxel_decimate)
-from hdgis.transfer import IntensityFit, TransferConfig, transfer_labels, with_transform
+from hdgis.transfer import (IntensityFit, TransferConfig, calibrate_intensity, scan_channel, transfer_labels,
+                            with_transform)
 
 __all__ = ["AnnotateConfig", "AnnotationResult", "annotate", "write_report"]
 
@@ -183,8 +184,16 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
         synthetic = synthetic.subset(inside)
     with stages.stage("decimate"):
         keep = voxel_decimate(scan.xyz, config.decimate_voxel)
-        decimated = PointCloud(scan.xyz[keep], {k: v[keep] for k, v in scan.dims.items()
-                                                if k == "intensity"}, scan.crs)
+        dims = {}
+        if "intensity" in scan.dims:
+            # the registration finds paint as the ground's brightest share: calibrated, so
+            # that asphalt near the sensor is not brighter than paint far away
+            intensity = scan.dims["intensity"]
+            if config.transfer.intensity_calibration:
+                intensity, _ = calibrate_intensity(scan.xyz, intensity, None, scan.dims.get("gps_time"),
+                                                   scan_channel(scan))
+            dims["intensity"] = intensity[keep]
+        decimated = PointCloud(scan.xyz[keep], dims, scan.crs)
     reg_stages = len(config.registration.stages)
     with stages.stage("register", total=reg_stages) as bar:
         registration = register(synthetic, decimated, config.registration,
