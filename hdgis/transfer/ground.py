@@ -28,8 +28,8 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
     local asphalt: halfway (geometrically) between the road median of its cell and its
     nearby mark points' upper quartile must lie above the 98th percentile of the road's
     own ratios. Worn paint that is not stays as the map draws it. Paint the map lays over
-    a raised lane (``raised_under``: its class, -1 where none) is hidden under the kerb
-    where the echo looks like that lane and not like the scan's paint: it goes to the lane.
+    a raised lane (``raised_under``: its class, -1 where none) whose echo is nearer the
+    road's than the scan's paint is under the kerb: the point goes to the lane.
     """
     ground = np.flatnonzero(label != UNKNOWN)
     is_mark = np.isin(label[ground], mark_classes)
@@ -99,7 +99,8 @@ def _mark_edges_by_intensity(pts: np.ndarray, label: np.ndarray, intensity: np.n
         target = label[ground[lane_near[j]]]
         own = _own_median(intensity[ground].astype(np.float64), cell, road, label[ground],
                           at[cand], target)
-        alike = (value[cand] <= road_top) | (np.log(np.maximum(intensity[ground[at[cand]]], 1e-6) / own) <= road_top)
+        over_own = np.log(np.maximum(intensity[ground[at[cand]]], 1e-6) / own)
+        alike = (value[cand] <= road_top) | (over_own <= road_top)
         label[ground[at[cand[alike]]]] = target[alike]
     # bright lane-labelled edge points take the nearest mark point's class
     to_mark = at[bright & road[at]]
