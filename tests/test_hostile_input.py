@@ -377,7 +377,8 @@ def test_corpus_covers_every_command() -> None:
 # ----------------------------------------------------------------------------- in-process checks
 
 #: simulate's parameters that are not SimulationConfig fields of the same name.
-_SIMULATE_NOT_SETTINGS = {"map_path", "output", "no_second_returns", "classes_path", "overwrite"}
+_SIMULATE_NOT_SETTINGS = {"map_path", "output", "no_second_returns", "classes_path", "overwrite",
+                          "intensity_model"}
 
 
 def test_every_simulate_option_reaches_the_config() -> None:
@@ -386,8 +387,10 @@ def test_every_simulate_option_reaches_the_config() -> None:
 
     from hdgis.cli.simulate import simulate
     from hdgis.simulate.config import SimulationConfig
+    from hdgis.simulate.intensity import IntensityModel
 
-    settings = {f.name for f in fields(SimulationConfig)}
+    # the intensity options are settings of the config's IntensityModel
+    settings = {f.name for f in fields(SimulationConfig)} | {f.name for f in fields(IntensityModel)}
     offered = {p.name for p in simulate.params} - _SIMULATE_NOT_SETTINGS
     assert offered - settings == set()
 
