@@ -3,15 +3,15 @@
   <!-- hdgis style for RoadMark, colours from hdgis/data/classes.toml -->
   <renderer-v2 type="categorizedSymbol" attr='lower("Type")' symbollevels="0" forceraster="0" enableorderby="0" referencescale="-1">
     <categories>
-      <category render="true" value="solid" symbol="0" label="solid (roadmark)"/>
-      <category render="true" value="broken" symbol="1" label="broken (roadmark)"/>
-      <category render="true" value="solid solid" symbol="2" label="solid solid (roadmark)"/>
-      <category render="true" value="solid broken" symbol="3" label="solid broken (roadmark)"/>
-      <category render="true" value="broken solid" symbol="4" label="broken solid (roadmark)"/>
-      <category render="true" value="broken broken" symbol="5" label="broken broken (roadmark)"/>
-      <category render="true" value="botts dots" symbol="6" label="botts dots (roadmark)"/>
-      <category render="true" value="grass" symbol="7" label="grass (roadmark)"/>
-      <category render="true" value="curb" symbol="8" label="curb (roadmark)"/>
+      <category render="true" value="curb" symbol="0" label="curb (roadmark)"/>
+      <category render="true" value="grass" symbol="1" label="grass (roadmark)"/>
+      <category render="true" value="solid" symbol="2" label="solid (roadmark)"/>
+      <category render="true" value="broken" symbol="3" label="broken (roadmark)"/>
+      <category render="true" value="solid solid" symbol="4" label="solid solid (roadmark)"/>
+      <category render="true" value="solid broken" symbol="5" label="solid broken (roadmark)"/>
+      <category render="true" value="broken solid" symbol="6" label="broken solid (roadmark)"/>
+      <category render="true" value="broken broken" symbol="7" label="broken broken (roadmark)"/>
+      <category render="true" value="botts dots" symbol="8" label="botts dots (roadmark)"/>
       <category render="true" value="custom" symbol="9" label="custom (roadmark)"/>
       <category render="true" value="edge" symbol="10" label="edge (roadmark)"/>
       <category render="true" value="none" symbol="11" label="none (roadmark)"/>
