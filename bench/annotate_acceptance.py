@@ -34,6 +34,17 @@ Scans without paint contrast (``--intensity-variant``, issue 14): each scene's i
 rewritten as zero, uniform noise or its own values shuffled among the points; the
 registration must then rely on geometry: <= 2 cm and <= 0.01 deg where the map has
 vertical structure, and a refusal ("not constrained horizontally") where it has none.
+
+    python bench/annotate_acceptance.py --scenes parking parking+all   # effects off and on
+
+Scanner intensity (issue 14): every scene but ``perfect`` and the drift-free ones has a
+variant per intensity effect, ``SCENE+EFFECT``, simulated with that effect alone
+(``range``: 40 m range decay, ``speckle``: 20 % echo-to-echo, ``worn``: 20 % of the
+paint worn, ``gain``: +-30 % per-channel gains, ``curb``: curb marks not painted) or
+all together (``all``: the simulator's ``realistic`` intensity model, which adds
+incidence fall-off and saturation); the sample town's variants re-simulate its
+committed scan's settings. The summary then gives each variant's OA change against
+its scene with the effects off; the goal is no loss of more than 1 point.
 """
 
 from __future__ import annotations
@@ -95,6 +106,27 @@ for _scene in _SCENES.values():
     if _scene.scan_path is None and _scene.name != "perfect":
         SCENES[f"{_scene.name}-nodrift"] = Scene(f"{_scene.name}-nodrift", _scene.map_path,
                                                  settings=_scene.settings + NO_DRIFT)
+
+#: The settings the sample town's committed scan was made with (README, ``hdgis simulate``).
+TOWN_SURVEY = (("lanes", "right"), ("beams", 16), ("intensity_bits", 8), ("point_order", "frame"))
+#: Intensity effects (issue 14), each alone, and all together (the realistic model).
+EFFECTS = {"range": {"range_decay": 40.0}, "speckle": {"speckle": 0.2}, "worn": {"worn_fraction": 0.2},
+           "gain": {"channel_gain": 0.3}, "curb": {"unpainted_marks": True}, "all": None}
+
+
+def _with_effect(scene: Scene, effect: str) -> Scene:
+    from hdgis.simulate import intensity_model
+
+    changes = EFFECTS[effect]
+    model = intensity_model("realistic") if changes is None else intensity_model("basic", **changes)
+    settings = TOWN_SURVEY if scene.scan_path is not None else scene.settings
+    return Scene(f"{scene.name}+{effect}", scene.map_path, settings=settings + (("intensity", model),))
+
+
+for _scene in _SCENES.values():
+    if _scene.name != "perfect":
+        for _effect in EFFECTS:
+            SCENES[f"{_scene.name}+{_effect}"] = _with_effect(_scene, _effect)
 
 
 def load_scene(scene: Scene, cache: Path):
@@ -230,7 +262,8 @@ def run_scene(scene: Scene, cache: Path, oracle: bool, intensity_variant: str | 
            "stages": reg.stages,
            "fitness": reg.fitness, "inlier_rmse": reg.inlier_rmse, "plane_rmse": reg.plane_rmse,
            **registration_errors(reg.transform, truth_t, scan.xyz),
-           "drawn": registration_errors(reg.transform, drawn_t, scan.xyz)}
+           "drawn": registration_errors(reg.transform, drawn_t, scan.xyz),
+           "intensity": None if result.intensity is None else result.intensity.summary()}
     if registration_only:
         return row
     row["labels"] = label_scores(scan.dims["truth"], result.labelled.dims["class_id"], names)
@@ -279,6 +312,8 @@ def print_row(row: dict) -> None:
     paint_gate = no_paint_gate(row)
     if paint_gate is not None:
         print(f"  no-paint gate (<= 2 cm, <= 0.01 deg): [{verdict(paint_gate)}]")
+    if row.get("intensity"):
+        print("  " + row["intensity"])
     gate = drift_free_gate(row)
     if gate is not None:
         print(f"  drift-free gate (drawn error <= 2 cm, <= 0.01 deg, point-to-plane RMSE <= 1.2 x noise): "
@@ -332,8 +367,12 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(row)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1, default=float) + "\n")
+    by_name = {r["scene"]: r for r in rows if "labels" in r}
+    deltas = {name: by_name[name]["labels"]["oa"] - by_name[name.split("+")[0]]["labels"]["oa"]
+              for name in by_name if "+" in name and name.split("+")[0] in by_name}
     print("\n                  known error       drawn alone")
-    print("scene             err cm  rot deg   err cm  rot deg  p2plRMSE  gate  OA      mIoU    unk rec  wall s")
+    print("scene             err cm  rot deg   err cm  rot deg  p2plRMSE  gate  OA      mIoU    unk rec  "
+          "mark IoU  dOA vs off  wall s")
     for r in rows:
         gate = drift_free_gate(r)
         gate = no_paint_gate(r) if gate is None else gate and no_paint_gate(r) is not False
@@ -342,10 +381,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{r['scene']:<17} registration failed{'':>34}{mark:<4}")
             continue
         nan = float("nan")
-        lab, d = r.get("labels", {"oa": nan, "miou": nan, "unknown_recall": nan}), r["drawn"]
+        lab, d = r.get("labels", {"oa": nan, "miou": nan, "unknown_recall": nan, "classes": {}}), r["drawn"]
+        road_mark = lab["classes"].get("roadmark", (nan,))[0]
+        delta = deltas.get(r["scene"])
+        change = "" if delta is None else f"{delta * 100:+.2f} [{verdict(delta >= -0.01)}]"
         print(f"{r['scene']:<17} {r['mean_3d'] * 100:6.2f}  {r['rotation_deg']:7.4f}   {d['mean_3d'] * 100:6.2f}  "
               f"{d['rotation_deg']:7.4f}  {r['plane_rmse']:.4f}    {mark:<4}  "
-              f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {r['wall_s']:6.1f}")
+              f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {road_mark:8.4f}  "
+              f"{change:<11} {r['wall_s']:6.1f}")
     return 1 if any(drift_free_gate(r) is False or no_paint_gate(r) is False for r in rows) else 0
 
 

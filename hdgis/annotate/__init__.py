@@ -6,7 +6,7 @@
 2. **synthesize**: the labelled synthetic cloud (:func:`hdgis.synth.sample`), cropped to the
    scan's extent plus ``crop_margin``;
 3. **decimate**: the scan thinned to ``decimate_voxel`` for the registration (one real
-   point per voxel);
+   point per voxel), its intensity calibrated (:func:`hdgis.transfer.calibrate_intensity`);
 4. **register**: the synthetic cloud aligned onto the scan (:func:`hdgis.register.register`);
 5. **transfer**: every scan point labelled from the map (:func:`hdgis.transfer.transfer_labels`);
 6. **evaluate** (when the scan has a ``truth`` dimension): one global confusion matrix.
@@ -32,7 +32,8 @@ from hdgis.errors import InputError, RegistrationError
 from hdgis.lasio import PointCloud, read_cloud
 from hdgis.register import (RegistrationConfig, RegistrationResult, map_in_scan_crs, per_class_rmse,
                             register, voxel_decimate)
-from hdgis.transfer import TransferConfig, transfer_labels, with_transform
+from hdgis.transfer import (IntensityFit, TransferConfig, calibrate_intensity, scan_channel, transfer_labels,
+                            with_transform)
 
 __all__ = ["REPORT_FILES", "AnnotateConfig", "AnnotationResult", "annotate", "write_report"]
 
@@ -93,6 +94,7 @@ class AnnotationResult:
     per_class: list[dict] = field(default_factory=list)
     catalog: Catalog | None = None
     provenance: dict = field(default_factory=dict)
+    intensity: IntensityFit | None = None  # the transfer's intensity calibration, if any
 
     def figures(self) -> dict:
         """The report's numbers as one JSON-ready dict."""
@@ -107,6 +109,7 @@ class AnnotationResult:
                         "points": int(c), "fraction": float(c / len(self.labelled))}
                        for i, c in zip(ids, counts)],
             "evaluation": None if self.evaluation is None else self.evaluation.as_dict(),
+            "intensity_calibration": None if self.intensity is None else self.intensity.as_dict(),
             "timings_s": self.timings,
             "peak_memory_mb": self.peak_memory_mb,
             "provenance": self.provenance,
@@ -181,17 +184,26 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
         synthetic = synthetic.subset(inside)
     with stages.stage("decimate"):
         keep = voxel_decimate(scan.xyz, config.decimate_voxel)
-        decimated = PointCloud(scan.xyz[keep], {k: v[keep] for k, v in scan.dims.items()
-                                                if k == "intensity"}, scan.crs)
+        dims = {}
+        if "intensity" in scan.dims:
+            # the registration finds paint as the ground's brightest share: calibrated, so
+            # that asphalt near the sensor is not brighter than paint far away
+            intensity = scan.dims["intensity"]
+            if config.transfer.intensity_calibration:
+                intensity, _ = calibrate_intensity(scan.xyz, intensity, None, scan.dims.get("gps_time"),
+                                                   scan_channel(scan))
+            dims["intensity"] = intensity[keep]
+        decimated = PointCloud(scan.xyz[keep], dims, scan.crs)
     reg_stages = len(config.registration.stages)
     with stages.stage("register", total=reg_stages) as bar:
         registration = register(synthetic, decimated, config.registration,
                                 progress=lambda entry: bar.update(1), catalog=catalog)
         rows = per_class_rmse(registration, synthetic.dims["class_id"],
                               {c.id: c.name for c in catalog.classes})
+    details: dict = {}
     with stages.stage("transfer"):
         labelled = transfer_labels(scan, synthetic, layers,
-                                   with_transform(config.transfer, registration.transform), catalog)
+                                   with_transform(config.transfer, registration.transform), catalog, details)
     evaluation = None
     if "truth" in scan.dims:
         from hdgis.evaluate import evaluate
@@ -202,7 +214,7 @@ def annotate(map_path: str | Path | dict, scan: PointCloud | str | Path,
                                   {c.id: c.name for c in catalog.classes}, score_labels=mapped)
     return AnnotationResult(labelled, synthetic, registration, layers, stages.timings,
                             stages.memory, evaluation, rows, catalog,
-                            _provenance(map_path, scan_source, scan, config, catalog))
+                            _provenance(map_path, scan_source, scan, config, catalog), details.get("intensity"))
 
 
 def _provenance(map_path, scan_source, scan: PointCloud, config: AnnotateConfig, catalog: Catalog) -> dict:

@@ -310,6 +310,14 @@ def _html(figures: dict, written: dict[str, str]) -> str:
         if "confusion" in written:
             parts.append(f"<img src='{written['confusion']}'>")
         parts += _confusion_counts_html(ev)
+    fit = figures.get("intensity_calibration")
+    if fit:
+        decay = "not estimated" if fit["decay_length_m"] is None else f"{fit['decay_length_m']:.1f} m"
+        gains = list(fit["channel_gain"].values())
+        parts.append(f"<h2>Intensity calibration</h2><p>{fit['ground_points']:,} ground points; sensor track "
+                     f"{esc(fit['track'])}; ground intensity falls by e every {esc(decay)} of distance "
+                     f"(range and incidence); channel gains {min(gains):.3f}..{max(gains):.3f}; "
+                     f"residual log spread {fit['log_spread']:.3f}.</p>")
     parts.append("<h2>Timings</h2><table>")
     for name, seconds in figures["timings_s"].items():
         parts.append(f"<tr><th>{esc(name)}</th><td>{seconds:.2f} s</td></tr>")
