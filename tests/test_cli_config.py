@@ -108,7 +108,7 @@ def test_transfer_repeated_from_its_resolved_file_gives_the_same_labels(tmp_path
     write_cloud(tmp_path / "synth.laz", synth)
     write_cloud(tmp_path / "scan.laz", scan)
     first = tmp_path / "labelled.laz"
-    run(["transfer", str(tmp_path / "scan.laz"), str(tmp_path / "synth.laz"), "-o", str(first),
+    run(["transfer", str(tmp_path / "synth.laz"), str(tmp_path / "scan.laz"), "-o", str(first),
          "--k", "3", "--max-distance", "0.2"])
     again = tmp_path / "again.laz"
     run(["transfer", "--config", str(tmp_path / "labelled.config.toml"), "-o", str(again)])
