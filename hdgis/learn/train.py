@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from hdgis._atomic import atomic_output, check_output
+from hdgis._toml import dump_toml
 from hdgis.catalog import UNKNOWN, Catalog, Remap, load_catalog
 from hdgis.errors import InputError, refuse_special_file
 from hdgis.evaluate import evaluate
@@ -424,21 +425,3 @@ def restore_model(checkpoint: dict) -> torch.nn.Module:
     model = build_model(config, len(checkpoint["columns"]), len(checkpoint["classes"]["names"]))
     model.load_state_dict(checkpoint["state_dict"])
     return model.eval()
-
-
-def dump_toml(config: dict) -> str:
-    """A two-level dict of str/int/float/bool/lists as TOML (enough for a resolved config)."""
-    def value(v) -> str:
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, (int, float)):
-            return repr(v)
-        if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        return "[" + ", ".join(value(x) for x in v) + "]"
-    lines = []
-    for section, values in config.items():
-        lines.append(f"[{section}]")
-        lines += [f"{k} = {value(v)}" for k, v in values.items()]
-        lines.append("")
-    return "\n".join(lines)
