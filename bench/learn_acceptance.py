@@ -51,14 +51,21 @@ MAPS = {
     "parking": XODR / "esmini__parking_demo.xodr",
     "marcel": XODR / "MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6.xodr",
 }
-#: Maps furnished by tools/furnish_map.py (name: source map, furnishing seed); their
-#: drives use simulate seed 10 + furnishing seed. MarcelBruckner is never furnished.
+#: Maps furnished by tools/furnish_map.py (name: source map, furnishing seed, its options);
+#: their drives use simulate seed 10 + furnishing seed. MarcelBruckner is never furnished.
+#: The g_ maps are denser (3-10 m gaps) and of the extended variety (delineators, direction
+#: boards on two posts, small buildings).
+DENSE = ["--variety", "extended", "--spacing", "3", "10"]
 FURNISHED = {
-    "f_Town03": (XODR / "opendrive-test-files__Town03.xodr", 1),
-    "f_multi_intersections": (XODR / "esmini__multi_intersections.xodr", 2),
-    "f_fabriksgatan": (XODR / "esmini__fabriksgatan.xodr", 3),
-    "f_FourWaySignal": (XODR / "commonroad-scenario-designer__FourWaySignal.xodr", 4),
-    "f_crest-curve": (XODR / "esmini__crest-curve.xodr", 5),
+    "f_Town03": (XODR / "opendrive-test-files__Town03.xodr", 1, []),
+    "f_multi_intersections": (XODR / "esmini__multi_intersections.xodr", 2, []),
+    "f_fabriksgatan": (XODR / "esmini__fabriksgatan.xodr", 3, []),
+    "f_FourWaySignal": (XODR / "commonroad-scenario-designer__FourWaySignal.xodr", 4, []),
+    "f_crest-curve": (XODR / "esmini__crest-curve.xodr", 5, []),
+    "g_Testfeld": (XODR / "hd-map-asset-example__Testfeld_Niedersachsen_ALKS_xodr_sample_offset.xodr", 6, DENSE),
+    "g_Issue189": (XODR / "Scenic__Issue189.xodr", 7, DENSE),
+    "g_straight500": (XODR / "esmini__straight_500_superelevation_elevation_curve.xodr", 8, DENSE),
+    "g_Town03": (XODR / "opendrive-test-files__Town03.xodr", 9, DENSE),
 }
 TRAIN, TEST = ("town", "fourway", "ka", "multi", "parking", *FURNISHED), "marcel"
 #: The other scanner of the robustness test: fewer beams, more noise, 8-bit intensity.
@@ -71,12 +78,12 @@ def scan(name: str, extra: list[str] = (), tag: str = "", annotate: bool = True)
     labelled = CACHE / f"{name}{tag}.ann.laz"
     source = MAPS.get(name)
     if name in FURNISHED:
-        original, seed = FURNISHED[name]
+        original, seed, options = FURNISHED[name]
         source = CACHE / "maps" / f"{name}.xodr"
         extra = [*extra, "--seed", str(10 + seed)]
         if not source.exists():
             subprocess.run([sys.executable, str(REPO / "tools" / "furnish_map.py"), str(original),
-                            "-o", str(source), "--seed", str(seed)], check=True)
+                            "-o", str(source), "--seed", str(seed), *options], check=True)
     if not raw.exists():
         subprocess.run([*HDGIS, "simulate", str(source), "-o", str(raw), "--max-length", "400",
                         *extra, "--overwrite"], check=True)

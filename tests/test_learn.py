@@ -101,6 +101,35 @@ def test_predictions_do_not_depend_on_point_order(trained) -> None:
     np.testing.assert_allclose(again.confidence, first.confidence[order], atol=1e-5)
 
 
+def test_predictions_do_not_depend_on_the_number_of_threads(trained) -> None:
+    _, path, cloud = trained
+    predictor = Predictor(path)
+    one = predictor.predict(cloud.xyz, cloud.dims, workers=1)
+    three = predictor.predict(cloud.xyz, cloud.dims, workers=3)
+    assert np.array_equal(one.class_id, three.class_id)
+    assert np.array_equal(one.confidence, three.confidence)
+    assert np.all(three.blocks == 1)
+
+
+def test_feature_jitter_changes_heights_and_intensity_but_not_labels_or_shape() -> None:
+    from hdgis.learn.train import jitter_features
+    rng = np.random.default_rng(3)
+    f = rng.normal(size=(50, 4)).astype(np.float32) + 2.0
+    original = f.copy()
+    columns = ["height", "intensity", "linearity@0.2", "number_of_returns"]
+    seen_zero, factors = False, []
+    for _ in range(40):
+        out = jitter_features(f, columns, rng)
+        ratio = out[:, 0] / f[:, 0]
+        assert np.allclose(ratio, ratio[0]) and 0.8 - 1e-6 <= ratio[0] <= 1.25 + 1e-6
+        factors.append(ratio[0])
+        seen_zero |= bool(np.all(out[:, 1] == 0))
+        assert np.abs(out[:, 2] - f[:, 2]).max() < 0.2              # small noise on shapes
+        assert np.array_equal(out[:, 3], f[:, 3])                   # counts untouched
+    assert seen_zero and np.ptp(factors) > 0.2
+    assert np.array_equal(f, original)                              # the block is not modified
+
+
 def test_every_point_gets_exactly_one_prediction(trained) -> None:
     _, path, cloud = trained
     assert np.all(Predictor(path).predict_cloud(cloud).blocks == 1)
@@ -199,19 +228,45 @@ def test_balanced_sampling_draws_tiles_with_rare_classes_more_often() -> None:
     assert sorted(uniform(np.random.default_rng(0)).tolist()) == list(range(10))
 
 
-def test_furnished_map_adds_furniture_beside_the_lanes_only(tmp_path) -> None:
+def _furnish_tool():
     import importlib.util
     import sys
-
-    from shapely import points
-
-    from hdgis.xodr import read_xodr
 
     repo = Path(__file__).resolve().parents[1]
     spec = importlib.util.spec_from_file_location("furnish_map", repo / "tools" / "furnish_map.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules["furnish_map"] = module
     spec.loader.exec_module(module)
+    return module, repo
+
+
+def test_extended_furniture_adds_delineators_boards_and_booths_and_keeps_basic_maps(tmp_path) -> None:
+    from hdgis.xodr import read_xodr
+
+    module, repo = _furnish_tool()
+    town = str(repo / "sample_data" / "town.xodr")
+    basic, again, extended = tmp_path / "b.xodr", tmp_path / "b2.xodr", tmp_path / "e.xodr"
+    assert module.main([town, "-o", str(basic), "--seed", "3"]) == 0
+    assert module.main([town, "-o", str(again), "--seed", "3", "--variety", "basic", "--spacing", "5", "18"]) == 0
+    assert basic.read_bytes() == again.read_bytes()        # the defaults are the basic set
+    assert module.main([town, "-o", str(extended), "--seed", "3", "--variety", "extended",
+                        "--spacing", "3", "10"]) == 0
+    layers = read_xodr(extended)
+    objects = layers["RoadObject"]
+    delineators = objects[objects["Name"] == "permanentDelineator"]
+    booths = objects[objects["Name"] == "booth"]
+    boards = layers["RoadSignal"][layers["RoadSignal"]["Name"] == "directionBoard"]
+    assert len(delineators) and len(booths) and len(boards)
+    assert (booths["Type"] == "building").all() and (delineators["Type"] == "pole").all()
+    assert len(objects) > len(read_xodr(basic)["RoadObject"])  # denser spacing, more elements
+
+
+def test_furnished_map_adds_furniture_beside_the_lanes_only(tmp_path) -> None:
+    from shapely import points
+
+    from hdgis.xodr import read_xodr
+
+    module, repo = _furnish_tool()
     out = tmp_path / "town_f.xodr"
     assert module.main([str(repo / "sample_data" / "town.xodr"), "-o", str(out), "--seed", "3"]) == 0
     before, after = read_xodr(repo / "sample_data" / "town.xodr"), read_xodr(out)

@@ -37,6 +37,12 @@ KINDS: dict[str, tuple[float, tuple[float, float]]] = {
     "sign": (2, (0.5, 2.5)), "trafficLight": (1, (0.4, 1.5)), "tree": (3, (1.5, 6.0)),
     "bush": (1.5, (1.0, 4.0)), "obstacle": (1, (0.5, 3.0)), "building": (1.5, (4.0, 10.0)),
 }
+#: ``--variety extended`` adds these kinds (the basic set's draws, and so its maps, stay as
+#: they were): roadside delineator posts (about 1 m), large direction boards on two posts
+#: and small buildings (kiosks, sheds, booths), shapes a basic map never shows.
+EXTENDED: dict[str, tuple[float, tuple[float, float]]] = {
+    "delineator": (2, (0.3, 1.5)), "board": (1, (1.0, 3.0)), "smallBuilding": (1, (1.0, 5.0)),
+}
 #: continuous barriers: (name, width range, height range, length range) in m.
 BARRIERS = {"fence": ((0.04, 0.15), (0.8, 2.2), (8, 40)), "wall": ((0.15, 0.45), (0.8, 3.0), (5, 30)),
             "guardRail": ((0.08, 0.35), (0.3, 0.9), (10, 50)),
@@ -77,11 +83,13 @@ def _child(road_el, tag: str, after: Sequence[str]):
     return element
 
 
-def furnish(root, opendrive, rng: np.random.Generator, spacing: tuple[float, float] = (5.0, 18.0)) -> int:
+def furnish(root, opendrive, rng: np.random.Generator, spacing: tuple[float, float] = (5.0, 18.0),
+            variety: str = "basic") -> int:
     """Add furniture to every non-junction road of ``root``; returns how many elements."""
     by_id = {r.get("id"): r for r in root.iter("road")}
-    names = list(KINDS)
-    weights = np.array([KINDS[k][0] for k in names], float)
+    kinds = {**KINDS, **(EXTENDED if variety == "extended" else {})}
+    names = list(kinds)
+    weights = np.array([kinds[k][0] for k in names], float)
     weights /= weights.sum()
     added = 0
     for road in opendrive.roads:
@@ -99,7 +107,7 @@ def furnish(root, opendrive, rng: np.random.Generator, spacing: tuple[float, flo
                 border = _border(road, s, side)
                 if border is None:
                     break
-                gap = float(rng.uniform(*KINDS[kind][1]))
+                gap = float(rng.uniform(*kinds[kind][1]))
                 t = border + side * gap
                 length = _place(objects, signals, kind, road, s, t, side, rng, f"furn{added}")
                 added += 1
@@ -132,6 +140,31 @@ def _place(objects, signals, kind: str, road: Road, s: float, t: float, side: in
         etree.SubElement(objects, "object", {"id": ident, "name": kind, "type": kind, "s": _fmt(s),
                                              "t": _fmt(t), "radius": _fmt(radius), "height": _fmt(height), **common})
         return 1.0
+    if kind == "delineator":
+        etree.SubElement(objects, "object", {"id": ident, "name": "permanentDelineator", "type": "pole",
+                                             "s": _fmt(s), "t": _fmt(t), "radius": _fmt(u(0.04, 0.08)),
+                                             "height": _fmt(u(0.8, 1.2)), **common})
+        return 1.0
+    if kind == "board":
+        width, height, clear = u(1.5, 4.0), u(1.0, 3.0), u(0.5, 2.2)
+        for k, offset in enumerate((-0.4, 0.4)):  # two posts under the board's ends
+            etree.SubElement(objects, "object", {
+                "id": f"{ident}p{k}", "name": "signPost", "type": "pole", "s": _fmt(s + offset * width),
+                "t": _fmt(t), "radius": _fmt(u(0.04, 0.08)), "height": _fmt(clear + height), **common})
+        etree.SubElement(signals, "signal", {
+            "id": ident, "name": "directionBoard", "s": _fmt(s), "t": _fmt(t), "zOffset": _fmt(clear),
+            "hOffset": "0", "pitch": "0", "roll": "0", "orientation": "+" if side < 0 else "-",
+            "dynamic": "no", "country": "DE", "type": "-1", "subtype": "-1",
+            "height": _fmt(height), "width": _fmt(width)})
+        return width
+    if kind == "smallBuilding":
+        length, width, height = u(2.0, 8.0), u(2.0, 5.0), u(1.2, 4.0)
+        length = min(length, road.length - s - 0.5)
+        etree.SubElement(objects, "object", {"id": ident, "name": "booth", "type": "building",
+                                             "s": _fmt(s + length / 2), "t": _fmt(t + side * width / 2),
+                                             "length": _fmt(length), "width": _fmt(width),
+                                             "height": _fmt(height), **common})
+        return length
     if kind in ("sign", "trafficLight"):
         post = u(2.0, 3.2) if kind == "sign" else u(2.8, 4.0)
         etree.SubElement(objects, "object", {"id": ident + "p", "name": "signPost", "type": "pole", "s": _fmt(s),
@@ -173,9 +206,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("map", type=Path)
     parser.add_argument("-o", "--output", type=Path, required=True)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--spacing", type=float, nargs=2, default=(5.0, 18.0), metavar=("MIN", "MAX"),
+                        help="Gap between elements along a road side, m.")
+    parser.add_argument("--variety", choices=("basic", "extended"), default="basic",
+                        help="extended: also delineators, direction boards on two posts, small buildings.")
     args = parser.parse_args(argv)
     tree = etree.parse(str(args.map), etree.XMLParser(remove_blank_text=False, huge_tree=False))
-    count = furnish(tree.getroot(), parse_xodr(args.map), np.random.default_rng(args.seed))
+    count = furnish(tree.getroot(), parse_xodr(args.map), np.random.default_rng(args.seed),
+                    tuple(args.spacing), args.variety)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.output.with_name(args.output.name + ".tmp")
     tree.write(str(tmp), xml_declaration=True, encoding="UTF-8")

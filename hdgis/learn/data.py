@@ -74,11 +74,12 @@ def tiles(xy: np.ndarray, tile: float, margin: float) -> Iterator[tuple[np.ndarr
         raise InputError(f"margin {margin} m exceeds the tile size {tile} m")
     if len(xy) == 0:
         return
-    ij = np.floor(xy / tile).astype(np.int64)
+    ij = np.floor(xy / tile).astype(np.int64)  # int64: a key of two tile indices needs it
     lo = ij.min(axis=0)
     ij -= lo
     width = int(ij[:, 1].max()) + 3
     key = (ij[:, 0] + 1) * width + ij[:, 1] + 1
+    del ij
     order = np.argsort(key, kind="stable")
     sorted_key = key[order]
     unique, starts = np.unique(sorted_key, return_index=True)

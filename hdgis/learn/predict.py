@@ -11,7 +11,10 @@ goes through the features and the network, so a 50-million-point scan needs well
 
 from __future__ import annotations
 
+import os
+from collections import deque
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -42,7 +45,7 @@ def default_model() -> Path:
 class Prediction:
     """Per point: model class, catalog class id and softmax confidence of the winner."""
 
-    model_class: np.ndarray   # (N,) int64
+    model_class: np.ndarray   # (N,) int16
     class_id: np.ndarray      # (N,) int16
     confidence: np.ndarray    # (N,) float32
     blocks: np.ndarray        # (N,) int32: how many tiles predicted each point (always 1)
@@ -76,26 +79,45 @@ class Predictor:
                              f"(its features: {', '.join(self.features)})")
 
     def predict(self, xyz: np.ndarray, dims: dict[str, np.ndarray],
-                progress: Callable[[int], None] | None = None) -> Prediction:
-        """Labels for points ``xyz`` (any float dtype) with per-point ``dims``."""
+                progress: Callable[[int], None] | None = None, workers: int | None = None) -> Prediction:
+        """Labels for points ``xyz`` (any float dtype) with per-point ``dims``.
+
+        Tiles go through features and network on ``workers`` threads (default: one per CPU,
+        at most 4); numpy, scipy and torch release the GIL in their heavy parts, so two
+        threads use both cores of a 2-core machine. At most two tiles per worker are in
+        flight, so memory stays bounded whatever the scan's size.
+        """
         d = self.config["data"]
         n = len(xyz)
-        model_class = np.zeros(n, np.int64)
+        workers = max(1, min(4, os.cpu_count() or 1)) if workers is None else max(1, int(workers))
+        model_class = np.zeros(n, np.int16)
         confidence = np.zeros(n, np.float32)
         blocks = np.zeros(n, np.int32)
-        with torch.no_grad():
-            for core_idx, block_idx in tiles(np.asarray(xyz[:, :2], np.float64), d["tile"], d["margin"]):
-                core = np.isin(block_idx, core_idx, assume_unique=True)
-                block = make_block(xyz, dims, block_idx, core, self.features, d["scales"], d["k"])
+
+        def label_tile(core_idx: np.ndarray, block_idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            core = np.isin(block_idx, core_idx, assume_unique=True)
+            block = make_block(xyz, dims, block_idx, core, self.features, d["scales"], d["k"])
+            with torch.no_grad():  # grad mode is per thread
                 logits, _ = forward_blocks(self.model, self.checkpoint["model"], [block], self.device)
-                prob = torch.softmax(logits.float(), dim=1)
-                conf, best = prob.max(dim=1)
-                voxel = block.pyramid.point_voxel[core]
-                model_class[core_idx] = best.cpu().numpy()[voxel]
-                confidence[core_idx] = conf.cpu().numpy()[voxel]
-                blocks[core_idx] += 1
-                if progress is not None:
-                    progress(len(core_idx))
+                conf, best = torch.softmax(logits.float(), dim=1).max(dim=1)
+            voxel = block.pyramid.point_voxel[core]
+            return core_idx, best.cpu().numpy()[voxel], conf.cpu().numpy()[voxel]
+
+        def collect(future: Future) -> None:
+            core_idx, best, conf = future.result()
+            model_class[core_idx], confidence[core_idx] = best, conf
+            blocks[core_idx] += 1
+            if progress is not None:
+                progress(len(core_idx))
+
+        pending: deque[Future] = deque()
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            for core_idx, block_idx in tiles(xyz[:, :2], d["tile"], d["margin"]):
+                pending.append(pool.submit(label_tile, core_idx, block_idx))
+                if len(pending) >= 2 * workers:
+                    collect(pending.popleft())
+            while pending:
+                collect(pending.popleft())
         return Prediction(model_class, self.class_ids[model_class].astype(np.int16), confidence, blocks)
 
     def predict_cloud(self, cloud: PointCloud) -> Prediction:

@@ -48,7 +48,7 @@ DEFAULTS: dict[str, dict] = {
     "train": {"epochs": 30, "batch": 2, "lr": 0.005, "weight_decay": 1e-4, "patience": 6,
               "seed": 0, "device": "auto", "gamma": 2.0, "alpha": 1.0, "n_points": 4096,
               "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "sqrt",
-              "sampling": "balanced"},
+              "sampling": "balanced", "augment": True},
 }
 
 #: Inclusive (low, high) bounds of the numeric settings (None: unbounded); a float must
@@ -143,8 +143,36 @@ def pick_device(name: str = "auto") -> torch.device:
 
 # ---- batches --------------------------------------------------------------------------------
 
-def collate(blocks: Sequence[Block], device: torch.device, rotate: np.random.Generator | None = None) -> dict:
-    """Concatenate blocks into one batch (indices offset per block), optionally rotated about z."""
+def jitter_features(features: np.ndarray, columns: Sequence[str], rng: np.random.Generator) -> np.ndarray:
+    """One block's features as another scanner and another street might give them.
+
+    Heights (``height``, ``top``) are scaled by one factor in [0.8, 1.25] (the same kind of
+    object is not equally tall on every street), the log intensity ratio is shifted by
+    N(0, 0.3) or, one block in five, zeroed (another calibration, or none), and the shape
+    features get N(0, 0.02) noise. The model then cannot lean on one training map's exact
+    object heights or one scanner's reflectance scale.
+
+    >>> f = np.ones((4, 3), np.float32)
+    >>> out = jitter_features(f, ["height", "intensity", "planarity@0.2"], np.random.default_rng(0))
+    >>> out.shape, bool(np.all(out[:, 0] == out[0, 0])), bool(0.8 <= out[0, 0] <= 1.25)
+    ((4, 3), True, True)
+    """
+    out = features.copy()
+    for i, name in enumerate(columns):
+        if name in ("height", "top"):
+            out[:, i] *= np.float32(np.exp(rng.uniform(np.log(0.8), np.log(1.25))))
+        elif name == "intensity":
+            out[:, i] = 0.0 if rng.random() < 0.2 else out[:, i] + np.float32(rng.normal(0.0, 0.3))
+        elif "@" in name:
+            out[:, i] += rng.normal(0.0, 0.02, len(out)).astype(np.float32)
+    return out
+
+
+def collate(blocks: Sequence[Block], device: torch.device, rotate: np.random.Generator | None = None,
+            jitter: Sequence[str] | None = None) -> dict:
+    """Concatenate blocks into one batch (indices offset per block); with ``rotate`` (a
+    generator) each block turned about z, with ``jitter`` (the feature column names) its
+    features jittered too (:func:`jitter_features`)."""
     n_levels = len(blocks[0].pyramid.levels)
     feats, labels = [], []
     xyz: list[list[np.ndarray]] = [[] for _ in range(n_levels)]
@@ -152,7 +180,7 @@ def collate(blocks: Sequence[Block], device: torch.device, rotate: np.random.Gen
     parent: list[list[np.ndarray]] = [[] for _ in range(n_levels)]
     offsets = [0] * n_levels
     for b in blocks:
-        feats.append(b.features)
+        feats.append(b.features if jitter is None or rotate is None else jitter_features(b.features, jitter, rotate))
         labels.append(b.labels)
         R = None
         if rotate is not None:
@@ -181,7 +209,8 @@ def build_model(config: dict, in_features: int, classes: int) -> torch.nn.Module
 
 
 def forward_blocks(model: torch.nn.Module, name: str, blocks: Sequence[Block], device: torch.device,
-                   rotate: np.random.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+                   rotate: np.random.Generator | None = None,
+                   jitter: Sequence[str] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """Level-0 logits and labels of a batch of blocks, for either model.
 
     GeoPointNet sees each block normalised by its own mean and std (the thesis'
@@ -195,7 +224,7 @@ def forward_blocks(model: torch.nn.Module, name: str, blocks: Sequence[Block], d
             logits.append(model(x[None])[0])
             labels.append(torch.from_numpy(b.labels).to(device))
         return torch.cat(logits), torch.cat(labels)
-    batch = collate(blocks, device, rotate)
+    batch = collate(blocks, device, rotate, jitter)
     return model(batch), batch["labels"]
 
 
@@ -321,7 +350,8 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
             batch = [train_blocks[i] for i in order[s:s + tr["batch"]]]
             if m["name"] == "geopointnet":
                 batch = [_thesis_sample(b, tr["n_points"], rng) for b in batch]
-            logits, labels = forward_blocks(model, m["name"], batch, device, rotate=rng)
+            logits, labels = forward_blocks(model, m["name"], batch, device, rotate=rng,
+                                            jitter=columns if tr["augment"] else None)
             loss = focal_ce_loss(logits, labels, weights, tr["gamma"], tr["alpha"])
             optimiser.zero_grad()
             loss.backward()
