@@ -2,8 +2,9 @@
 
 Uses the scans bench/learn_acceptance.py caches in build/learn/ (run that first) and the
 shipped model. Peak memory is measured on the held-out scan and on a copy tiled side by
-side ``--copies`` times (a 50-million-point scan is too slow to make on this machine); the
-per-point slope between the two gives the 50 M estimate, printed as an extrapolation.
+side ``--copies`` times (default 4); the
+per-point slope between the two gives the 50 M estimate, printed as an extrapolation;
+``--copies 46`` (50.7 M points, about 10 minutes on two cores) measures it instead.
 Where CUDA is present the throughput is printed for both devices.
 
     nice .venv/bin/python bench/learn_bench.py
@@ -12,6 +13,7 @@ Where CUDA is present the throughput is printed for both devices.
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import subprocess
 import sys
@@ -44,13 +46,21 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--copies", type=int, default=4)
     parser.add_argument("--model", type=Path, default=default_model())
+    parser.add_argument("--no-train", action="store_true", help="Skip the training-time figure.")
     args = parser.parse_args()
     train_scan, test_scan = CACHE / "town.ann.laz", CACHE / "marcel.laz"
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, "
           f"CUDA {'yes: ' + torch.cuda.get_device_name() if torch.cuda.is_available() else 'no'}")
 
-    # training: features once, then epochs
     catalog = load_catalog()
+    devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+    if not args.no_train:
+        train_bench(train_scan, catalog, devices)
+    inference_bench(test_scan, args, catalog, devices)
+
+
+def train_bench(train_scan: Path, catalog, devices: list[str]) -> None:
+    """Features once, then two epochs per device."""
     remap = catalog.remap("thesis9")
     config = resolve_config({"train": {"epochs": 2, "patience": 9, "output": str(CACHE / "bench.pt")}})
     d = config["data"]
@@ -62,7 +72,6 @@ def main() -> None:
     voxels = sum(len(b.features) for b in blocks)
     print(f"training data: {train_scan.name}, {len(cloud):,} points -> {voxels:,} voxels in "
           f"{len(blocks)} blocks; features {prep:.1f} s ({len(cloud) / prep:,.0f} points/s)")
-    devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
     for device in devices:
         config["train"]["device"] = device
         ck = train(config, progress=False, blocks=split_blocks(blocks, 0.2, 0))
@@ -70,7 +79,10 @@ def main() -> None:
         print(f"training on {device}: {np.mean(per_epoch):.1f} s per epoch "
               f"(train + validation, {0.8 * voxels:,.0f} voxels a epoch)")
 
-    # inference throughput, features included (in memory, no file I/O)
+
+
+def inference_bench(test_scan: Path, args, catalog, devices: list[str]) -> None:
+    """Throughput in memory (features included, no file I/O), then peak memory of the command."""
     test = read_cloud(test_scan)
     for device in devices:
         predictor = Predictor(args.model, catalog, device)
@@ -78,7 +90,7 @@ def main() -> None:
         predictor.predict_cloud(test)
         s = time.perf_counter() - t
         print(f"inference on {device}: {len(test):,} points in {s:.1f} s = {len(test) / s:,.0f} points/s "
-              "(features, blocks and network)")
+              f"(features, blocks and network; {predictor.tile:g} m tiles; load {os.getloadavg()[0]:.1f})")
 
     # peak memory of the streamed command on two sizes
     big = CACHE / f"marcel_x{args.copies}.laz"
@@ -97,9 +109,12 @@ def main() -> None:
         peaks.append(mb)
         print(f"hdgis predict {path.name}: {n:,} points, {s:.1f} s end to end "
               f"({n / s:,.0f} points/s with LAZ read+write), peak RSS {mb:,.0f} MB")
-    slope = (peaks[1] - peaks[0]) / (sizes[1] - sizes[0])
-    print(f"peak memory slope {slope * 1e6:,.1f} MB per million points -> 50 M points: "
-          f"{peaks[0] + slope * (50e6 - sizes[0]):,.0f} MB (extrapolated, not measured)")
+    if sizes[1] >= 50_000_000:
+        print(f"peak memory on {sizes[1]:,} points: {peaks[1]:,.0f} MB (measured)")
+    else:
+        slope = (peaks[1] - peaks[0]) / (sizes[1] - sizes[0])
+        print(f"peak memory slope {slope * 1e6:,.1f} MB per million points -> 50 M points: "
+              f"{peaks[0] + slope * (50e6 - sizes[0]):,.0f} MB (extrapolated, not measured; --copies 46 measures it)")
 
 
 if __name__ == "__main__":

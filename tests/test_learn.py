@@ -93,7 +93,7 @@ def test_focal_loss_equals_its_formula() -> None:
 
 def test_predictions_do_not_depend_on_point_order(trained) -> None:
     _, path, cloud = trained
-    predictor = Predictor(path)
+    predictor = Predictor(path, tile=5.0)  # several tiles: their seams are exercised
     first = predictor.predict_cloud(cloud)
     order = np.random.default_rng(1).permutation(len(cloud))
     again = predictor.predict_cloud(cloud.subset(order))
@@ -103,7 +103,7 @@ def test_predictions_do_not_depend_on_point_order(trained) -> None:
 
 def test_predictions_do_not_depend_on_the_number_of_threads(trained) -> None:
     _, path, cloud = trained
-    predictor = Predictor(path)
+    predictor = Predictor(path, tile=5.0)  # several tiles: their seams are exercised
     one = predictor.predict(cloud.xyz, cloud.dims, workers=1)
     three = predictor.predict(cloud.xyz, cloud.dims, workers=3)
     assert np.array_equal(one.class_id, three.class_id)
@@ -130,9 +130,19 @@ def test_feature_jitter_changes_heights_and_intensity_but_not_labels_or_shape() 
     assert np.array_equal(f, original)                              # the block is not modified
 
 
+def test_a_larger_prediction_tile_keeps_nearly_every_label(trained) -> None:
+    _, path, cloud = trained
+    small = Predictor(path, tile=5.0).predict_cloud(cloud)
+    default = Predictor(path).predict_cloud(cloud)   # twice the 10 m training tile
+    assert np.all(default.blocks == 1)
+    assert np.mean(small.class_id == default.class_id) >= 0.97
+    with pytest.raises(InputError, match="at least the margin"):
+        Predictor(path, tile=1.0)
+
+
 def test_every_point_gets_exactly_one_prediction(trained) -> None:
     _, path, cloud = trained
-    assert np.all(Predictor(path).predict_cloud(cloud).blocks == 1)
+    assert np.all(Predictor(path, tile=5.0).predict_cloud(cloud).blocks == 1)
     xy = np.random.default_rng(2).uniform(-30, 30, (5000, 2))
     cores, seen = [], np.zeros(len(xy), int)
     for core, block in tiles(xy, tile=7.0, margin=1.5):

@@ -55,7 +55,7 @@ class Predictor:
     """A loaded checkpoint, checked against the catalog, ready to label arrays of points."""
 
     def __init__(self, model: str | Path | None = None, catalog: Catalog | None = None,
-                 device: str = "auto") -> None:
+                 device: str = "auto", tile: float | None = None) -> None:
         self.path = Path(model) if model is not None else default_model()
         self.checkpoint = load_checkpoint(self.path)
         self.catalog = catalog or load_catalog()
@@ -70,6 +70,14 @@ class Predictor:
             raise InputError(f"{self.path}: model reads features this version cannot compute: "
                              f"{', '.join(unknown)} (have: {', '.join(FEATURES)})")
         self.dimensions = sorted({_DIMENSIONS[f] for f in self.features if f in _DIMENSIONS})
+        # Tiles to predict: the training tile's features are local (neighbourhoods of a few
+        # metres), so a larger tile changes only where blocks meet, and it halves the share
+        # of margin points computed twice (1.44 -> 1.21 of the scan at 30 -> 60 m, 3 m margin)
+        trained = float(self.config["data"]["tile"])
+        self.tile = 2.0 * trained if tile is None else float(tile)
+        if not (self.tile >= self.config["data"]["margin"] and np.isfinite(self.tile)):
+            raise InputError(f"tile {tile}: expected a finite size of at least the margin "
+                             f"({self.config['data']['margin']} m)")
 
     def check_dimensions(self, have: set[str] | list[str], source: str) -> None:
         """A one-line InputError when the scan lacks a dimension the model reads."""
@@ -112,7 +120,7 @@ class Predictor:
 
         pending: deque[Future] = deque()
         with ThreadPoolExecutor(max_workers=workers) as pool:
-            for core_idx, block_idx in tiles(xyz[:, :2], d["tile"], d["margin"]):
+            for core_idx, block_idx in tiles(xyz[:, :2], self.tile, d["margin"]):
                 pending.append(pool.submit(label_tile, core_idx, block_idx))
                 if len(pending) >= 2 * workers:
                     collect(pending.popleft())
