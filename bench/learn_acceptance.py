@@ -37,7 +37,7 @@ from hdgis.catalog import load_catalog
 from hdgis.evaluate import evaluate
 from hdgis.lasio import read_cloud
 from hdgis.learn.data import Block, class_names, cloud_blocks, model_labels, n_classes, split_blocks
-from hdgis.learn.train import forward_blocks, resolve_config, save_checkpoint, train
+from hdgis.learn.train import forward_blocks, load_checkpoint, resolve_config, save_checkpoint, train
 
 REPO = Path(__file__).resolve().parents[1]
 XODR = REPO.parent / "shared" / "data" / "xodr"
@@ -120,27 +120,47 @@ def point_predictions(blocks: list[Block], n: int, voxel_pred) -> np.ndarray:
     return out
 
 
-def network(checkpoint: dict, config: dict, classes: int):
+def network(checkpoint: dict):
+    """Voxel scores (logits) of a block, from a checkpoint."""
     from hdgis.learn.train import restore_model
     model = restore_model(checkpoint)
+    model.eval()
     name = checkpoint["model"]
 
     def run(b: Block) -> np.ndarray:
         with torch.no_grad():
             logits, _ = forward_blocks(model, name, [b], torch.device("cpu"))
-        return logits.argmax(dim=1).numpy()
+        return logits.numpy()
     return run
 
 
 NAMES = class_names(load_catalog().remap("thesis9"))
 
 
-def scores(truth9: np.ndarray, pred9: np.ndarray, classes: int) -> dict:
+def scores(truth9: np.ndarray, pred9: np.ndarray, thesis9: np.ndarray, classes: int) -> dict:
+    """The figures of one model on one test scan.
+
+    ``pred9``: the argmax over all classes, other included (a nine-class point called other
+    is wrong). ``thesis9``: the argmax over the nine only, the protocol of the thesis'
+    Table 5.6, whose model ignored the unused classes in training and scoring.
+    """
     nine = evaluate(truth9, pred9, ignore=[0], score_labels=range(1, classes))
     every = evaluate(truth9, pred9, score_labels=range(classes))
+    thesis = evaluate(truth9, thesis9, ignore=[0], score_labels=range(1, classes))
     return {"oa9": nine.accuracy, "f1_9": nine.macro["f1"], "miou9": nine.miou,
             "oa_all": every.accuracy, "f1_all": every.macro["f1"], "miou_all": every.miou,
-            "per_class_f1": {NAMES[int(c.name)]: round(c.f1, 4) for c in nine.classes if c.support}}
+            "oa9_thesis": thesis.accuracy, "f1_9_thesis": thesis.macro["f1"], "miou9_thesis": thesis.miou,
+            "per_class_f1": {NAMES[int(c.name)]: round(c.f1, 4) for c in nine.classes if c.support},
+            "per_class_f1_thesis": {NAMES[int(c.name)]: round(c.f1, 4) for c in thesis.classes if c.support}}
+
+
+def boosting_scores(gb, classes: int):
+    """Voxel class probabilities of a fitted scikit-learn classifier, one column per class."""
+    def run(b: Block) -> np.ndarray:
+        out = np.zeros((len(b.features), classes))
+        out[:, gb.classes_] = gb.predict_proba(b.features)
+        return out
+    return run
 
 
 def main() -> None:
@@ -148,6 +168,9 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=4.0, help="Training budget per network.")
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--json", type=Path, default=CACHE / "acceptance.json")
+    parser.add_argument("--train", default="context,context_truth,geopointnet",
+                        help="Networks to train (comma-separated; 'none'); the others are read from the "
+                             "checkpoints an earlier run left in build/learn and only scored.")
     parser.add_argument("--ship", action="store_true",
                         help="Also write the context model (auto labels) as hdgis/data/models/context.pt.")
     args = parser.parse_args()
@@ -187,19 +210,32 @@ def main() -> None:
 
     def report(label: str, run, geo: bool = False) -> None:
         for tag, (n, truth9, tb) in tests.items():
-            pred = point_predictions(geometric(tb) if geo else tb, n, run)
-            results[label + tag] = scores(truth9, pred, classes)
+            blocks_ = geometric(tb) if geo else tb
+            logits = {id(b): run(b) for b in blocks_}
+            pred = point_predictions(blocks_, n, lambda b: logits[id(b)].argmax(axis=1))
+            nine = point_predictions(blocks_, n, lambda b: 1 + logits[id(b)][:, 1:].argmax(axis=1))
+            results[label + tag] = scores(truth9, pred, nine, classes)
             r = results[label + tag]
             print(f"{label + tag:<24} OA9 {r['oa9']:.4f}  F1-9 {r['f1_9']:.4f}  mIoU9 {r['miou9']:.4f}  "
-                  f"OA-all {r['oa_all']:.4f}  F1-all {r['f1_all']:.4f}", flush=True)
+                  f"OA-all {r['oa_all']:.4f}  F1-all {r['f1_all']:.4f}  | thesis protocol: "
+                  f"OA9 {r['oa9_thesis']:.4f}  F1-9 {r['f1_9_thesis']:.4f}", flush=True)
+
+    retrain = set(args.train.split(",")) - {"none"}
+
+    def fit(label: str, cfg: dict, train_blocks, val_blocks) -> dict:
+        """Train, or (not in --train) read the checkpoint an earlier run wrote."""
+        if label not in retrain:
+            return load_checkpoint(cfg["train"]["output"])
+        t = time.perf_counter()
+        ck = train(cfg, progress=False, blocks=(train_blocks, val_blocks))
+        timings[label] = time.perf_counter() - t
+        return ck
 
     timings = {}
     # 1. the context model on the automatic labels
-    t = time.perf_counter()
-    ck = train(config, progress=False, blocks=(train_auto, val_auto))
-    timings["context"] = time.perf_counter() - t
-    report("context (auto labels)", network(ck, config, classes))
-    if args.ship:
+    ck = fit("context", config, train_auto, val_auto)
+    report("context (auto labels)", network(ck))
+    if args.ship and "context" in retrain:
         shipped = REPO / "hdgis" / "data" / "models" / "context.pt"
         ck["config"]["train"]["output"] = str(shipped.relative_to(REPO))
         save_checkpoint(ck, shipped, overwrite=True)
@@ -215,18 +251,17 @@ def main() -> None:
     config_t = resolve_config({"data": {"label": "truth"},
                                "train": {"epochs": args.epochs, "max_minutes": args.minutes,
                                          "output": str(CACHE / "acc_context_truth.pt")}})
-    t = time.perf_counter()
-    ck_t = train(config_t, progress=False, blocks=(train_truth, val_truth))
-    timings["context_truth"] = time.perf_counter() - t
-    report("context (truth labels)", network(ck_t, config_t, classes))
-    # 3. GeoPointNet, the thesis' baseline: xyz + normals, Algorithm 1 batches, focal + CE
+    ck_t = fit("context_truth", config_t, train_truth, val_truth)
+    report("context (truth labels)", network(ck_t))
+    # 3. GeoPointNet, the thesis' baseline: xyz + normals, Algorithm 1 batches, focal + CE, and
+    # as in the thesis' Table 5.6 the unused classes (other) ignored in training: it is scored
+    # by the thesis protocol only (its "other" column is never trained)
     config_g = resolve_config({"data": {"features": ["xyz", "normals"]}, "model": {"name": "geopointnet"},
                                "train": {"epochs": args.epochs, "max_minutes": args.minutes / 2,
-                                         "batch": 8, "lr": 0.001, "output": str(CACHE / "acc_geo.pt")}})
-    t = time.perf_counter()
-    ck_g = train(config_g, progress=False, blocks=(geometric(train_auto), geometric(val_auto)))
-    timings["geopointnet"] = time.perf_counter() - t
-    report("GeoPointNet", network(ck_g, config_g, classes), geo=True)
+                                         "batch": 8, "lr": 0.001, "ignore_other": True,
+                                         "output": str(CACHE / "acc_geo.pt")}})
+    ck_g = fit("geopointnet", config_g, geometric(train_auto), geometric(val_auto))
+    report("GeoPointNet", network(ck_g), geo=True)
     # 4. the classic baseline: the same multi-scale features, gradient boosting
     from sklearn.ensemble import HistGradientBoostingClassifier
     X = np.concatenate([b.features[b.labels >= 0] for b in train_auto])
@@ -236,7 +271,7 @@ def main() -> None:
     gb = HistGradientBoostingClassifier(max_iter=60, class_weight="balanced", random_state=0)
     gb.fit(X[keep], y[keep])
     timings["boosting"] = time.perf_counter() - t
-    report("eigen-features + boosting", lambda b: gb.predict(b.features))
+    report("eigen-features + boosting", boosting_scores(gb, classes))
 
     base = results["context (auto labels)"]
     print()
@@ -244,6 +279,9 @@ def main() -> None:
     print(f"robustness: OA9 {base['oa9']:.4f} -> {results['context (auto labels)_robust']['oa9']:.4f} "
           f"({100 * (base['oa9'] - results['context (auto labels)_robust']['oa9']):+.2f} points lost)")
     print("training seconds:", {k: round(v) for k, v in timings.items()})
+    if retrain != {"context", "context_truth", "geopointnet"} and args.json.exists():
+        # keep the training times of the runs that trained the others
+        timings = {**json.loads(args.json.read_text()).get("timings", {}), **timings}
     args.json.write_text(json.dumps({"results": results, "timings": timings}, indent=1))
 
 

@@ -140,6 +140,24 @@ def test_a_larger_prediction_tile_keeps_nearly_every_label(trained) -> None:
         Predictor(path, tile=1.0)
 
 
+def test_a_model_of_the_nine_classes_only_never_predicts_other(tmp_path) -> None:
+    from hdgis.catalog import load_catalog
+    from hdgis.learn.data import model_labels
+
+    cloud, _ = scene()
+    cfg = config(tmp_path, epochs=30, ignore_other=True)
+    catalog = load_catalog()
+    labels = model_labels(cloud, "truth", catalog.remap("thesis9"), catalog)
+    d = cfg["data"]
+    blocks = cloud_blocks(cloud, d["features"], d["scales"], d["k"], d["tile"], d["margin"], labels)
+    checkpoint = train(cfg, progress=False, blocks=(blocks, blocks))
+    assert max(h["oa"] for h in checkpoint["history"]) >= 0.95      # scored on the object voxels only
+    prediction = Predictor(tmp_path / "m.pt").predict_cloud(cloud)
+    assert not np.any(prediction.model_class == 0)
+    objects = labels > 0
+    assert np.mean(prediction.model_class[objects] == labels[objects]) >= 0.95
+
+
 def test_every_point_gets_exactly_one_prediction(trained) -> None:
     _, path, cloud = trained
     assert np.all(Predictor(path, tile=5.0).predict_cloud(cloud).blocks == 1)

@@ -70,6 +70,9 @@ class Predictor:
             raise InputError(f"{self.path}: model reads features this version cannot compute: "
                              f"{', '.join(unknown)} (have: {', '.join(FEATURES)})")
         self.dimensions = sorted({_DIMENSIONS[f] for f in self.features if f in _DIMENSIONS})
+        train_config = self.config.get("train", {})
+        self.other = (self.catalog.remap(self.config["data"]["remap"]).default
+                      if train_config.get("ignore_other") else None)
         # Tiles to predict: the training tile's features are local (neighbourhoods of a few
         # metres), so a larger tile changes only where blocks meet, and it halves the share
         # of margin points computed twice (1.44 -> 1.21 of the scan at 30 -> 60 m, 3 m margin)
@@ -107,6 +110,8 @@ class Predictor:
             block = make_block(xyz, dims, block_idx, core, self.features, d["scales"], d["k"])
             with torch.no_grad():  # grad mode is per thread
                 logits, _ = forward_blocks(self.model, self.checkpoint["model"], [block], self.device)
+                if self.other is not None:  # a model of the nine classes only never says other
+                    logits[:, self.other] = -torch.inf
                 conf, best = torch.softmax(logits.float(), dim=1).max(dim=1)
             voxel = block.pyramid.point_voxel[core]
             return core_idx, best.cpu().numpy()[voxel], conf.cpu().numpy()[voxel]

@@ -48,7 +48,7 @@ DEFAULTS: dict[str, dict] = {
     "train": {"epochs": 30, "batch": 2, "lr": 0.005, "weight_decay": 1e-4, "patience": 6,
               "seed": 0, "device": "auto", "gamma": 2.0, "alpha": 1.0, "n_points": 4096,
               "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "sqrt",
-              "sampling": "balanced", "augment": True},
+              "sampling": "balanced", "augment": True, "ignore_other": False},
 }
 
 #: Inclusive (low, high) bounds of the numeric settings (None: unbounded); a float must
@@ -281,14 +281,29 @@ def block_sampler(blocks: Sequence[Block], classes: int, kind: str = "balanced")
     return lambda rng: rng.choice(len(blocks), len(blocks), p=p / p.sum())
 
 
+def without_other(labels: torch.Tensor, other: int) -> torch.Tensor:
+    """``labels`` with the remap's default class (``other``) made IGNORE: the thesis trained
+    and scored its nine classes only (Table 5.6, "excluding ignored index").
+
+    >>> without_other(torch.tensor([0, 3, 0, IGNORE]), 0).tolist()
+    [-100, 3, -100, -100]
+    """
+    return labels.masked_fill(labels == other, IGNORE)
+
+
 def score(model: torch.nn.Module, name: str, blocks: Sequence[Block], device: torch.device,
-          classes: int) -> dict[str, float]:
-    """Voxel OA, and macro-F1 / mIoU over the model classes but 0, of ``blocks``."""
+          classes: int, other: int | None = None) -> dict[str, float]:
+    """Voxel OA, and macro-F1 / mIoU over the model classes but 0, of ``blocks``; with
+    ``other`` (a model that ignores that class) its voxels are not scored and it is never
+    predicted."""
     model.eval()
     truth, pred = [], []
     with torch.no_grad():
         for b in blocks:
             logits, labels = forward_blocks(model, name, [b], device)
+            if other is not None:
+                labels = without_other(labels, other)
+                logits[:, other] = -torch.inf
             truth.append(labels.cpu().numpy())
             pred.append(logits.argmax(dim=1).cpu().numpy())
     t, p = np.concatenate(truth), np.concatenate(pred)
@@ -352,6 +367,8 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
                 batch = [_thesis_sample(b, tr["n_points"], rng) for b in batch]
             logits, labels = forward_blocks(model, m["name"], batch, device, rotate=rng,
                                             jitter=columns if tr["augment"] else None)
+            if tr["ignore_other"]:
+                labels = without_other(labels, remap.default)
             loss = focal_ce_loss(logits, labels, weights, tr["gamma"], tr["alpha"])
             optimiser.zero_grad()
             loss.backward()
@@ -359,7 +376,8 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
             schedule.step()
             losses.append(float(loss.detach()))
             bar.set_postfix(loss=f"{np.mean(losses):.4f}")
-        val = score(model, m["name"], val_blocks or train_blocks, device, classes)
+        val = score(model, m["name"], val_blocks or train_blocks, device, classes,
+                    remap.default if tr["ignore_other"] else None)
         seconds = time.perf_counter() - t0
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)) if losses else 0.0,
                         "seconds": seconds, **val})
