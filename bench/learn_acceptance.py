@@ -2,23 +2,27 @@
 
 Scans are simulated and auto-labelled once and cached under build/learn/ (gitignored).
 Training maps: sample_data/town.xodr, FourWaySignal, KA-Suedtangente, esmini's
-multi_intersections and parking_demo as they are, and five maps furnished by
+multi_intersections and parking_demo as they are, five maps furnished by
 tools/furnish_map.py (Town03, multi_intersections, fabriksgatan, FourWaySignal and
 crest-curve with randomised fences, walls, poles, lamps, signs, lights, trees, bushes and
-buildings beside their lanes: the five maps alone hold 6,641 barrier voxels, nearly all
-KA-Suedtangente's 0.18 m railings). Held-out map: MarcelBruckner (Muenchen), never furnished. Models train
-on `class_id` (the transferred labels, never `truth`) and are tested against `truth` on
-the held-out map:
+buildings beside their lanes) and four furnished densely with its extended variety
+(delineators, direction boards, small buildings). Held-out map: MarcelBruckner
+(Muenchen), never furnished. Models train on `class_id` (the transferred labels, never
+`truth`) and are tested against `truth` on the held-out map:
 
 * 9-class figures: points whose truth is one of the 9 thesis9 classes; a prediction of
   0 (other) on them counts as wrong; macro-F1 and mIoU over the classes present.
+* thesis-protocol figures: the same points, the prediction the best of the nine classes
+  (the thesis' Table 5.6 ignored the unused classes).
 * all-points figures: every point, 10 classes (other included).
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/learn_acceptance.py --epochs 10 --minutes 14 [--ship]
+    OMP_NUM_THREADS=1 .venv/bin/python bench/learn_acceptance.py --epochs 8 --minutes 16 [--ship]
+        [--train context,context_truth,geopointnet | none]
 
 (one torch thread: on two cores shared with other work, two threads spin on each other and
 an epoch took 243-477 s instead of 70 s). ``--ship`` writes the context model as the
-package's default model.
+package's default model; ``--train`` names the networks to train, the others are read
+back from their checkpoints in build/learn and scored again.
 """
 
 from __future__ import annotations

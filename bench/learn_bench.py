@@ -91,6 +91,15 @@ def inference_bench(test_scan: Path, args, catalog, devices: list[str]) -> None:
         s = time.perf_counter() - t
         print(f"inference on {device}: {len(test):,} points in {s:.1f} s = {len(test) / s:,.0f} points/s "
               f"(features, blocks and network; {predictor.tile:g} m tiles; load {os.getloadavg()[0]:.1f})")
+    # what the thread pool and the larger tiles give, back to back on the same machine state
+    trained_tile = float(predictor.config["data"]["tile"])
+    for tile, workers in ((trained_tile, 1), (trained_tile, None), (2 * trained_tile, 1), (2 * trained_tile, None)):
+        predictor.tile = tile
+        t = time.perf_counter()
+        predictor.predict(test.xyz, test.dims, workers=workers)
+        s = time.perf_counter() - t
+        print(f"  {tile:g} m tiles, {workers or 'default'} workers: {len(test) / s:,.0f} points/s "
+              f"(load {os.getloadavg()[0]:.1f})")
 
     # peak memory of the streamed command on two sizes
     big = CACHE / f"marcel_x{args.copies}.laz"
