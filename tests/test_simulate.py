@@ -17,7 +17,7 @@ from hdgis.errors import OutputError
 from hdgis.lasio import read_cloud, write_cloud
 from hdgis.simulate import SimulationConfig, georef, read_transform, run_simulation, simulate, transform_path, write_scan
 from hdgis.simulate.scanner import trajectory_drift
-from hdgis.simulate.world import CLUTTER_PARTS, MATERIAL_ID, PART_ID, PARTS
+from hdgis.simulate.materials import CLUTTER_PARTS, MATERIAL_ID, PART_ID, PARTS
 
 REFERENCE_XODR = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "xodr"
 E0, N0 = 604_000.0, 5_792_000.0  # projected coordinates: float64 precision matters
@@ -250,7 +250,7 @@ def test_observed_rigid_part_sees_what_the_surfaces_show():
 
 
 def test_paint_outline_is_each_marks_rim():
-    from hdgis.simulate.world import outline_samples
+    from hdgis.simulate.soup import outline_samples
 
     # two 3 m x 0.12 m dashes, two triangles each, and a stop line overlapping the second
     def rect(x0, x1, y0, y1):

@@ -124,7 +124,7 @@ def test_world_fast_paths_are_their_plain_definitions():
 def test_raster_prefilter_is_the_tree_query():
     from scipy.spatial import cKDTree
 
-    from hdgis.simulate.world import _within
+    from hdgis.simulate.proximity import within_radius as _within
 
     rng = np.random.default_rng(8)
     data = np.cumsum(rng.normal(0, 2, (3000, 2)), axis=0)

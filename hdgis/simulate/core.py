@@ -20,10 +20,12 @@ from hdgis.register.geometry import voxel_decimate
 from hdgis.mapio import read_layers
 from hdgis.simulate import georef
 from hdgis.simulate.config import SimulationConfig
+from hdgis.simulate.materials import PAINTED_CLASSES
 from hdgis.simulate.scanner import Returns, frame_order, scan
 from hdgis.simulate.scanner import trajectory_drift as scanner_drift
+from hdgis.simulate.scene import World
 from hdgis.simulate.trajectory import Pass, build_passes
-from hdgis.simulate.world import PAINTED_CLASSES, World, WorldBuilder
+from hdgis.simulate.world import WorldBuilder
 
 log = logging.getLogger("hdgis.simulate")
 

@@ -23,7 +23,8 @@ from hdgis._parallel import thread_count
 from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.trajectory import Pass
 from hdgis.simulate.intensity import channel_gains, recorded_intensity, surface_reflectivity
-from hdgis.simulate.world import MATERIAL_ID, PART_ID, POROUS, REFLECTIVITY, World
+from hdgis.simulate.materials import MATERIAL_ID, PART_ID, POROUS, REFLECTIVITY
+from hdgis.simulate.scene import World
 
 _BATCH_RAYS = 400_000
 _MIN_CAST_PIECE = 50_000  # rays: smaller casts are not worth splitting over threads
