@@ -1,4 +1,4 @@
-"""4x4 rigid-transform values in frozen config objects."""
+"""4x4 rigid transforms: frozen config values, the one JSON reader, and applying one to points."""
 
 from __future__ import annotations
 
@@ -121,3 +121,52 @@ def check_invertible(matrix: np.ndarray, what: str) -> None:
     if not condition < MAX_CONDITION:  # NaN (all zero) too
         raise InputError(f"{what}: the 4x4 matrix is singular (condition number {condition:.3g}); "
                          "a transform must be invertible")
+
+
+#: Points from which :func:`apply_transform` splits the work over threads.
+_PARALLEL_POINTS = 200_000
+
+
+def apply_transform(xyz: np.ndarray, matrix: np.ndarray, offset=None) -> np.ndarray:
+    """``matrix @ [xyz + offset, 1]`` for (N, 3) points, float64 (``offset``: a 3-vector, default none).
+
+    Written out per row: a (N, 3) @ (3, 3) product takes numpy's slow small-matrix
+    path, 2-50x slower than these sums of products, computed on contiguous copies of
+    the columns, in place, in the order ``((x m0 + y m1) + z m2) + m3``. Large inputs
+    (the label transfer maps every point of a 54 M point scan) are cut into blocks of
+    rows computed side by side in threads (numpy releases the GIL): each point's
+    arithmetic is the same.
+
+    >>> apply_transform(np.array([[1.0, 2.0, 3.0]]), np.diag([2.0, 2.0, 2.0, 1.0]), offset=[1, 0, 0]).tolist()
+    [[4.0, 4.0, 6.0]]
+    """
+    from hdgis._parallel import thread_count
+
+    m = np.asarray(matrix, float)
+    xyz = np.asarray(xyz, float)
+    out = np.empty_like(xyz)
+    add = np.zeros(3) if offset is None else np.asarray(offset, float)
+    threads = thread_count() if len(xyz) >= _PARALLEL_POINTS else 1
+    bounds = np.linspace(0, len(xyz), threads + 1).astype(int)
+
+    def block(k: int) -> None:
+        lo, hi = bounds[k], bounds[k + 1]
+        part = xyz[lo:hi]
+        columns = ([np.ascontiguousarray(part[:, j]) for j in range(3)] if offset is None else
+                   [part[:, j] + float(add[j]) for j in range(3)])
+        row, term = np.empty(hi - lo), np.empty(hi - lo)
+        for i in range(3):
+            np.multiply(columns[0], m[i, 0], out=row)
+            row += np.multiply(columns[1], m[i, 1], out=term)
+            row += np.multiply(columns[2], m[i, 2], out=term)
+            row += m[i, 3]
+            out[lo:hi, i] = row
+
+    if threads == 1:
+        block(0)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(threads) as pool:
+            list(pool.map(block, range(threads)))
+    return out

@@ -30,10 +30,10 @@ import numpy as np
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError, RegistrationError
 from hdgis.lasio import PointCloud, read_cloud
-from hdgis.register import (RegistrationConfig, RegistrationResult, map_in_scan_crs, per_class_rmse,
-                            register, voxel_decimate)
+from hdgis.register import RegistrationConfig, RegistrationResult, map_in_scan_crs, per_class_rmse, register
 from hdgis.transfer import (IntensityFit, TransferConfig, calibrate_intensity, scan_channel, transfer_labels,
                             with_transform)
+from hdgis.voxel import voxel_decimate
 
 __all__ = ["REPORT_FILES", "AnnotateConfig", "AnnotationResult", "annotate", "write_report"]
 

@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 
 from hdgis._budget import check_memory
 from hdgis.errors import RegistrationError
+from hdgis.voxel import voxel_keys
 
 
 def voxel_groups(xyz: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -33,18 +34,6 @@ def voxel_groups(xyz: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray, 
     index = np.trunc((xyz - corner) / cell).astype(np.int64)
     _, group = np.unique(voxel_keys(index[:, [1, 0, 2]]), return_inverse=True)
     return index, group.ravel(), corner
-
-
-def voxel_keys(index: np.ndarray) -> np.ndarray:
-    """One sortable key per row of (N, 3) integer voxel indices, ordered like the rows
-    (lexicographically); a single int64 when the grid allows (1-D unique is fast)."""
-    low = index.min(axis=0)
-    shifted = index - low
-    extent = shifted.max(axis=0).astype(np.float64) + 1
-    if np.prod(extent) < 2.0 ** 62:
-        e = extent.astype(np.int64)
-        return (shifted[:, 0] * e[1] + shifted[:, 1]) * e[2] + shifted[:, 2]
-    return np.unique(index, axis=0, return_inverse=True)[1].ravel()  # huge grids: slower, exact
 
 
 def first_per_group(group: np.ndarray, score: np.ndarray) -> np.ndarray:

@@ -42,13 +42,14 @@ from hdgis.errors import PipelineError
 from hdgis.lasio import PointCloud
 from hdgis.pdal import expr
 from hdgis.pdal.algorithms import (IcpResult, apply_matrix, first_per_group, format_matrix, icp, majority_vote,
-                                   normals, parse_matrix, umeyama, voxel_groups, voxel_keys)
+                                   normals, parse_matrix, umeyama, voxel_groups)
 from hdgis.pdal.dims import pdal_name, resolve
 from hdgis.pdal.las import View, merge_clouds, parse_extra_dims, parse_forward, pdal_cast, read_las, write_las
 from hdgis.pdal.options import (
     Opt, OptionValueError, as_bool, as_count, as_float, as_int, as_matrix, as_offset, as_point,
     as_positive_float, as_positive_int, as_scale, as_srs, as_str, as_str_list, choice, only,
 )
+from hdgis.voxel import voxel_decimate
 
 log = logging.getLogger(__name__)
 
@@ -295,12 +296,10 @@ def _voxel_downsize(stage: Stage, cloud: PointCloud) -> PointCloud:
         return cloud
     cell, mode = stage.options["cell"], stage.options["mode"]
     origin = cloud.xyz[0] - cell / 2  # PDAL anchors the grid on the first point
-    index = np.floor((cloud.xyz - origin) / cell).astype(np.int64)
-    _, first = np.unique(voxel_keys(index), return_index=True)
-    first.sort()
+    first = voxel_decimate(cloud.xyz, cell, origin)
     out = cloud.subset(first)
     if mode == "center":
-        out.xyz = (index[first] + 0.5) * cell + origin
+        out.xyz = (np.floor((out.xyz - origin) / cell) + 0.5) * cell + origin
     return out
 
 

@@ -90,10 +90,12 @@ _EXPORTS = {name: f"hdgis.register.{module}" for module, names in {
     "crs": ("harmonise_crs", "map_in_scan_crs"),
     "figures": ("RegistrationResult", "alignment_figures", "composed", "format_class_table", "per_class_rmse",
                 "read_transform", "rotation_angle_deg", "write_transform"),
-    "geometry": ("apply_transform", "voxel_decimate", "_bbox_text"),
+    "geometry": ("_bbox_text",),
     "icp": ("register", "_cap_per_object"),
     "refine": ("_refine_on_marks",),
 }.items() for name in names}
+_EXPORTS["voxel_decimate"] = "hdgis.voxel"  # shared with simulate and the PDAL stages
+_EXPORTS["apply_transform"] = "hdgis._matrix"  # shared with simulate
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 

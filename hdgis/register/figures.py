@@ -12,8 +12,8 @@ import pyproj
 from scipy.spatial import cKDTree
 
 from hdgis._atomic import atomic_output
+from hdgis._matrix import apply_transform
 from hdgis._matrix import read_transform  # noqa: F401  (the one transform reader, re-exported)
-from hdgis.register.geometry import apply_transform
 
 
 @dataclass

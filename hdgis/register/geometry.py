@@ -6,65 +6,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 
-def apply_transform(xyz: np.ndarray, matrix: np.ndarray) -> np.ndarray:
-    """``xyz`` (N, 3) float64 mapped by the 4x4 ``matrix``."""
-    m = np.asarray(matrix, dtype=np.float64)
-    xyz = np.asarray(xyz, dtype=np.float64)
-    # Column by column, in place: a (N, 3) @ (3, 3) matmul takes 2-3x longer on tall arrays,
-    # and the label transfer maps every point of a 54 M point scan.
-    out = np.empty(xyz.shape)
-    for row in range(3):
-        column = out[:, row]
-        np.multiply(xyz[:, 0], m[row, 0], out=column)
-        column += xyz[:, 1] * m[row, 1]
-        column += xyz[:, 2] * m[row, 2]
-        column += m[row, 3]
-    return out
-
-
 def _translation(offset: np.ndarray) -> np.ndarray:
     t = np.eye(4)
     t[:3, 3] = offset
     return t
-
-
-def voxel_decimate(xyz: np.ndarray, voxel: float, origin: np.ndarray | None = None) -> np.ndarray:
-    """Indices of one real point per occupied voxel (the first in input order).
-
-    Keeping real points (rather than voxel centroids) keeps the sensor noise honest and
-    lets every kept point carry its attributes (classes) along.
-
-    >>> voxel_decimate(np.array([[0.1, 0, 0], [0.2, 0, 0], [1.5, 0, 0]]), 1.0).tolist()
-    [0, 2]
-    """
-    import pandas as pd  # (a geopandas dependency) its hash table finds first occurrences
-
-    xyz = np.asarray(xyz, dtype=np.float64)
-    if len(xyz) == 0:
-        return np.zeros(0, np.int64)
-    origin = xyz.min(axis=0) if origin is None else np.asarray(origin, dtype=np.float64)
-    # voxel indices one axis at a time: no (N, 3) float temporaries on 50 M point scans
-    cells = []
-    for axis in range(3):
-        scaled = xyz[:, axis] - origin[axis]
-        scaled /= voxel
-        np.floor(scaled, out=scaled)
-        index = scaled.astype(np.int64)
-        del scaled
-        index -= index.min()
-        cells.append(index)
-    span = [int(c.max()) + 1 for c in cells]
-    if float(span[0]) * span[1] * span[2] < 2.0 ** 62:
-        key = cells[0]
-        key *= span[1]
-        key += cells[1]
-        key *= span[2]
-        key += cells[2]
-        # hashing, not sorting: the first point of each voxel, in input order
-        return np.flatnonzero(~pd.Series(key, copy=False).duplicated().to_numpy())
-    # astronomically large extents: fall back to row-unique
-    _, first = np.unique(np.column_stack(cells), axis=0, return_index=True)
-    return np.sort(first)
 
 
 def within_footprint(xyz: np.ndarray, around: np.ndarray, margin: float) -> np.ndarray:

@@ -10,6 +10,7 @@ import numpy as np
 import pyproj
 from scipy.spatial import cKDTree
 
+from hdgis._matrix import apply_transform
 from hdgis.catalog import Catalog, load_catalog, with_class_ids
 from hdgis.errors import RegistrationError
 from hdgis.layers import LAYER_ORDER
@@ -17,10 +18,10 @@ from hdgis.lasio import PointCloud
 from hdgis.register.config import METHODS, RegistrationConfig
 from hdgis.register.crs import harmonise_crs
 from hdgis.register.figures import RegistrationResult, alignment_figures, rotation_angle_deg
-from hdgis.register.geometry import (_bbox_text, _estimate_normals, _lowest_layer, _translation,
-                                     apply_transform, voxel_decimate)
+from hdgis.register.geometry import _bbox_text, _estimate_normals, _lowest_layer, _translation
 from hdgis.register.refine import _bright_ground, _paint_contrast, _search_on_marks
 from hdgis.register.robust import _balanced_sample, _robust_levels, _robust_refine
+from hdgis.voxel import voxel_decimate
 
 
 def register(source: PointCloud, target: PointCloud,

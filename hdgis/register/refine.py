@@ -9,9 +9,9 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hdgis._matrix import apply_transform
 from hdgis.catalog import Catalog, load_catalog, with_class_ids
 from hdgis.register.config import RegistrationConfig
-from hdgis.register.geometry import apply_transform
 
 
 def _umeyama_2d(p: np.ndarray, q: np.ndarray) -> np.ndarray:

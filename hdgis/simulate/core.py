@@ -16,7 +16,6 @@ from hdgis._budget import check_memory
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError
 from hdgis.lasio import PointCloud, write_cloud
-from hdgis.register.geometry import voxel_decimate
 from hdgis.mapio import read_layers
 from hdgis.simulate import georef
 from hdgis.simulate.config import SimulationConfig
@@ -26,6 +25,7 @@ from hdgis.simulate.scanner import trajectory_drift as scanner_drift
 from hdgis.simulate.scene import World
 from hdgis.simulate.trajectory import Pass, build_passes
 from hdgis.simulate.world import WorldBuilder
+from hdgis.voxel import voxel_decimate
 
 log = logging.getLogger("hdgis.simulate")
 

@@ -18,8 +18,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from hdgis._atomic import atomic_output
+from hdgis._matrix import apply_transform
 from hdgis._matrix import read_transform  # noqa: F401  (the one transform reader, re-exported)
-from hdgis._parallel import thread_count
 
 CONVENTION = ("points_scan = matrix @ points_true (homogeneous column vectors in the map CRS); "
               "matrix = [[R, pivot + translation - R @ pivot], [0, 0, 0, 1]], "
@@ -118,47 +118,8 @@ def describe(matrix: np.ndarray, translation, angles, pivot) -> dict:
 
 
 def apply(matrix: np.ndarray, xyz: np.ndarray, offset=None) -> np.ndarray:
-    """``matrix @ [xyz + offset, 1]`` for (N, 3) points (``offset``: a 3-vector, default none).
-
-    Written out per row: a (N, 3) @ (3, 3) product takes numpy's slow
-    small-matrix path, 50x slower than these sums of products, computed
-    on contiguous copies of the columns, in place, in the order
-    ``((x m0 + y m1) + z m2) + m3``. Large inputs are cut into blocks of rows
-    computed side by side in threads (numpy releases the GIL): each point's
-    arithmetic is the same.
-    """
-    m = np.asarray(matrix, float)
-    xyz = np.asarray(xyz, float)
-    out = np.empty_like(xyz)
-    add = np.zeros(3) if offset is None else np.asarray(offset, float)
-    threads = thread_count() if len(xyz) >= _PARALLEL_POINTS else 1
-    bounds = np.linspace(0, len(xyz), threads + 1).astype(int)
-
-    def block(k: int) -> None:
-        lo, hi = bounds[k], bounds[k + 1]
-        part = xyz[lo:hi]
-        columns = ([np.ascontiguousarray(part[:, j]) for j in range(3)] if offset is None else
-                   [part[:, j] + float(add[j]) for j in range(3)])
-        row, term = np.empty(hi - lo), np.empty(hi - lo)
-        for i in range(3):
-            np.multiply(columns[0], m[i, 0], out=row)
-            row += np.multiply(columns[1], m[i, 1], out=term)
-            row += np.multiply(columns[2], m[i, 2], out=term)
-            row += m[i, 3]
-            out[lo:hi, i] = row
-
-    if threads == 1:
-        block(0)
-    else:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(threads) as pool:
-            list(pool.map(block, range(threads)))
-    return out
-
-
-#: Points from which :func:`apply` splits the work over threads.
-_PARALLEL_POINTS = 200_000
+    """``matrix @ [xyz + offset, 1]``: :func:`hdgis._matrix.apply_transform` in this module's argument order."""
+    return apply_transform(xyz, matrix, offset)
 
 
 def transform_path(scan_path: str | Path) -> Path:

@@ -99,7 +99,7 @@ def transfer_labels(scan: PointCloud, synthetic: PointCloud | None,
             raise InputError("the k-NN transfer needs the synthetic cloud")
         xyz = scan.xyz
         if to_map is not None:
-            from hdgis.register import apply_transform
+            from hdgis._matrix import apply_transform
 
             xyz = apply_transform(xyz, to_map)
         label, conf, dist = knn_labels(xyz, synthetic, config.k, config.max_distance)
@@ -132,7 +132,7 @@ def _check_overlap(scan: PointCloud, synthetic: PointCloud | None,
     As annotate refuses it: no synthetic point (or map feature) within a few
     metres of the scan, in the map's frame, is a wrong transform or CRS.
     """
-    from hdgis.register import apply_transform
+    from hdgis._matrix import apply_transform
     from hdgis.register.geometry import _bbox_text, within_footprint
 
     if not len(scan):
@@ -193,7 +193,7 @@ def map_labels(xyz: np.ndarray, layers: dict[str, gpd.GeoDataFrame], config: Tra
     if n == 0:
         return label, conf, dist
     if transform is not None:
-        from hdgis.register import apply_transform
+        from hdgis._matrix import apply_transform
 
         pts = apply_transform(xyz, transform)
         origin = np.floor(pts.min(axis=0))
