@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from hdgis.trigrid import TriangleGrid
+
 #: Triangles with less plan-view area (m²) are vertical: they cover nothing.
 MIN_PLAN_AREA = 1e-10
-#: Pairs (triangle-cell or point-triangle) processed per chunk.
-_CHUNK = 1 << 22
 #: Grids of up to this many cells get a bitmap prefilter (a 64 MB bitmap at most).
 _DENSE_CELLS = 1 << 26
 #: Grids of up to this many cells also get a dense table of each cell's slot (32 MB at most),
@@ -78,20 +78,21 @@ class TriangleIndex:
         self.coef = np.stack([a[:, 0], b[:, 0], d[:, 0], a[:, 1], b[:, 1], d[:, 1],
                               a[:, 2], b[:, 2], d[:, 2], t[:, 0, 0], t[:, 0, 1],
                               t[:, 0, 2], gx, gy])
-        (self.keys, self.first, self.count, self.members,
-         (self.x_cells, self.y_cells)) = _cell_index(t, a, b, d, self.cell)
+        self.grid = grid = TriangleGrid(t[:, :, :2].min(axis=1), t[:, :, :2].max(axis=1), self.cell,
+                                        keep=_touching(a, b, d, self.cell))
+        self.x_cells, self.y_cells = grid.x_cells, grid.y_cells
         self.occupied = None
         if self.x_cells * self.y_cells <= _DENSE_CELLS:
             # A bitmap of the occupied cells rules out most points with one gather;
             # it has a frame of empty cells (see _occupied_cells).
             occupied = np.zeros((self.x_cells + 2, self.y_cells + 2), bool)
-            occupied[1 + self.keys // self.y_cells, 1 + self.keys % self.y_cells] = True
+            occupied[1 + grid.keys // self.y_cells, 1 + grid.keys % self.y_cells] = True
             self.occupied = occupied.reshape(-1)
         self.slot_of = None
         if self.occupied is not None and len(self.occupied) <= _SLOT_CELLS:
             slot_of = np.full(len(self.occupied), -1, np.int32)
-            slot_of[(1 + self.keys // self.y_cells) * (self.y_cells + 2) + 1 + self.keys % self.y_cells] = \
-                np.arange(len(self.keys), dtype=np.int32)
+            slot_of[(1 + grid.keys // self.y_cells) * (self.y_cells + 2) + 1 + grid.keys % self.y_cells] = \
+                np.arange(len(grid.keys), dtype=np.int32)
             self.slot_of = slot_of
         self.empty = False
 
@@ -194,23 +195,14 @@ class TriangleIndex:
         """
         x = points[:, 0] - self.origin[0]
         y = points[:, 1] - self.origin[1]
-        slot = None
+        grid = self.grid
         if self.occupied is not None:
             candidates, cell_key, slot = self._occupied_cells(x, y)
-        else:
-            with np.errstate(invalid="ignore"):  # NaN and huge coordinates fail the range tests below
-                ix = np.floor(x / self.cell).astype(np.int64)
-                iy = np.floor(y / self.cell).astype(np.int64)
-            candidates = np.flatnonzero((ix >= 0) & (ix < self.x_cells) & (iy >= 0) & (iy < self.y_cells))
-            cell_key = ix[candidates] * self.y_cells + iy[candidates]
-        if slot is None:
-            slot = np.clip(np.searchsorted(self.keys, cell_key), 0, len(self.keys) - 1)
-            found = self.keys[slot] == cell_key
-            candidates, slot = candidates[found], slot[found]
-        n = self.count[slot]
-        pt = np.repeat(candidates, n)
-        within = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
-        tri = self.members[np.repeat(self.first[slot], n) + within]
+            if slot is None:
+                candidates, slot = grid.slots(candidates, cell_key)
+        else:  # range tests, then a binary search
+            candidates, slot = grid.slots(*grid.cell_keys(x, y))
+        pt, tri = grid.expand(candidates, slot)
         px, py = np.take(x, pt, mode="clip"), np.take(y, pt, mode="clip")
         # One edge at a time on the surviving pairs: most fail the first or second.
         row = self._row
@@ -223,36 +215,18 @@ class TriangleIndex:
         return pt, tri, px, py
 
 
-def _cell_index(t, a, b, d, cell):
-    """Sorted cell keys, and for each its slice of triangle ids (CSR)."""
-    lo = np.maximum(np.floor(t[:, :, :2].min(axis=1) / cell).astype(np.int64), 0)
-    hi = np.floor(t[:, :, :2].max(axis=1) / cell).astype(np.int64)
-    x_cells, y_cells = int(hi[:, 0].max()) + 1, int(hi[:, 1].max()) + 1
-    nx, ny = hi[:, 0] - lo[:, 0] + 1, hi[:, 1] - lo[:, 1] + 1
-    per_tri = nx * ny
-    all_keys, all_tris = [], []
-    bounds = np.concatenate([[0], np.cumsum(per_tri)])
-    cuts = np.unique(np.concatenate([np.searchsorted(bounds, np.arange(0, bounds[-1], _CHUNK), "right") - 1,
-                                     [len(t)]]))
+def _touching(a: np.ndarray, b: np.ndarray, d: np.ndarray, cell: float):
+    """A :class:`~hdgis.trigrid.TriangleGrid` ``keep``: the separating-axis test of
+    (triangle, cell) pairs on the unit edge functions ``a x + b y + d`` of the triangles."""
     half = 0.5 * cell
-    for c0, c1 in zip(cuts[:-1], cuts[1:]):
-        counts = per_tri[c0:c1]
-        tri = np.repeat(np.arange(c0, c1), counts)
-        k = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-        cx = lo[tri, 0] + k // ny[tri]
-        cy = lo[tri, 1] + k % ny[tri]
-        # Separating-axis cull: the cell is outside an edge if even its most
-        # inward corner is.
+
+    def keep(tri: np.ndarray, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+        # The cell is outside an edge if even its most inward corner is.
         mx, my = (cx + 0.5) * cell, (cy + 0.5) * cell
         overlaps = np.ones(len(tri), bool)
         for e in range(3):
             reach = half * (np.abs(a[tri, e]) + np.abs(b[tri, e]))
             overlaps &= a[tri, e] * mx + b[tri, e] * my + d[tri, e] + reach >= 0
-        all_keys.append(cx[overlaps] * y_cells + cy[overlaps])
-        all_tris.append(tri[overlaps])
-    keys = np.concatenate(all_keys)
-    tris = np.concatenate(all_tris)
-    order = np.argsort(keys, kind="stable")
-    keys, tris = keys[order], tris[order]
-    unique, first, count = np.unique(keys, return_index=True, return_counts=True)
-    return unique, first, count, tris, (x_cells, y_cells)
+        return overlaps
+
+    return keep

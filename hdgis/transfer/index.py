@@ -10,6 +10,7 @@ import shapely
 
 from hdgis.catalog import SURFACE, UNKNOWN, UNMAPPED, Catalog, with_class_ids
 from hdgis.transfer.config import TransferConfig
+from hdgis.trigrid import TriangleGrid
 
 
 #: Ground overlay priorities: a mark beats a painted object (crosswalk), which beats
@@ -158,30 +159,16 @@ class MapIndex:
         self.g_cls = cls.astype(np.int16)
         self.g_pri = pri.astype(np.int8)
         cell = self.config.ground_cell
+        self.g_grid: TriangleGrid | None = None
         if len(tri) == 0:
-            self.g_keys = np.zeros(0, np.int64)
             return
         lo = tri[:, :, :2].min(axis=1)
         hi = tri[:, :, :2].max(axis=1)
         # big maps with big triangles: coarser cells rather than an index of 10^8 entries
         while (np.floor(hi / cell) - np.floor(lo / cell) + 1).prod(axis=1).sum() > _MAX_CELL_ENTRIES:
             cell *= 2
-        self.g_cell = cell
         self.g_origin = lo.min(axis=0)
-        c0 = np.floor((lo - self.g_origin) / cell).astype(np.int64)
-        c1 = np.floor((hi - self.g_origin) / cell).astype(np.int64)
-        self.g_ny = int(c1[:, 1].max()) + 1
-        self.g_nx = int(c1[:, 0].max()) + 1
-        nx, ny = c1[:, 0] - c0[:, 0] + 1, c1[:, 1] - c0[:, 1] + 1
-        count = nx * ny
-        tri_id = np.repeat(np.arange(len(tri)), count)
-        within = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-        cx = c0[tri_id, 0] + within // ny[tri_id]
-        cy = c0[tri_id, 1] + within % ny[tri_id]
-        key = cx * self.g_ny + cy
-        order = np.argsort(key, kind="stable")
-        self.g_keys = key[order]
-        self.g_tri = tri_id[order]
+        self.g_grid = TriangleGrid(lo - self.g_origin, hi - self.g_origin, cell)
 
     def ground(self, xyz: np.ndarray, tolerance: float
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -193,7 +180,7 @@ class MapIndex:
         label = np.full(n, UNKNOWN, np.int16)
         height = np.full(n, np.nan)
         under = np.full(n, UNKNOWN, np.int16)
-        if n == 0 or len(self.g_keys) == 0:
+        if n == 0 or self.g_grid is None:
             return label, height, np.full(n, np.nan), under
         point, tri, h = self._pairs(xyz)
         absh = np.abs(h)
@@ -215,7 +202,7 @@ class MapIndex:
         """Per point: whether the ground triangle :meth:`ground` labels it from is a mark
         that is no paint (a kerb mark; False where none is)."""
         out = np.zeros(len(xyz), bool)
-        if len(xyz) == 0 or len(self.g_keys) == 0 or not self.g_unpainted.any():
+        if len(xyz) == 0 or self.g_grid is None or not self.g_unpainted.any():
             return out
         point, tri, h = self._pairs(xyz)
         on = np.abs(h) <= tolerance
@@ -227,17 +214,7 @@ class MapIndex:
     def _pairs(self, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(point, triangle, height above it) for every ground triangle containing a point in 2D,
         grouped by ascending point."""
-        n = len(xyz)
-        cell = self.g_cell
-        c = np.floor((xyz[:, :2] - self.g_origin) / cell).astype(np.int64)
-        inside_grid = (c[:, 0] >= 0) & (c[:, 0] < self.g_nx) & (c[:, 1] >= 0) & (c[:, 1] < self.g_ny)
-        key = np.where(inside_grid, c[:, 0] * self.g_ny + c[:, 1], -1)
-        lo = np.searchsorted(self.g_keys, key, side="left")
-        hi = np.searchsorted(self.g_keys, key, side="right")
-        count = np.where(inside_grid, hi - lo, 0)
-        point = np.repeat(np.arange(n), count)
-        within = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-        tri = self.g_tri[lo[point] + within]
+        point, tri = self.g_grid.pairs(xyz[:, 0] - self.g_origin[0], xyz[:, 1] - self.g_origin[1])
         d = xyz[point, :2] - self.g_v0[tri, :2]
         uv = np.einsum("nij,nj->ni", self.g_inv[tri], d)
         eps = 1e-9
