@@ -12,7 +12,7 @@ The native engine has two modes:
 
 * default: what a user should get — header ``<offset>`` applied, every geometry
   sampled to the chord tolerance ``epsilon``, "broken" marks without ``<line>``
-  dashed (:data:`hdgis.xodr.road.DEFAULT_BROKEN_PATTERN`, 3 m dash / 9 m gap),
+  dashed (:data:`hdgis.xodr.marks.DEFAULT_BROKEN_PATTERN`, 3 m dash / 9 m gap),
   lateral ``<shape>`` applied, all signals kept;
 * ``compat="gdal"``: libOpenDRIVE 0.6 / GDAL behaviour, to measure parity feature by
   feature (fixed 0.01 rad arc steps, spirals every 10·eps, offset ignored, shape

@@ -14,63 +14,23 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from hdgis.errors import XodrWarning
-from hdgis.xodr._frame import box, euler, offset_in_frame
-from hdgis.xodr._poly import MAX_SAMPLES, CubicSpline, TooManySamples
-from hdgis.xodr.model import Lane, LaneSection, Road, RoadObject, RoadSignal
-from hdgis.xodr.objects import object_mesh
+from hdgis.xodr._frame import offset_in_frame
+from hdgis.xodr._mesh import ENVELOPE_TOL, Envelope, strip_triangles
+from hdgis.xodr._poly import CubicSpline
+from hdgis.xodr.marks import RoadMarks
+from hdgis.xodr.model import Lane, LaneSection, Road
+from hdgis.xodr.placement import Placements
 
-__all__ = ["RoadGeometry", "MarkPiece", "Envelope", "now", "SIGNAL_THICKNESS", "DEFAULT_BROKEN_PATTERN",
-           "ENVELOPE_TOL"]
+__all__ = ["RoadGeometry", "now"]
 
-#: Thickness of a signal's box (m), as GDAL/libOpenDRIVE model it.
-SIGNAL_THICKNESS = 0.2
-#: Dash / gap (m) used outside compat mode for a "broken" mark without ``<line>`` records
-#: (the 3 m / 9 m pattern of the OpenDRIVE examples and of many rural centre lines).
-DEFAULT_BROKEN_PATTERN = (3.0, 9.0)
-_STANDARD_WIDTH, _BOLD_WIDTH = 0.12, 0.25
-#: How far (m) a Lane or RoadMark vertex may lie outside its :class:`Envelope` before it is
-#: moved onto it (rounding stays below 1e-9 m even at UTM coordinates).
-ENVELOPE_TOL = 1e-3
 #: In compat mode a lane's height is extrapolated past its border (as libOpenDRIVE does)
 #: only where its cross slope |outer - inner| / width is at most this; elsewhere, and always
 #: outside compat mode, a point past the border takes the border's height.
 MAX_EXTRAPOLATED_SLOPE = 1.0
-
-
-@dataclass
-class MarkPiece:
-    """One road-mark strip: [s0, s1] along the lane's outer border, shifted by ``t``."""
-
-    s0: float
-    s1: float
-    t: float
-    width: float
-    type: str
-
-
-@dataclass
-class Envelope:
-    """Where a feature's surface points may lie: laterally between ``t_lo`` and ``t_hi`` (per
-    point, m) in the road's cross-section at their s; ``lane_id`` and ``element`` name the
-    feature in a warning."""
-
-    t_lo: np.ndarray
-    t_hi: np.ndarray
-    lane_id: int
-    element: str
-    piece: MarkPiece | None = None  # a mark's: named in the warning (formatted only then)
-
-    def describe(self) -> str:
-        if self.piece is None:
-            return f"lane {self.lane_id}, {self.element}"
-        p = self.piece
-        return f"lane {self.lane_id}, {self.element} {p.type!r} s={p.s0:.6g}..{p.s1:.6g}"
 
 
 def _normalize(v: np.ndarray) -> np.ndarray:
@@ -78,22 +38,12 @@ def _normalize(v: np.ndarray) -> np.ndarray:
     return v / np.where(n > 0, n, 1.0)
 
 
-def _strip_triangles(a: np.ndarray, b: np.ndarray, flip: bool) -> np.ndarray:
-    """Two triangles per interval of the vertex rows ``a`` and ``b`` (n, 3): (2n-2, 3, 3)."""
-    if len(a) < 2:
-        return np.empty((0, 3, 3))
-    a0, a1, b0, b1 = a[:-1], a[1:], b[:-1], b[1:]
-    if flip:
-        t1 = np.stack([b0, a1, b1], axis=1)
-        t2 = np.stack([b0, a0, a1], axis=1)
-    else:
-        t1 = np.stack([b0, b1, a1], axis=1)
-        t2 = np.stack([b0, a1, a0], axis=1)
-    return np.stack([t1, t2], axis=1).reshape(-1, 3, 3)
+class RoadGeometry(RoadMarks, Placements):
+    """Evaluates one road; ``compat`` reproduces libOpenDRIVE 0.6 (GDAL) sampling and quirks.
 
-
-class RoadGeometry:
-    """Evaluates one road; ``compat`` reproduces libOpenDRIVE 0.6 (GDAL) sampling and quirks."""
+    Its road marks (:class:`~hdgis.xodr.marks.RoadMarks`) and signal and object placements
+    (:class:`~hdgis.xodr.placement.Placements`) are in modules of their own.
+    """
 
     def __init__(self, road: Road, eps: float, compat: bool) -> None:
         self.road = road
@@ -506,195 +456,7 @@ class RoadGeometry:
         envelope = Envelope(np.concatenate([lo, lo]), np.concatenate([hi, hi]), lane.id, "Lane")
         handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_out, t_in]), envelope)
         n, flip = len(s), lane.id < 0
-        return lambda pts: _strip_triangles(pts[handle][:n], pts[handle][n:], flip=flip)
-
-    # -- road marks ----------------------------------------------------------------------------
-    def mark_pieces(self, index: int, lane: Lane) -> list[MarkPiece]:
-        """libOpenDRIVE's Lane::get_roadmarks; outside compat mode "broken" gets dashes."""
-        sec = self.road.sections[index]
-        s_start, s_end = sec.s0, self.section_end(index)
-        # a multimap by start s, document order on ties (libOpenDRIVE 0.6); the first group
-        # is the last one starting at or before the section start
-        # (GDAL's output fits an ordered set: identical <roadMark>s collapse, and on a tie
-        # the narrower/unpainted group sorts first)
-        seen, groups = set(), []
-        for g in sorted(lane.marks, key=lambda g: (g.s_offset, g.width or 0.0, g.color)):
-            ident = (g.s_offset, g.type, g.width, g.color, g.weight, g.type_name,
-                     tuple((ln.s_offset, ln.t_offset, ln.length, ln.width, ln.space) for ln in g.lines or ()))
-            if ident not in seen:
-                seen.add(ident)
-                groups.append(g)
-        keys = [g.s_offset for g in groups]
-        if s_start == s_end or not keys:
-            return []
-        i0 = max(int(np.searchsorted(keys, s_start, side="right")) - 1, 0)
-        i1 = int(np.searchsorted(keys, s_end, side="left"))
-        pieces: list[MarkPiece] = []
-        for i in range(i0, i1):
-            g = groups[i]
-            g_s0 = keys[i]
-            g_start = max(g_s0, s_start)
-            g_end = s_end if i + 1 == i1 else min(keys[i + 1], s_end)
-            if not self.compat and g.type.strip().lower() in ("none", ""):
-                continue  # no paint: GDAL still meshes a 0.12 m strip for it
-            width = _STANDARD_WIDTH
-            if g.width is not None and g.width > 0:  # width 0 counts as absent
-                width = g.width
-            elif (g.weight or "standard") == "bold":
-                width = _BOLD_WIDTH
-            lines = g.lines
-            # GDAL's RoadMark "Type" is libOpenDRIVE 0.6's group type + <type name>
-            mtype = g.type + g.type_name if self.compat else g.type
-            if not self.compat and g.explicit:
-                for ln in g.explicit:
-                    a = g_s0 + ln.s_offset
-                    b = min(a + ln.length, s_end)
-                    if b > a:
-                        pieces.append(MarkPiece(a, b, ln.t_offset, ln.width or width, mtype))
-                continue
-            if lines:
-                if self.compat:  # GDAL emits a group's lines by (length, space, tOffset)
-                    lines = sorted(lines, key=lambda ln: (ln.length, ln.space or 0.0, ln.t_offset, ln.s_offset))
-                for ln in lines:
-                    if ln.length < 1e-9:
-                        if self.compat:
-                            continue
-                        # a <line> of length 0 means a continuous line (ASAM): one strip
-                        pieces.append(MarkPiece(max(g_s0 + ln.s_offset, g_start), g_end, ln.t_offset,
-                                                ln.width if ln.width else width, mtype))
-                        continue
-                    w = ln.width if (ln.width is not None and ln.width > 0) else width
-                    space = ln.space or 0.0
-                    a = g_s0 + ln.s_offset
-                    if not self.compat and g.s_raw < g_s0 and space > 0:
-                        # keep the dash phase of a mark that started before this section
-                        period = ln.length + space
-                        a = g.s_raw + ln.s_offset
-                        a += max(math.floor((g_start - a) / period), 0) * period
-                        if a + ln.length <= g_start:
-                            a += period
-                    end_limit = s_end if self.compat else g_end
-                    period = ln.length + space
-                    if (g_end - a) / max(period, 1e-12) > MAX_SAMPLES:
-                        raise TooManySamples(f"a road mark <line> of length {ln.length:g} would repeat "
-                                             f"more than {MAX_SAMPLES} times")
-                    if space < 1e-9 and not self.compat:
-                        # space 0: a continuous line over the whole group (ASAM); libOpenDRIVE 0.6
-                        # repeats the piece back to back, newer versions stop after one piece
-                        if g_end > a:
-                            pieces.append(MarkPiece(a, g_end, ln.t_offset, w, mtype))
-                        continue
-                    while a < g_end:
-                        pieces.append(MarkPiece(a, min(end_limit, a + ln.length), ln.t_offset, w, mtype))
-                        if period <= 0:
-                            break
-                        a += period
-                continue
-            if self.compat:
-                pieces.append(MarkPiece(g_start, g_end, 0.0, width, mtype))
-                continue
-            pieces.extend(_default_pattern(mtype, g_start, g_end, width))
-        return [p for p in pieces if p.s1 > p.s0 or self.compat]
-
-    def mark_mesh(self, index: int, lane: Lane, piece: MarkPiece):
-        """Strip of the mark's width along the shifted outer border: a finisher giving (M, 3, 3)."""
-        empty = lambda pts: np.empty((0, 3, 3))  # noqa: E731
-        if piece.width < 1e-9:
-            return empty
-        s = self.border_samples(lane, piece.s0, piece.s1)
-        if not self.compat:
-            s = s[(s >= piece.s0) & (s <= piece.s1)]
-        if len(s) < 2:
-            return empty
-        border = lane.outer_border(s)
-        t_a = border + piece.width * 0.5 + piece.t
-        t_b = t_a - piece.width
-        # the lane's outer border line, widened by the mark's half width and offset
-        reach = piece.width * 0.5 + abs(piece.t)
-        lo, hi = border - reach, border + reach
-        envelope = Envelope(np.concatenate([lo, lo]), np.concatenate([hi, hi]), lane.id, "RoadMark", piece)
-        handle = self.request(index, np.concatenate([s, s]), np.concatenate([t_a, t_b]), envelope)
-        n = len(s)
-        return lambda pts: _strip_triangles(pts[handle][:n], pts[handle][n:], flip=False)
-
-    # -- signals and objects -------------------------------------------------------------------
-    def _place(self, local: np.ndarray, rot: np.ndarray, s: float, t: float, z: float) -> np.ndarray:
-        """Local (u, v, z) vertices rotated by ``rot`` and set into the road frame at (s, t, z)."""
-        p0, e_s, e_t, e_h = self.frame(np.array([s]))
-        p0 = p0[0] + t * e_t[0] + z * e_h[0]
-        base = np.column_stack([e_s[0], e_t[0], e_h[0]])
-        return local @ rot.T @ base.T + p0
-
-    def place_later(self, local: np.ndarray, tris: np.ndarray, rot: np.ndarray, s: float, t: float,
-                    z: float) -> int:
-        """Queue a placement (see :meth:`_place`); :meth:`resolve_placements` gives its triangles."""
-        self._place_req.append((local @ rot.T, tris, s, t, z))
-        return len(self._place_req) - 1
-
-    def place_many_later(self, local: np.ndarray, tris: np.ndarray, rot: np.ndarray, s: np.ndarray,
-                         t: np.ndarray, z: np.ndarray) -> int:
-        """Queue k placements of one topology at once: ``local`` (k, V, 3), ``s``/``t``/``z`` (k,).
-
-        :meth:`resolve_placements` gives their triangles concatenated in instance order
-        (what k calls of :meth:`place_later` would give, with one request instead of k).
-        """
-        self._place_req.append((local @ rot.T, tris, np.asarray(s, dtype=float),
-                                np.asarray(t, dtype=float), np.asarray(z, dtype=float)))
-        return len(self._place_req) - 1
-
-    def frame_later(self, s: np.ndarray) -> int:
-        """Queue a frame evaluation at ``s``; :meth:`resolve_placements` gives (p0, e_s, e_t, e_h)."""
-        self._place_req.append(("frame", np.asarray(s, dtype=float)))
-        return len(self._place_req) - 1
-
-    def resolve_placements(self) -> list:
-        """Every queued request, one frame evaluation for all (the frame is elementwise in s).
-
-        Placements give triangles (M, 3, 3); :meth:`frame_later` requests a tuple
-        (p0, e_s, e_t, e_h) of (n, 3) arrays.
-        """
-        reqs, self._place_req = self._place_req, []
-        if not reqs:
-            return []
-        is_frame = [r[0] == "frame" if isinstance(r[0], str) else False for r in reqs]
-        s_parts = [r[1] if f else np.atleast_1d(r[2]) for r, f in zip(reqs, is_frame)]
-        counts = np.array([len(x) for x in s_parts])
-        s = np.concatenate(s_parts).astype(float)
-        zeros = [np.zeros(len(x)) for x in s_parts]
-        t = np.concatenate([z if f else np.atleast_1d(r[3]) for r, f, z in zip(reqs, is_frame, zeros)])
-        z = np.concatenate([zz if f else np.atleast_1d(r[4]) for r, f, zz in zip(reqs, is_frame, zeros)])
-        p0, e_s, e_t, e_h = self.frame(s)
-        origin = p0 + t.astype(float)[:, None] * e_t + z.astype(float)[:, None] * e_h
-        # basis per instance: rows e_s, e_t, e_h (base.T of column_stack([e_s, e_t, e_h]))
-        basis_t = np.stack([e_s, e_t, e_h], axis=1)
-        starts = np.cumsum(counts) - counts
-        out: list = []
-        for req, frame_only, k0, n in zip(reqs, is_frame, starts.tolist(), counts.tolist()):
-            if frame_only:
-                part = slice(k0, k0 + n)
-                out.append((p0[part], e_s[part], e_t[part], e_h[part]))
-                continue
-            local, tris = req[0], req[1]
-            if local.ndim == 2:  # one instance
-                out.append((local @ basis_t[k0] + origin[k0])[tris])
-            else:  # k instances of one topology: batched matmul, then gather per instance
-                verts = np.matmul(local, basis_t[k0:k0 + n]) + origin[k0:k0 + n, None, :]
-                out.append(verts[:, tris].reshape(-1, 3, 3))
-        return out
-
-    def signal_mesh(self, sig: RoadSignal):
-        """A finisher: call it with :meth:`resolve_placements`' result."""
-        rot = euler(sig.roll, sig.pitch, sig.h_offset)
-        verts, tris = box(sig.width, SIGNAL_THICKNESS, sig.height)
-        handle = self.place_later(verts, tris, rot, sig.s0, sig.t0, sig.z_offset)
-        return lambda placed: placed[handle]
-
-    def signal_point(self, sig: RoadSignal) -> np.ndarray:
-        return self.xyz(np.array([sig.s0]), sig.t0, sig.z_offset)[0]
-
-    def object_mesh(self, obj: RoadObject) -> Callable[[list], np.ndarray]:
-        """A finisher, as :meth:`signal_mesh`'s: see :func:`hdgis.xodr.objects.object_mesh`."""
-        return object_mesh(self, obj)
+        return lambda pts: strip_triangles(pts[handle][:n], pts[handle][n:], flip=flip)
 
 
 def now(geo: "RoadGeometry", finisher):
@@ -726,27 +488,3 @@ def _thin(s: np.ndarray, eps: float) -> np.ndarray:
         last = s[i]
     keep.append(n - 1)
     return s[keep]
-
-
-def _default_pattern(mark_type: str, s0: float, s1: float, width: float) -> list[MarkPiece]:
-    """Pieces of a mark without <line> records: dashes for "broken", two strips for doubles."""
-    kinds = [k for k in mark_type.lower().split() if k]
-    if not kinds or kinds[0] in ("none",):
-        return []
-    if len(kinds) >= 2 and all(k in ("solid", "broken") for k in kinds[:2]):
-        offsets = (width, -width)  # centres one width apart each side: a gap of one width
-        kinds = kinds[:2]
-    else:
-        offsets = (0.0,)
-        kinds = kinds[:1]
-    pieces = []
-    dash, gap = DEFAULT_BROKEN_PATTERN
-    for kind, off in zip(kinds, offsets):
-        if kind == "broken":
-            a = s0
-            while a < s1:
-                pieces.append(MarkPiece(a, min(a + dash, s1), off, width, mark_type))
-                a += dash + gap
-        else:
-            pieces.append(MarkPiece(s0, s1, off, width, mark_type))
-    return pieces
