@@ -370,7 +370,7 @@ def test_umeyama_and_icp_recover_a_known_motion():
     pre, post = np.eye(4), np.eye(4)
     pre[:3, 3], post[:3, 3] = -centroid, centroid
     demeaned_truth = pre @ truth @ post  # maps demeaned moving onto demeaned fixed
-    from hdgis.pdal.stages import _icp_init
+    from hdgis.pdal.geometry_stages import _icp_init
     init = _icp_init(" ".join(f"{v:.17g}" for v in demeaned_truth.T.ravel()))
     started = icp(fixed, moving, max_dist=2.0, init=init)
     assert started.iterations <= 2

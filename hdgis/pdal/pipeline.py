@@ -24,7 +24,8 @@ from hdgis.errors import PipelineError
 from hdgis.lasio import PointCloud
 from hdgis.pdal.las import View
 from hdgis.pdal.options import Opt, parse_option
-from hdgis.pdal.stages import COMMON_OPTIONS, NATIVE_STAGES, Context, Stage
+from hdgis.pdal.stagedef import COMMON_OPTIONS, Context, Stage
+from hdgis.pdal.stages import NATIVE_STAGES
 
 log = logging.getLogger(__name__)
 
