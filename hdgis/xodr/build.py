@@ -18,7 +18,7 @@ import numpy as np
 from hdgis.errors import XodrError, XodrWarning
 from hdgis.layers import LAYER_ORDER
 from hdgis.xodr._poly import TooManySamples
-from hdgis.xodr.model import OpenDriveMap
+from hdgis.xodr.elements import OpenDriveMap
 from hdgis.xodr.road import RoadGeometry
 
 if TYPE_CHECKING:  # heavy imports only where frames or shapely geometries are made

@@ -12,7 +12,7 @@ import numpy as np
 
 from hdgis.xodr._mesh import Envelope, MarkPiece, strip_triangles
 from hdgis.xodr._poly import MAX_SAMPLES, TooManySamples
-from hdgis.xodr.model import Lane
+from hdgis.xodr.elements import Lane
 
 #: Dash / gap (m) used outside compat mode for a "broken" mark without ``<line>`` records
 #: (the 3 m / 9 m pattern of the OpenDRIVE examples and of many rural centre lines).

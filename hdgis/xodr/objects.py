@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from hdgis.xodr._frame import BOX_TRIS, box, euler, offset_in_frame
-from hdgis.xodr.model import ObjectRepeat, RoadObject
+from hdgis.xodr.elements import ObjectRepeat, RoadObject
 
 __all__ = ["object_mesh", "cylinder", "box"]
 

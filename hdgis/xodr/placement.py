@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from hdgis.xodr._frame import box, euler
-from hdgis.xodr.model import RoadObject, RoadSignal
+from hdgis.xodr.elements import RoadObject, RoadSignal
 from hdgis.xodr.objects import object_mesh
 
 #: Thickness of a signal's box (m), as GDAL/libOpenDRIVE model it.

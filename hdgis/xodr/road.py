@@ -21,8 +21,8 @@ from hdgis.errors import XodrWarning
 from hdgis.xodr._frame import offset_in_frame
 from hdgis.xodr._mesh import ENVELOPE_TOL, Envelope, strip_triangles
 from hdgis.xodr._poly import CubicSpline
+from hdgis.xodr.elements import Lane, LaneSection, Road
 from hdgis.xodr.marks import RoadMarks
-from hdgis.xodr.model import Lane, LaneSection, Road
 from hdgis.xodr.placement import Placements
 
 __all__ = ["RoadGeometry", "now"]
