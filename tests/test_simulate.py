@@ -16,8 +16,8 @@ from hdgis.cli.main import cli
 from hdgis.errors import OutputError
 from hdgis.lasio import read_cloud, write_cloud
 from hdgis.simulate import SimulationConfig, georef, read_transform, run_simulation, simulate, transform_path, write_scan
-from hdgis.simulate.scanner import trajectory_drift
 from hdgis.simulate.materials import CLUTTER_PARTS, MATERIAL_ID, PART_ID, PARTS
+from hdgis.simulate.survey import trajectory_drift
 
 REFERENCE_XODR = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "xodr"
 E0, N0 = 604_000.0, 5_792_000.0  # projected coordinates: float64 precision matters

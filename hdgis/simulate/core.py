@@ -20,9 +20,10 @@ from hdgis.mapio import read_layers
 from hdgis.simulate import georef
 from hdgis.simulate.config import SimulationConfig
 from hdgis.simulate.materials import PAINTED_CLASSES
-from hdgis.simulate.scanner import Returns, frame_order, scan
-from hdgis.simulate.scanner import trajectory_drift as scanner_drift
+from hdgis.simulate.scanner import scan
 from hdgis.simulate.scene import World
+from hdgis.simulate.survey import Returns, frame_order
+from hdgis.simulate.survey import trajectory_drift as scanner_drift
 from hdgis.simulate.trajectory import Pass, build_passes
 from hdgis.simulate.world import WorldBuilder
 from hdgis.voxel import voxel_decimate
