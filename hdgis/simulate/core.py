@@ -16,14 +16,17 @@ from hdgis._budget import check_memory
 from hdgis.catalog import UNKNOWN, Catalog, load_catalog
 from hdgis.errors import InputError
 from hdgis.lasio import PointCloud, write_cloud
-from hdgis.register.geometry import voxel_decimate
 from hdgis.mapio import read_layers
 from hdgis.simulate import georef
 from hdgis.simulate.config import SimulationConfig
-from hdgis.simulate.scanner import Returns, frame_order, scan
-from hdgis.simulate.scanner import trajectory_drift as scanner_drift
+from hdgis.simulate.materials import PAINTED_CLASSES
+from hdgis.simulate.scanner import scan
+from hdgis.simulate.scene import World
+from hdgis.simulate.survey import Returns, frame_order
+from hdgis.simulate.survey import trajectory_drift as scanner_drift
 from hdgis.simulate.trajectory import Pass, build_passes
-from hdgis.simulate.world import PAINTED_CLASSES, World, WorldBuilder
+from hdgis.simulate.world import WorldBuilder
+from hdgis.voxel import voxel_decimate
 
 log = logging.getLogger("hdgis.simulate")
 
