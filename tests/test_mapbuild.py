@@ -227,3 +227,31 @@ def test_polyline_of_isolated_cells_is_empty():
     from hdgis.mapbuild.lines import polyline
 
     assert polyline(np.array([[0.0, 0, 0], [5.0, 0, 0], [10.0, 0, 0]])).shape == (0, 3)
+
+
+def test_lines_of_joined_and_sparse_marks():
+    """A stop line crossing the end of a solid line is one cluster and two lines that cover
+    both (not the longest path only); 1 m dashes of 5 echoes each on sparse ground are lines;
+    5 stray mark points on dense ground are not."""
+    import shapely
+
+    rng = np.random.default_rng(3)
+    sparse = np.column_stack([rng.uniform(-2, 32, 10200), rng.uniform(-6, 6, 10200)])  # 25 points per m2
+    dense = rng.uniform(0, 4, (6400, 2)) + [26.0, 2.0]  # 400 points per m2 around the strays
+    ground = np.vstack([sparse, dense])
+    solid = np.column_stack([rng.uniform(0, 20, 1000), rng.uniform(-0.06, 0.06, 1000)])
+    stop = np.column_stack([rng.uniform(20, 20.5, 400), rng.uniform(-3.3, 3.3, 400)])
+    dashes = np.vstack([np.column_stack([np.linspace(a, a + 1, 5), np.full(5, 8.0)]) for a in (2, 6, 10, 14)])
+    strays = np.column_stack([np.linspace(27, 28, 5), np.full(5, 4.0)])
+    marks = np.vstack([solid, stop, dashes, strays])
+    xy = np.vstack([ground, marks])
+    labels = np.concatenate([np.full(len(ground), ID["driving"]), np.full(len(marks), ID["roadmark"])]).astype(np.int16)
+    borders = build_elements(PointCloud(np.column_stack([xy, np.zeros(len(xy))]), {"class_id": labels}), CAT)["LaneBorder"]
+    lines = borders[borders.Type == "laneLine"].geometry.values
+    joined = [g for g in lines if g.bounds[1] < 7]
+    assert len(joined) == 2
+    gap = shapely.distance(shapely.points(np.vstack([solid, stop])), shapely.union_all(joined))
+    assert gap.max() < 0.4  # every point of both within 0.4 m of a line (0.25 m: half the stop line)
+    dash = sorted((round(g.bounds[0], 1), round(g.length, 1)) for g in lines if g.bounds[1] > 7)
+    assert [d[0] for d in dash] == pytest.approx([2, 6, 10, 14], abs=0.15)  # no stray line at x 27
+    assert [d[1] for d in dash] == pytest.approx([1.0] * 4, abs=0.15)

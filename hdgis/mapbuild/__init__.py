@@ -42,6 +42,8 @@ LAYERS = ("LaneBorder", "RoadMark", "RoadObject", "RoadSignal")
 OBJECT_CLASSES = ("pole", "streetLamp", "tree", "building")
 SIGNAL_CLASSES = ("trafficSign", "trafficLight")
 MARK_CLASSES = ("roadmark", "crosswalk")
+#: The smallest piece of kerb (m²) worth a line: 1 m of a 0.15 m kerb.
+CURB_AREA = 0.15
 #: Building pieces whose footprints come this close (m) are one building.
 BUILDING_JOIN = 0.5
 
@@ -73,7 +75,7 @@ def build_elements(cloud: "PointCloud", catalog: "Catalog | None" = None, dim: s
 
     buildings = _buildings(points_of("building"), ground, min_points) if "building" in ids else []
     marks, lines = mark_frames({n: points_of(n) for n in MARK_CLASSES if n in ids}, ids, ground, min_points)
-    curbs = _curbs(points_of("curb"), ids.get("curb", -1), min_points) if "curb" in ids else []
+    curbs = _curbs(points_of("curb"), ids.get("curb", -1), min_points, ground) if "curb" in ids else []
     crs = cloud.crs
     return {"LaneBorder": border_frame(lines + curbs, crs), "RoadMark": marks.set_crs(crs, allow_override=True),
             "RoadObject": object_frame(objects, buildings, catalog, crs),
@@ -110,17 +112,12 @@ def _buildings(xyz: np.ndarray, ground, min_points: int) -> list[tuple]:
     return out
 
 
-def _curbs(xyz: np.ndarray, class_id: int, min_points: int) -> list[tuple]:
-    from hdgis.mapbuild.instances import clusters
-    from hdgis.mapbuild.lines import polyline
-    from hdgis.mapbuild.points import groups
+def _curbs(xyz: np.ndarray, class_id: int, min_points: int, ground=None) -> list[tuple]:
+    from hdgis.mapbuild.instances import sparse_clusters
+    from hdgis.mapbuild.lines import polylines
 
-    out = []
-    for idx in groups(clusters(xyz[:, :2], 0.5, min_points)):
-        line = polyline(xyz[idx])
-        if len(line) >= 2:
-            out.append(("curb", class_id, line))
-    return out
+    return [("curb", class_id, line) for idx in sparse_clusters(xyz, 0.5, min_points, ground, CURB_AREA)
+            for line in polylines(xyz[idx]) if len(line) >= 2]
 
 
 def write_elements(layers: dict[str, "gpd.GeoDataFrame"], output: str | Path, *, overwrite: bool = False,

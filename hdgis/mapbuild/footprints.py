@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["footprint", "mark_polygon"]
+__all__ = ["footprint", "mark_polygon", "elongation", "spread_aspect"]
 
 #: A mark at least this many times longer than wide is a line (its centre line is kept):
 #: dashes, solid lines, stop lines; not arrows or symbols.
@@ -36,7 +36,11 @@ def mark_polygon(xy: np.ndarray, gap: float):
     """
     import shapely
 
-    grown = shapely.buffer(shapely.multipoints(np.asarray(xy, dtype=float)), gap, quad_segs=8)
+    # one point per gap/8 cell: the disks of the rest add nothing wider than that, and
+    # dense marks (thousands of echoes near the scanner) would cost seconds each
+    xy = np.asarray(xy, dtype=float)
+    xy = xy[np.unique(np.floor(xy / (gap / 8)).astype(np.int64), axis=0, return_index=True)[1]]
+    grown = shapely.buffer(shapely.multipoints(xy), gap, quad_segs=8)
     return shapely.buffer(grown, -0.8 * gap, quad_segs=8).simplify(0.02)
 
 
@@ -52,3 +56,20 @@ def elongation(poly) -> float:
     if area <= 0:
         return 0.0
     return poly.length ** 2 / (4 * area) - 2
+
+
+def spread_aspect(xy: np.ndarray) -> float:
+    """Length over width of a straight cluster from its points' spread along and across its
+    main axis (the square root of the covariance's eigenvalue ratio; about L / W for points
+    filling an L x W rectangle). A short dash seen by a few echoes is a line by this, where
+    its grown outline (:func:`mark_polygon`, 0.2 gap wider each side) is a blob.
+
+    >>> xy = np.column_stack([np.repeat(np.linspace(0, 1, 6), 2), np.tile([0.0, 0.1], 6)])
+    >>> round(spread_aspect(xy), 1)
+    6.8
+    """
+    xy = np.asarray(xy, dtype=float)
+    if len(xy) < 3:
+        return 0.0
+    small, large = np.linalg.eigvalsh(np.cov(xy.T))
+    return float(np.sqrt(large / small)) if small > 0 else float("inf")

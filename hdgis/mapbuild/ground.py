@@ -30,3 +30,10 @@ class GroundModel:
             return np.full(len(xy), np.nan)
         _, idx = self.tree.query(np.asarray(xy, dtype=float)[:, :2], k=self.k)
         return np.median(self.z[np.asarray(idx).reshape(len(xy), -1)], axis=1)
+
+    def density(self, xy: np.ndarray, radius: float = 1.0) -> np.ndarray:
+        """Surface points per m² within ``radius`` of each position (the scan's local density)."""
+        if self.tree is None or not len(xy):
+            return np.zeros(len(xy))
+        n = self.tree.query_ball_point(np.asarray(xy, dtype=float)[:, :2], radius, return_length=True)
+        return np.asarray(n, dtype=float) / (np.pi * radius ** 2)

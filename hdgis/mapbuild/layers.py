@@ -75,6 +75,8 @@ def signal_frame(signals: list[PointElements], catalog, crs):
 #: lines on the road at range (so a mark is one cluster, not one per scan line), narrower
 #: than the gap between distinct lines (a lane's width, a dash gap).
 MARK_EPS = 1.0
+#: The smallest road mark (m²): a 1 m dash of a 0.1 m line.
+MARK_AREA = 0.1
 
 
 def mark_frames(points: dict[str, np.ndarray], ids: dict[str, int], ground, min_points: int):
@@ -82,20 +84,20 @@ def mark_frames(points: dict[str, np.ndarray], ids: dict[str, int], ground, min_
     import shapely
 
     from hdgis.mapbuild.footprints import LINE_ASPECT
-    from hdgis.mapbuild.footprints import elongation, mark_polygon
-    from hdgis.mapbuild.instances import clusters, voxel_thin
-    from hdgis.mapbuild.lines import polyline
+    from hdgis.mapbuild.footprints import elongation, mark_polygon, spread_aspect
+    from hdgis.mapbuild.instances import sparse_clusters, voxel_thin
+    from hdgis.mapbuild.lines import polylines
 
     rows, geoms, lines = [], [], []
     for name, xyz in points.items():
         xyz = xyz[voxel_thin(xyz, 0.02)]
-        for idx in groups(clusters(xyz[:, :2], MARK_EPS, min_points)):
+        for idx in sparse_clusters(xyz, MARK_EPS, min_points, ground, MARK_AREA):
             p = xyz[idx]
             poly = mark_polygon(p[:, :2], MARK_EPS / 2)
             if poly.is_empty:
                 continue
             aspect = elongation(poly)
-            is_line = name == "roadmark" and aspect >= LINE_ASPECT
+            is_line = name == "roadmark" and max(aspect, spread_aspect(p[:, :2])) >= LINE_ASPECT
             width = 2 * poly.area / poly.length
             length = poly.length / 2 - width
             kind = "crosswalk" if name == "crosswalk" else ("line" if is_line else "other")
@@ -104,9 +106,7 @@ def mark_frames(points: dict[str, np.ndarray], ids: dict[str, int], ground, min_
                              Points=len(idx)))
             geoms.append(_with_z(poly if poly.geom_type == "MultiPolygon" else shapely.MultiPolygon([poly]), z))
             if is_line:
-                line = polyline(p)
-                if len(line) >= 2:
-                    lines.append(("laneLine", ids[name], line))
+                lines += [("laneLine", ids[name], line) for line in polylines(p) if len(line) >= 2]
     return _frame(rows, geoms, "RoadMark", None), lines
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from hdgis.mapbuild.ground import GroundModel
-from hdgis.mapbuild.instances import clusters, voxel_thin
+from hdgis.mapbuild.instances import clusters, groups, voxel_thin
 
 __all__ = ["PointElements", "point_elements", "tree_elements", "fit_circle", "groups"]
 
@@ -24,19 +24,6 @@ TRUNK_BAND = (0.3, 1.6)
 
 class PointElements(dict):
     """Column arrays: class_id, x, y, z (ground), height, radius, crown, points."""
-
-
-def groups(labels: np.ndarray) -> list[np.ndarray]:
-    """Indices of each label >= 0, in label order.
-
-    >>> [g.tolist() for g in groups(np.array([1, -1, 0, 1]))]
-    [[2], [0, 3]]
-    """
-    order = np.argsort(labels, kind="stable")
-    sorted_labels = labels[order]
-    starts = np.searchsorted(sorted_labels, np.arange(sorted_labels.max() + 1 if len(labels) else 0))
-    ends = np.append(starts[1:], len(order))
-    return [order[a:b] for a, b in zip(starts, ends) if b > a and sorted_labels[a] >= 0]
 
 
 def fit_circle(xy: np.ndarray) -> tuple[float, float, float]:
