@@ -37,7 +37,7 @@ from hdgis.errors import HdgisWarning  # noqa: E402
 from hdgis.lasio import read_cloud  # noqa: E402
 from hdgis.mapbuild import build_elements, write_elements  # noqa: E402
 from hdgis.mapbuild.diff import compare  # noqa: E402
-from hdgis.mapbuild.reference import covered, from_built, from_map, transformed  # noqa: E402
+from hdgis.mapbuild.reference import covered, from_built, from_map, seen_lines, transformed  # noqa: E402
 
 CAT = load_catalog()
 BUILD = REPO / "build"
@@ -46,11 +46,18 @@ TOWN = REPO / "sample_data" / "town.xodr"
 
 
 def built_elements(labelled: Path, dim: str, transform: Path, work: Path):
+    """The elements built from ``labelled``'s ``dim`` labels in the map's frame, and the
+    cloud's points there (for coverage)."""
     cloud = read_cloud(labelled)
     out = write_elements(build_elements(cloud, CAT, dim=dim), work / f"{labelled.stem}.{dim}.gpkg", overwrite=True)
     to_map = np.linalg.inv(read_transform(transform))
-    xy = cloud.xyz[:, :2] @ to_map[:2, :2].T + to_map[:2, 3]
-    return transformed(from_built(out, CAT), to_map), xy
+    xyz = cloud.xyz @ to_map[:3, :3].T + to_map[:3, 3]
+    return transformed(from_built(out, CAT), to_map), xyz
+
+
+def map_elements(xodr: Path, xyz: np.ndarray):
+    """The map's elements that the scan came near, its lines' samples marked seen or not."""
+    return seen_lines(covered(from_map(xodr, CAT), xyz[:, :2]), xyz)
 
 
 def row(name: str, diff) -> str:
@@ -66,9 +73,35 @@ def row(name: str, diff) -> str:
     return f"| {name} | {f1('pole-like')} | {f1('tree')} | {iou} | {pr('laneLine')} | {pr('curb')} |"
 
 
-def change_detection(built, xy, work: Path) -> str:
+def gone_on_site(ref, scan: Path, transform: Path) -> tuple[set[str], set[str]]:
+    """What the map has and the site, by the scan's truth labels, has not (mapdiff should
+    call them missing): point elements with no truth point of their class within 1 m (the
+    objects the simulator left out, ``removed_objects``, 3 % by default), and mapped lines
+    with no truth road-mark point within 0.3 m on most of their samples that the scan saw."""
+    from scipy.spatial import cKDTree
+
+    cloud = read_cloud(scan)
+    to_map = np.linalg.inv(read_transform(transform))
+    xyz = cloud.xyz @ to_map[:3, :3].T + to_map[:3, 3]
+    truth = np.asarray(cloud.dims["truth"])
+    p, out = ref.points, set()
+    for cid in np.unique(p["class_id"]):
+        m = p["class_id"] == cid
+        pts = xyz[truth == cid, :2]
+        near = cKDTree(pts).query(np.column_stack([p["x"][m], p["y"][m]]))[0] if len(pts) else np.full(m.sum(), np.inf)
+        out |= set(p["id"][m][near > 1.0].tolist())
+    s, own, ids = ref.lines["laneLine"]
+    seen = ref.seen["laneLine"]
+    paint = cKDTree(xyz[truth == CAT.by_name["roadmark"].id, :2]).query(s[:, :2])[0] <= 0.3
+    shown = np.bincount(own[seen], weights=paint[seen].astype(float), minlength=len(ids))
+    total = np.bincount(own[seen], minlength=len(ids))
+    return out, {ids[k] for k in np.flatnonzero((total > 0) & (shown < 0.5 * total))}
+
+
+def change_detection(built, xyz, work: Path) -> str:
     """Edit the town on purpose; score mapdiff's changes against the edits."""
     from lxml import etree
+    from scipy.spatial import cKDTree
 
     tree = etree.parse(str(TOWN))
     objs = [o for o in tree.iter("object") if o.get("type") in ("pole", "streetLamp", "tree")
@@ -96,37 +129,66 @@ def change_detection(built, xy, work: Path) -> str:
     mark.set("type", "none")
     path = work / "town_edited.xodr"
     tree.write(str(path))
-    ref = from_map(path, CAT)
-    original = {i: (x, y) for i, x, y in zip(from_map(TOWN, CAT).points["id"], *(
-        from_map(TOWN, CAT).points[k] for k in ("x", "y")))}
-    diff = compare(built, covered(ref, xy), CAT)
+    ref = map_elements(path, xyz)
+    unedited = map_elements(TOWN, xyz)
+    original = dict(zip(unedited.points["id"], zip(unedited.points["x"], unedited.points["y"])))
+    gone, gone_lines = gone_on_site(unedited, REPO / "sample_data/town_scan.laz",
+                                    REPO / "sample_data/town_scan.transform.json")
+    # the repainted line: samples of the unedited map's lines that the edited map lacks
+    s0, s1 = unedited.lines["laneLine"][0][:, :2], ref.lines["laneLine"][0][:, :2]
+    repainted = s0[cKDTree(s1).query(s0)[0] > 0.05]
+    diff = compare(built, ref, CAT)
     reported = diff.changes
-    hit = 0
+    missed = []  # the edits not found, for the printout
     for oid in edits["removed"]:  # the map lacks it, the scan shows it: extra where it was
         x, y = original[oid]
-        hit += any(c["kind"] == "extra" and np.hypot(c["x"] - x, c["y"] - y) < 1.0 for c in reported)
-    for oid, _ in edits["moved"]:
-        hit += any(c["kind"] == "moved" and c["map_id"] == oid for c in reported)
-    for oid in edits["added"]:
-        hit += any(c["kind"] == "missing" and c["map_id"] == oid for c in reported)
-    line_hit = any(c["kind"] == "extra" for c in diff.line_changes)
-    changed = len(edits["removed"]) + len(edits["moved"]) + len(edits["added"]) + 1
+        if not any(c["kind"] == "extra" and np.hypot(c["x"] - x, c["y"] - y) < 1.0 for c in reported):
+            missed.append(f"removed {oid}")
+    for oid, dist in edits["moved"]:
+        if not any(c["kind"] == "moved" and c["map_id"] == oid for c in reported):
+            missed.append(f"moved {oid} by {dist} m")
+    for oid in edits["added"] + sorted(gone):  # the map has it, the site not
+        if not any(c["kind"] == "missing" and c["map_id"] == oid for c in reported):
+            missed.append(f"missing {oid}")
+
+    def at_repaint(c):
+        return len(repainted) and np.hypot(*(repainted - [c["x"], c["y"]]).T).min() < 3.0
+
+    line_hit = any(c["kind"] == "extra" and at_repaint(c) for c in diff.line_changes)
+    # the edited map's line ids differ (the repainted mark's dashes are gone): by position
+    xy1, own1, ids1 = ref.lines["laneLine"]
+    xy0, own0, ids0 = unedited.lines["laneLine"]
+    was = own0[cKDTree(xy0[:, :2]).query(xy1[:, :2])[1]]
+    rename = {ids1[a]: ids0[b] for a, b in zip(own1, was)}
+    lines_gone = {c["map_id"] for c in diff.line_changes if c["kind"] == "missing"
+                  and rename.get(c["map_id"]) in gone_lines}
+    # the edits and the objects gone on site are scored; lines gone on site are reported
+    # apart (a difference the scan shows is no false alarm, nor an edit made on purpose)
+    changed = len(edits["removed"]) + len(edits["moved"]) + len(edits["added"]) + len(gone) + 1
+    hit = changed - 1 - len(missed)
     tpr = (hit + line_hit) / changed
-    touched = set(edits["added"]) | {i for i, _ in edits["moved"]}
+    touched = set(edits["added"]) | {i for i, _ in edits["moved"]} | gone
     near_removed = [original[i] for i in edits["removed"]]
     false = [c for c in reported if c.get("map_id") not in touched and not (
         c["kind"] == "extra" and any(np.hypot(c["x"] - x, c["y"] - y) < 1.0 for x, y in near_removed))]
-    unchanged = len(ref.points["x"]) + len(ref.areas) - len(touched)
+    false += [c for c in diff.line_changes if not (c["kind"] == "extra" and at_repaint(c))
+              and c["map_id"] not in lines_gone]
+    n_lines = sum(len(np.unique(own)) for _, own, _ in ref.lines.values())  # mapped lines the scan came near
+    unchanged = len(ref.points["x"]) + len(ref.areas) - len(touched & set(ref.points["id"])) + n_lines \
+        - len(gone_lines)
     fa = len(false) / max(unchanged, 1)
-    same = compare(built, covered(from_map(TOWN, CAT), xy), CAT)
+    same = compare(built, unedited, CAT)
     lines = [f"edits: {len(edits['removed'])} removed, {len(edits['moved'])} moved by "
-             f"{', '.join(str(d) for _, d in edits['moved'])} m, {len(edits['added'])} added, 1 lane line repainted",
-             f"found {hit + line_hit}/{changed} (lane line: {'yes' if line_hit else 'no'}), "
-             f"false alarms {len(false)} of {unchanged} unchanged elements ({100 * fa:.1f} %), "
-             f"balanced accuracy {(tpr + 1 - fa) / 2:.3f}",
-             f"unchanged map: {len(same.changes)} point/area changes, {len(same.line_changes)} line changes reported"
-             f" on {len(same.classes) and sum(v['map'] for k, v in same.classes.items() if k != 'pole-like')} "
-             f"point elements + {sum(v['map'] for v in same.areas.values())} buildings"]
+             f"{', '.join(str(d) for _, d in edits['moved'])} m, {len(edits['added'])} added, 1 lane line repainted;"
+             f" gone on site (the scan's truth shows none): objects {', '.join(sorted(gone)) or 'none'},"
+             f" lines {', '.join(sorted(gone_lines)) or 'none'}",
+             f"found {hit + line_hit}/{changed} (repainted lane line: {'yes' if line_hit else 'no'}), "
+             f"false alarms {len(false)} of {unchanged} unchanged elements (points, buildings, lines) "
+             f"({100 * fa:.1f} %), balanced accuracy {(tpr + 1 - fa) / 2:.3f}",
+             f"unedited map: {len(same.changes)} point/area changes ({len(gone)} gone on site), "
+             f"{len(same.line_changes)} line changes reported",
+             f"lines gone on site reported missing: {len(lines_gone)} of {len(gone_lines)}",
+             f"not found: {', '.join(missed + ([] if line_hit else ['the repainted line'])) or 'none'}"]
     for c in false:
         lines.append(f"  false: {c['kind']} {c['cls']} map={c['map_id']} built={c['built_id']} d={c['distance']}")
     return "\n".join(lines)
@@ -136,11 +198,15 @@ def main() -> None:
     warnings.simplefilter("ignore", HdgisWarning)
     warnings.simplefilter("ignore", UserWarning)
     work = Path(tempfile.mkdtemp())
-    cases = [("town, transferred", TOWN, BUILD / "town_labelled.laz", "class_id", BUILD / "town_annotate_transform.json"),
+    reg = BUILD / "town_annotate_transform.json"
+    cases = [("town, transferred", TOWN, BUILD / "town_labelled.laz", "class_id", reg),
+             ("town, predicted", TOWN, BUILD / "town_predicted.laz", "class_id", reg),
              ("town, truth", TOWN, REPO / "sample_data/town_scan.laz", "truth", REPO / "sample_data/town_scan.transform.json")]
     for scan in sorted((BUILD / "sim").glob("*.labelled.laz")):
         name = scan.name.removesuffix(".labelled.laz")
-        cases.append((f"{name}, transferred", SHARED / f"{name}.xodr", scan, "class_id", scan.with_name(f"{name}.annotate.json")))
+        reg = scan.with_name(f"{name}.annotate.json")  # predicted labels: placed with annotate's registration
+        cases.append((f"{name}, transferred", SHARED / f"{name}.xodr", scan, "class_id", reg))
+        cases.append((f"{name}, predicted", SHARED / f"{name}.xodr", scan.with_name(f"{name}.predicted.laz"), "class_id", reg))
         cases.append((f"{name}, truth", SHARED / f"{name}.xodr", scan.with_name(f"{name}.laz"), "truth",
                       scan.with_name(f"{name}.transform.json")))
     print("| scan, labels | pole-like F1 (TP/map) | trees F1 | building IoU (matched/map) | lane lines P/R @0.5 m "
@@ -152,11 +218,11 @@ def main() -> None:
         if not labelled.exists() or not transform.exists():
             print(f"| {name} | (missing {labelled.name} or {transform.name}) |")
             continue
-        built, xy = built_elements(labelled, dim, transform, work)
-        print(row(name, compare(built, covered(from_map(xodr, CAT), xy), CAT)), flush=True)
+        built, xyz = built_elements(labelled, dim, transform, work)
+        print(row(name, compare(built, map_elements(xodr, xyz), CAT)), flush=True)
         if name == "town, transferred":
             print("\nchange detection (town, transferred labels):")
-            print(change_detection(built, xy, work) + "\n", flush=True)
+            print(change_detection(built, xyz, work) + "\n", flush=True)
 
 
 if __name__ == "__main__":

@@ -255,3 +255,36 @@ def test_lines_of_joined_and_sparse_marks():
     dash = sorted((round(g.bounds[0], 1), round(g.length, 1)) for g in lines if g.bounds[1] > 7)
     assert [d[0] for d in dash] == pytest.approx([2, 6, 10, 14], abs=0.15)  # no stray line at x 27
     assert [d[1] for d in dash] == pytest.approx([1.0] * 4, abs=0.15)
+
+
+def test_low_clusters_beside_a_trunk_are_not_trees():
+    """A bush (0.3-0.9 m) and a hanging branch (1.2-1.6 m) beside a trunk, all labelled tree:
+    one tree, at the trunk; the scan's trunks say how much of the band a trunk fills."""
+    from hdgis.mapbuild.ground import GroundModel
+    from hdgis.mapbuild.points import tree_elements
+
+    g = np.column_stack([RNG.uniform(-10, 30, (20000, 2)), np.zeros(20000)])
+    trunks = [_cylinder(x, 0.0, 0.2, 0.0, 3.0, 600) for x in (0.0, 10.0, 20.0)]
+    bush = np.column_stack([RNG.uniform(1.0, 2.4, 300), RNG.uniform(-0.3, 0.3, 300), RNG.uniform(0.3, 0.9, 300)])
+    branch = np.column_stack([RNG.uniform(11.2, 11.4, 200), RNG.uniform(-0.4, 0.4, 200), RNG.uniform(1.2, 1.6, 200)])
+    trees = tree_elements(np.vstack(trunks + [bush, branch]), ID["tree"], GroundModel(g))
+    assert np.sort(trees["x"]) == pytest.approx([0.0, 10.0, 20.0], abs=0.05)
+
+
+def test_a_line_is_gone_only_where_the_scan_saw_the_ground():
+    """A mapped line the built elements lack is missing where the scan's ground is dense
+    enough to show it, and no change where the scan saw no ground there."""
+    import shapely
+
+    from hdgis.mapbuild.reference import _point_table, seen_lines
+
+    lines = [shapely.LineString([(0, 0), (8, 0)]), shapely.LineString([(0, 5), (8, 5)])]
+    ref = Elements(_point_table([]), [], {"laneLine": sample_lines(lines, ["seen", "unseen"])})
+    built = Elements(ref.points, [], {"laneLine": sample_lines([shapely.LineString([(0, -9), (8, -9)])], ["b"])})
+    ground = np.column_stack([RNG.uniform(-1, 9, 8000), RNG.uniform(-10, 2, 8000), np.zeros(8000)])
+    ref = seen_lines(ref, ground)  # ~67 ground points per m2 around y = 0, none around y = 5
+    assert ref.seen["laneLine"][ref.lines["laneLine"][1] == 0].all() and not ref.seen["laneLine"][ref.lines["laneLine"][1] == 1].any()
+    changes = compare(built, ref, CAT).line_changes
+    assert sorted((c["kind"], c["map_id"] or c["built_id"]) for c in changes) == [("extra", "b"), ("missing", "seen")]
+    sparse = ground[RNG.random(len(ground)) < 0.2]  # ~13 per m2: under 3 echoes on a 0.1 m2 mark
+    assert [c["kind"] for c in compare(built, seen_lines(ref, sparse), CAT).line_changes] == ["extra"]

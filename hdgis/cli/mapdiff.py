@@ -20,7 +20,8 @@ from hdgis.cli._options import classes_option, FiniteRange, overwrite_option
                    "into the map's frame by its inverse.")
 @click.option("--coverage", "coverage_path", type=click.Path(dir_okay=False, path_type=Path),
               metavar="CLOUD.laz", help="Compare only where this cloud (the scan the elements come from) "
-              "has points within 2 m: map elements it never came near are left out.")
+              "has points within 2 m: map elements it never came near are left out, and a mapped line "
+              "is judged gone only where the cloud saw the ground densely enough to show it.")
 @click.option("--radius", type=FiniteRange(0, min_open=True), default=1.0, show_default=True,
               help="Largest distance (m) of a detection from its map element.")
 @click.option("--move-radius", type=FiniteRange(0, min_open=True), default=3.5, show_default=True,
@@ -47,7 +48,7 @@ def mapdiff(elements: Path, map_path: Path, output: Path | None, html_path: Path
     from hdgis._matrix import read_transform
     from hdgis.catalog import load_catalog
     from hdgis.mapbuild.diff import compare
-    from hdgis.mapbuild.reference import covered, from_built, from_map, transformed
+    from hdgis.mapbuild.reference import covered, from_built, from_map, seen_lines, transformed
     from hdgis.mapbuild.report import diff_html, write_diff_gpkg
 
     from hdgis.errors import InputError
@@ -64,8 +65,8 @@ def mapdiff(elements: Path, map_path: Path, output: Path | None, html_path: Path
     if coverage_path is not None:
         from hdgis.lasio import read_cloud
 
-        xyz = read_cloud(coverage_path).xyz
-        ref = covered(ref, xyz[:, :2] @ to_map[:2, :2].T + to_map[:2, 3])
+        xyz = read_cloud(coverage_path).xyz @ to_map[:3, :3].T + to_map[:3, 3]
+        ref = seen_lines(covered(ref, xyz[:, :2]), xyz)
     diff = compare(built, ref, catalog, radius=radius, move_radius=move_radius)
     click.echo(diff.summary())
     if output is not None:

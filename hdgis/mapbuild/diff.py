@@ -98,7 +98,7 @@ def compare(built: Elements, ref: Elements, catalog, *, radius: float = 1.0, mov
         out.changes += _changes(names.get(cid, str(cid)), ref, built, ridx, bidx, rxy, bxy, move_radius, limit)
     out.areas = _areas(built, ref, names, out.changes)
     for kind in sorted(set(ref.lines) & set(built.lines)):
-        out.lines[kind], changes = _lines(built.lines[kind], ref.lines[kind], kind)
+        out.lines[kind], changes = _lines(built.lines[kind], ref.lines[kind], kind, ref.seen.get(kind))
         out.line_changes += changes
     return out
 
@@ -170,7 +170,7 @@ def _areas(built: Elements, ref: Elements, names: dict, changes: list) -> dict:
     return out
 
 
-def _lines(built: tuple, ref: tuple, kind: str) -> tuple[dict, list]:
+def _lines(built: tuple, ref: tuple, kind: str, seen: np.ndarray | None = None) -> tuple[dict, list]:
     bxy, bown, bids = built
     rxy, rown, rids = ref
     bxy, rxy = bxy[:, :2], rxy[:, :2]  # scored in the plane
@@ -188,12 +188,17 @@ def _lines(built: tuple, ref: tuple, kind: str) -> tuple[dict, list]:
     out["chamfer"] = float((d_br.mean() + d_rb.mean()) / 2)
     changes = []
     # a map line whose samples are mostly not found (repainted, worn off) and a built line
-    # that the map lacks (new paint): at the first threshold
+    # that the map lacks (new paint): at the first threshold. A map line is judged on the
+    # samples the scan saw (``seen``, :func:`~hdgis.mapbuild.reference.seen_lines`) and only
+    # if it saw most of it: where the scan shows no ground, a line is neither found nor gone
     t = THRESHOLDS[0]
-    for own, d, ids, xy, label in ((rown, d_rb, rids, rxy, "missing"), (bown, d_br, bids, bxy, "extra")):
-        found = np.bincount(own, weights=(d <= t).astype(float), minlength=len(ids))
-        total = np.bincount(own, minlength=len(ids))
-        for k in np.flatnonzero((total > 0) & (found < 0.5 * np.maximum(total, 1))):
+    seen = np.ones(len(rxy), bool) if seen is None else np.asarray(seen, bool)
+    for own, d, ids, xy, label, use in ((rown, d_rb, rids, rxy, "missing", seen),
+                                        (bown, d_br, bids, bxy, "extra", np.ones(len(bxy), bool))):
+        found = np.bincount(own[use], weights=(d[use] <= t).astype(float), minlength=len(ids))
+        total = np.bincount(own[use], minlength=len(ids))
+        judged = (total > 0) & (total >= 0.5 * np.bincount(own, minlength=len(ids)))
+        for k in np.flatnonzero(judged & (found < 0.5 * np.maximum(total, 1))):
             c = xy[own == k].mean(axis=0)
             changes.append(dict(kind=label, cls=kind, map_id=ids[k] if label == "missing" else "",
                                 built_id=ids[k] if label == "extra" else "", x=c[0], y=c[1],

@@ -115,8 +115,8 @@ def tree_elements(xyz: np.ndarray, class_id: int, ground: GroundModel, min_point
     hag = xyz[:, 2] - ground.height(xyz[:, :2])
     band = (hag >= TRUNK_BAND[0]) & (hag <= TRUNK_BAND[1])
     trunk = xyz[band]
-    labels = clusters(trunk[:, :2], _eps(trunk), min_points)
-    found = [(*_centre(trunk[idx, :2]), len(idx)) for idx in groups(labels)]
+    parts = _columns_through(groups(clusters(trunk[:, :2], _eps(trunk), min_points)), hag[band])
+    found = [(*_centre(trunk[idx, :2]), len(idx)) for idx in parts]
     if not found:
         return _columns([])
     centres = np.array([(cx, cy) for cx, cy, _, _ in found])
@@ -130,6 +130,28 @@ def tree_elements(xyz: np.ndarray, class_id: int, ground: GroundModel, min_point
         crown_r = float(np.percentile(dist[crown], 90)) if crown.sum() >= 3 else np.nan
         rows.append((class_id, cx, cy, g, height, r, crown_r, int(mine.sum()), 0.0))
     return _columns(rows)
+
+
+#: Height slices (m) of the trunk band in which a trunk's occupancy is counted.
+_SLICE = 0.1
+
+
+def _columns_through(parts: list[np.ndarray], hag: np.ndarray) -> list[np.ndarray]:
+    """The clusters that stand through the trunk band as trunks do: occupying at least 2/3
+    of the 0.1 m height slices that the median cluster of this scan occupies. A low bush or
+    a hanging branch fills a few slices; the scan's own trunks say how many a trunk fills
+    (fewer in a sparse scan). The rest are not trees: their points go with the crowns.
+
+    >>> hag = np.concatenate([np.linspace(0.3, 1.6, 40), np.linspace(0.3, 1.6, 40), np.linspace(1.2, 1.6, 20)])
+    >>> [len(p) for p in _columns_through([np.arange(40), np.arange(40, 80), np.arange(80, 100)], hag)]
+    [40, 40]
+    """
+    if not parts:
+        return parts
+    n_slices = int(np.ceil((TRUNK_BAND[1] - TRUNK_BAND[0]) / _SLICE))
+    filled = np.array([len(np.unique(np.clip(((hag[idx] - TRUNK_BAND[0]) / _SLICE).astype(int), 0, n_slices - 1)))
+                       for idx in parts])
+    return [idx for idx, f in zip(parts, filled) if f >= 2 / 3 * np.median(filled)]
 
 
 _NAMES = ("class_id", "x", "y", "z", "height", "radius", "crown", "points", "bottom")

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Elements", "from_built", "from_map", "sample_lines", "POINT_CLASSES", "AREA_CLASSES"]
+__all__ = ["Elements", "from_built", "from_map", "sample_lines", "covered", "seen_lines", "transformed",
+           "POINT_CLASSES", "AREA_CLASSES"]
 
 POINT_CLASSES = ("pole", "streetLamp", "trafficSign", "trafficLight", "tree")
 AREA_CLASSES = ("building",)
@@ -30,6 +31,7 @@ class Elements:
     lines: dict[str, tuple[np.ndarray, np.ndarray, list[str]]] = field(default_factory=dict)
     # kind -> (samples (n, 2), feature index per sample, feature ids)
     crs: object = None
+    seen: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> samples the scan saw (lines)
 
 
 def sample_lines(geoms, ids: list[str]) -> tuple[np.ndarray, np.ndarray, list[str]]:
@@ -192,7 +194,7 @@ def transformed(el: Elements, matrix: np.ndarray) -> Elements:
 
     areas = [(i, c, shapely.force_2d(shapely.transform(g, move, include_z=True)), h) for i, c, g, h in el.areas]
     lines = {k: (move(s) if len(s) else s, o, ids) for k, (s, o, ids) in el.lines.items()}
-    return Elements(points, areas, lines, el.crs)
+    return Elements(points, areas, lines, el.crs, el.seen)
 
 
 def covered(el: Elements, xy: np.ndarray, reach: float = 2.0, cell: float = 1.0) -> Elements:
@@ -221,8 +223,46 @@ def covered(el: Elements, xy: np.ndarray, reach: float = 2.0, cell: float = 1.0)
     p = el.points
     keep = inside(np.column_stack([p["x"], p["y"]]))
     areas = [a for a in el.areas if inside(sample_lines([a[2]], [a[0]])[0][:, :2]).any()]
-    lines = {}
+    lines, seen = {}, {}
     for kind, (s, own, ids) in el.lines.items():
         m = inside(s[:, :2]) if len(s) else np.zeros(0, bool)
         lines[kind] = (s[m], own[m], ids)
-    return Elements({k: v[keep] for k, v in p.items()}, areas, lines, el.crs)
+        if kind in el.seen:
+            seen[kind] = el.seen[kind][m]
+    return Elements({k: v[keep] for k, v in p.items()}, areas, lines, el.crs, seen)
+
+
+def seen_lines(el: Elements, xyz: np.ndarray, radius: float = 0.5) -> Elements:
+    """``el`` with, per linear kind, the samples where the scan ``xyz`` (in the map's frame)
+    saw the ground closely enough to show a mark: its ground echoes there (within 0.15 m
+    of the lowest point around) would put :data:`~hdgis.mapbuild.instances.FEWEST` echoes
+    on the smallest mark (:data:`~hdgis.mapbuild.layers.MARK_AREA`), as ``mapbuild`` needs.
+    A line under a parked car or beyond the scanner's reach is neither found nor gone.
+
+    >>> import shapely
+    >>> g = np.random.default_rng(0).uniform(0, 10, (20000, 2))  # 200 points per m2, for x < 5 only
+    >>> cloud = np.column_stack([g[g[:, 0] < 5], np.zeros((g[:, 0] < 5).sum())])
+    >>> el = Elements(lines={"laneLine": sample_lines([shapely.LineString([(1, 5), (9, 5)])], ["a"])})
+    >>> s = seen_lines(el, cloud).seen["laneLine"]
+    >>> int(s.sum()), len(s)
+    (18, 33)
+    """
+    from dataclasses import replace
+
+    from scipy.spatial import cKDTree
+
+    from hdgis.learn.features import height_above_ground
+    from hdgis.mapbuild.instances import FEWEST
+    from hdgis.mapbuild.layers import MARK_AREA
+
+    xyz = np.asarray(xyz, dtype=float)
+    ground = xyz[height_above_ground(xyz, 1.0) < 0.15] if len(xyz) else xyz
+    tree = cKDTree(ground[:, :2]) if len(ground) else None
+    seen = {}
+    for kind, (s, _, _) in el.lines.items():
+        if tree is None or not len(s):
+            seen[kind] = np.zeros(len(s), bool)
+            continue
+        n = np.asarray(tree.query_ball_point(s[:, :2], radius, return_length=True), dtype=float)
+        seen[kind] = n / (np.pi * radius ** 2) * MARK_AREA >= FEWEST
+    return replace(el, seen=seen)
