@@ -4,18 +4,23 @@ Inputs are labelled scans made first (each command prints its own figures too):
 
     hdgis annotate sample_data/town.xodr sample_data/town_scan.laz -o build/town_labelled.laz \\
         --transform build/town_annotate_transform.json
-    # per shared map NAME (FourWaySignal, MarcelBruckner, Testfeld, multi_intersections tried):
-    hdgis simulate ../shared/data/xodr/NAME.xodr -o build/sim/NAME.laz --max-length 600
+    hdgis predict sample_data/town_scan.laz -o build/town_predicted.laz      # the shipped model
+    # per shared map NAME (commonroad-scenario-designer__FourWaySignal, esmini__multi_intersections):
+    hdgis simulate ../shared/data/xodr/NAME.xodr -o build/sim/NAME.laz --max-length 600 --beams 16
     hdgis annotate ../shared/data/xodr/NAME.xodr build/sim/NAME.laz -o build/sim/NAME.labelled.laz \\
         --transform build/sim/NAME.annotate.json
+    hdgis predict build/sim/NAME.laz -o build/sim/NAME.predicted.laz
 
 then ``PYTHONPATH=$PWD .venv/bin/python bench/mapbuild_acceptance.py [NAME ...]`` (names: only
-the cases whose name contains one). Each scan is scored
-twice: from the transferred labels (class_id, with annotate's estimated registration) and
-from the simulator's truth labels (truth, with the simulated misregistration). Map elements
-the scan never came near (no point within 2 m) are left out (``mapdiff --coverage``).
+the cases whose name contains one). Each scan is scored three times: from the transferred
+labels (class_id, with annotate's estimated registration), from the shipped model's
+predictions (class_id of predict, placed with annotate's registration) and from the
+simulator's truth labels (truth, with the simulated misregistration). Map elements the scan
+never came near (no point within 2 m) are left out (``mapdiff --coverage``).
 Change detection: the sample town's map edited on purpose (objects removed, added, moved
-by 0.5-3 m, a lane line repainted) against the elements built from its unchanged scan.
+by 0.5-3 m, a lane line repainted) against the elements built from its unchanged scan;
+what the scan's truth labels show the site lacks (objects the simulator removed, lines
+without paint) is a difference, not a false alarm.
 """
 
 from __future__ import annotations

@@ -288,3 +288,16 @@ def test_a_line_is_gone_only_where_the_scan_saw_the_ground():
     assert sorted((c["kind"], c["map_id"] or c["built_id"]) for c in changes) == [("extra", "b"), ("missing", "seen")]
     sparse = ground[RNG.random(len(ground)) < 0.2]  # ~13 per m2: under 3 echoes on a 0.1 m2 mark
     assert [c["kind"] for c in compare(built, seen_lines(ref, sparse), CAT).line_changes] == ["extra"]
+
+
+def test_labels_without_ground_classes_take_the_lowest_echoes_as_ground():
+    """A model's labels (no road classes: the ground is unknown) still give trees, and pole
+    heights above the real ground."""
+    cloud = _cloud()
+    labels = cloud.dims["class_id"].copy()
+    labels[np.isin(labels, [ID["driving"], ID["roadmark"], ID["curb"]])] = ID["unknown"]
+    obj = build_elements(PointCloud(cloud.xyz, {"class_id": labels}), CAT)["RoadObject"]
+    poles = obj[obj.Type == "pole"]
+    assert len(poles) == 3 and poles.Height.to_numpy() == pytest.approx(4.0, abs=0.05)
+    assert poles.Z.to_numpy() == pytest.approx(GROUND_Z, abs=0.05)  # a post's foot is among the lowest echoes
+    assert (obj.Type == "tree").sum() == 1

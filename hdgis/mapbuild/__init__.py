@@ -15,7 +15,8 @@ Per class of the catalog (the point labels, ``class_id`` by default):
 * curb -> ``LaneBorder`` of Type ``curb``.
 
 Clusters are DBSCAN's in the horizontal plane with a radius from the cloud's own point
-spacing; heights are above the ground the cloud's surface points give.
+spacing; heights are above the ground the cloud's surface points give (labels without a
+ground class: the points within 0.15 m of the lowest around them).
 """
 
 from __future__ import annotations
@@ -61,6 +62,10 @@ def build_elements(cloud: "PointCloud", catalog: "Catalog | None" = None, dim: s
     labels = np.asarray(cloud.dims[dim])
     ids = {name: catalog.by_name[name].id for name in catalog.by_name}
     surface = np.isin(labels, [ids[n] for n in SURFACE_CLASSES if n in ids])
+    if not surface.any():  # labels without ground classes (a model's nine): the lowest echoes
+        from hdgis.learn.features import height_above_ground
+
+        surface = height_above_ground(cloud.xyz, 1.0) < 0.15
     ground = GroundModel(cloud.xyz[surface])
 
     def points_of(name: str) -> np.ndarray:
