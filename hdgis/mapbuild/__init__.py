@@ -15,7 +15,8 @@ Per class of the catalog (the point labels, ``class_id`` by default):
 * curb -> ``LaneBorder`` of Type ``curb``.
 
 Clusters are DBSCAN's in the horizontal plane with a radius from the cloud's own point
-spacing; heights are above the ground the cloud's surface points give.
+spacing; heights are above the ground the cloud's surface points give (labels without a
+ground class: the points within 0.15 m of the lowest around them).
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ LAYERS = ("LaneBorder", "RoadMark", "RoadObject", "RoadSignal")
 OBJECT_CLASSES = ("pole", "streetLamp", "tree", "building")
 SIGNAL_CLASSES = ("trafficSign", "trafficLight")
 MARK_CLASSES = ("roadmark", "crosswalk")
+#: The smallest piece of kerb (m²) worth a line: 1 m of a 0.15 m kerb.
+CURB_AREA = 0.15
 #: Building pieces whose footprints come this close (m) are one building.
 BUILDING_JOIN = 0.5
 
@@ -59,6 +62,10 @@ def build_elements(cloud: "PointCloud", catalog: "Catalog | None" = None, dim: s
     labels = np.asarray(cloud.dims[dim])
     ids = {name: catalog.by_name[name].id for name in catalog.by_name}
     surface = np.isin(labels, [ids[n] for n in SURFACE_CLASSES if n in ids])
+    if not surface.any():  # labels without ground classes (a model's nine): the lowest echoes
+        from hdgis.learn.features import height_above_ground
+
+        surface = height_above_ground(cloud.xyz, 1.0) < 0.15
     ground = GroundModel(cloud.xyz[surface])
 
     def points_of(name: str) -> np.ndarray:
@@ -73,7 +80,7 @@ def build_elements(cloud: "PointCloud", catalog: "Catalog | None" = None, dim: s
 
     buildings = _buildings(points_of("building"), ground, min_points) if "building" in ids else []
     marks, lines = mark_frames({n: points_of(n) for n in MARK_CLASSES if n in ids}, ids, ground, min_points)
-    curbs = _curbs(points_of("curb"), ids.get("curb", -1), min_points) if "curb" in ids else []
+    curbs = _curbs(points_of("curb"), ids.get("curb", -1), min_points, ground) if "curb" in ids else []
     crs = cloud.crs
     return {"LaneBorder": border_frame(lines + curbs, crs), "RoadMark": marks.set_crs(crs, allow_override=True),
             "RoadObject": object_frame(objects, buildings, catalog, crs),
@@ -110,17 +117,12 @@ def _buildings(xyz: np.ndarray, ground, min_points: int) -> list[tuple]:
     return out
 
 
-def _curbs(xyz: np.ndarray, class_id: int, min_points: int) -> list[tuple]:
-    from hdgis.mapbuild.instances import clusters
-    from hdgis.mapbuild.lines import polyline
-    from hdgis.mapbuild.points import groups
+def _curbs(xyz: np.ndarray, class_id: int, min_points: int, ground=None) -> list[tuple]:
+    from hdgis.mapbuild.instances import sparse_clusters
+    from hdgis.mapbuild.lines import polylines
 
-    out = []
-    for idx in groups(clusters(xyz[:, :2], 0.5, min_points)):
-        line = polyline(xyz[idx])
-        if len(line) >= 2:
-            out.append(("curb", class_id, line))
-    return out
+    return [("curb", class_id, line) for idx in sparse_clusters(xyz, 0.5, min_points, ground, CURB_AREA)
+            for line in polylines(xyz[idx]) if len(line) >= 2]
 
 
 def write_elements(layers: dict[str, "gpd.GeoDataFrame"], output: str | Path, *, overwrite: bool = False,
