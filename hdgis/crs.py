@@ -82,10 +82,17 @@ def with_epsg(crs: pyproj.CRS) -> pyproj.CRS:
 
 
 def _null_transformation(crs: pyproj.CRS) -> bool:
-    """Whether a bound CRS's transformation moves nothing (``+towgs84=0,...,0``)."""
+    """Whether a bound CRS's transformation moves nothing (``+towgs84=0,...,0``).
+
+    A grid transformation (``+nadgrids=@null``) has a file name for a parameter: not
+    a null Helmert one, so the CRS is kept as it is.
+
+    >>> _null_transformation(parse_crs("+proj=tmerc +lon_0=8.4 +nadgrids=@null +wktext +units=m"))
+    False
+    """
     operation = crs.coordinate_operation
     params = operation.params if operation is not None else []
-    return bool(params) and all(abs(p.value) == 0 for p in params)
+    return bool(params) and all(isinstance(p.value, (int, float)) and p.value == 0 for p in params)
 
 
 def same_crs(a: pyproj.CRS, b: pyproj.CRS) -> bool:
