@@ -163,6 +163,36 @@ def registration_errors(estimate: np.ndarray, truth: np.ndarray, scan_xyz: np.nd
             "rotation_deg": rotation_angle_deg(estimate[:3, :3].T @ truth[:3, :3])}
 
 
+def unpainted_marks(layers: dict, catalog, xyz_map: np.ndarray) -> np.ndarray:
+    """Mask of the points (map frame) inside a road mark the catalog says is no paint
+    (``painted = false``: kerb and grass marks)."""
+    import shapely
+
+    marks = layers.get("RoadMark")
+    inside = np.zeros(len(xyz_map), bool)
+    if marks is None or not len(marks):
+        return inside
+    types = marks["Type"].fillna("").astype(str).to_numpy() if "Type" in marks else np.full(len(marks), "")
+    kerb = marks.geometry.values[~catalog.painted("RoadMark", types)]
+    if len(kerb):
+        inside[:] = shapely.contains_xy(shapely.union_all(kerb), xyz_map[:, 0], xyz_map[:, 1])
+    return inside
+
+
+def either_class_truth(truth: np.ndarray, pred: np.ndarray, kerb_mark: np.ndarray, mark_id: int) -> np.ndarray:
+    """The truth with the points where two map classes hold scored as either.
+
+    Inside a kerb mark's polygon the map has two features: the mark (class roadmark, as
+    the catalog and issue 14 define a ``curb`` mark) and the lane it lies on (a raised
+    curb lane or sidewalk, where hdgis' simulator's beams hit the kerb top and its truth
+    says so). A ground point there predicted roadmark counts as right."""
+    from hdgis.catalog import UNKNOWN
+
+    out = truth.copy()
+    out[kerb_mark & (pred == mark_id) & (truth != UNKNOWN)] = mark_id
+    return out
+
+
 def label_scores(truth: np.ndarray, pred: np.ndarray, names: dict[int, str]) -> dict:
     from hdgis.catalog import UNKNOWN
     from hdgis.evaluate import evaluate
@@ -203,8 +233,8 @@ def register_only(map_path: Path, scan):
 
     from hdgis.annotate import AnnotateConfig
     from hdgis.catalog import load_catalog
-    from hdgis.layers import read_layers
     from hdgis.lasio import PointCloud
+    from hdgis.mapio import read_layers
     from hdgis.register import map_in_scan_crs, register, voxel_decimate
     from hdgis.register.geometry import within_footprint
     from hdgis.synth import SynthConfig, sample
@@ -215,7 +245,8 @@ def register_only(map_path: Path, scan):
     synthetic = synthetic.subset(within_footprint(synthetic.xyz, scan.xyz, config.crop_margin))
     keep = voxel_decimate(scan.xyz, config.decimate_voxel)
     decimated = PointCloud(scan.xyz[keep], {"intensity": scan.dims["intensity"][keep]}, scan.crs)
-    return SimpleNamespace(registration=register(synthetic, decimated, config.registration, catalog=catalog))
+    return SimpleNamespace(registration=register(synthetic, decimated, config.registration, catalog=catalog),
+                           intensity=None)
 
 
 def no_paint_gate(row: dict) -> bool | None:
@@ -238,6 +269,7 @@ def run_scene(scene: Scene, cache: Path, oracle: bool, intensity_variant: str | 
     from hdgis.transfer import TransferConfig, transfer_labels, with_transform
 
     from hdgis.errors import RegistrationError
+    from hdgis.register import apply_transform
 
     scan, truth_t, drawn_t = load_scene(scene, cache)
     label = scene.name
@@ -266,11 +298,17 @@ def run_scene(scene: Scene, cache: Path, oracle: bool, intensity_variant: str | 
            "intensity": None if result.intensity is None else result.intensity.summary()}
     if registration_only:
         return row
-    row["labels"] = label_scores(scan.dims["truth"], result.labelled.dims["class_id"], names)
+    truth, mark_id = np.asarray(scan.dims["truth"]), catalog.by_name["roadmark"].id
+    kerb_mark = unpainted_marks(result.layers, catalog, apply_transform(scan.xyz, np.linalg.inv(truth_t)))
+    predictions = {"labels": result.labelled.dims["class_id"]}
     if oracle:
-        labelled = transfer_labels(scan, None, result.layers,
-                                   with_transform(TransferConfig(), truth_t), catalog)
-        row["oracle"] = label_scores(scan.dims["truth"], labelled.dims["class_id"], names)
+        predictions["oracle"] = transfer_labels(scan, None, result.layers, with_transform(TransferConfig(), truth_t),
+                                                catalog).dims["class_id"]
+    for key, pred in predictions.items():
+        row[key] = label_scores(truth, pred, names)
+        if kerb_mark.any():
+            row[f"{key}_either"] = label_scores(either_class_truth(truth, pred, kerb_mark, mark_id), pred, names)
+    row["kerb_mark_points"] = int(kerb_mark.sum())
     return row
 
 
@@ -309,6 +347,13 @@ def print_row(row: dict) -> None:
           f"{dc[0] * 100:+.2f} {dc[1] * 100:+.2f} {dc[2] * 100:+.2f} cm; rotation {d['rotation_deg']:.4f} deg")
     print(f"  fitness {row['fitness']:.3f}, inlier RMSE {row['inlier_rmse']:.4f} m, "
           f"point-to-plane RMSE {row['plane_rmse']:.4f} m (1.2 x noise = {1.2 * NOISE:.3f} m)")
+    weak = next((s for s in row["stages"] if "geometry_weak_xy" in s), None)
+    if weak is not None:
+        w = np.asarray(weak["geometry_weak_xy"])
+        print(f"  geometry alone (jackknife over the map's objects): weakest along ({w[0]:+.3f}, {w[1]:+.3f}), "
+              f"standard error {weak['geometry_weak_sd_m'] * 100:.2f} cm (across {weak['geometry_strong_sd_m'] * 100:.2f},"
+              f" heading {weak['geometry_heading_sd_deg']:.4f} deg); error at centre along it "
+              f"{float(np.dot(c[:2], w)) * 100:+.2f} cm, across {float(np.cross(w, c[:2])) * 100:+.2f} cm")
     paint_gate = no_paint_gate(row)
     if paint_gate is not None:
         print(f"  no-paint gate (<= 2 cm, <= 0.01 deg): [{verdict(paint_gate)}]")
@@ -325,7 +370,9 @@ def print_row(row: dict) -> None:
             print("  " + s["kind"] + ": " + ", ".join(
                 f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in s.items()
                 if k not in ("stage", "kind", "seconds")))
-    for key, title in (("labels", "labels"), ("oracle", "labels with the true transform")):
+    for key, title in (("labels", "labels"), ("labels_either", "labels, kerb marks either class"),
+                       ("oracle", "labels with the true transform"),
+                       ("oracle_either", "labels with the true transform, kerb marks either class")):
         if key not in row:
             continue
         lab = row[key]
@@ -372,7 +419,7 @@ def main(argv: list[str] | None = None) -> int:
               for name in by_name if "+" in name and name.split("+")[0] in by_name}
     print("\n                  known error       drawn alone")
     print("scene             err cm  rot deg   err cm  rot deg  p2plRMSE  gate  OA      mIoU    unk rec  "
-          "mark IoU  dOA vs off  wall s")
+          "mark IoU  either    dOA vs off  wall s")
     for r in rows:
         gate = drift_free_gate(r)
         gate = no_paint_gate(r) if gate is None else gate and no_paint_gate(r) is not False
@@ -383,11 +430,12 @@ def main(argv: list[str] | None = None) -> int:
         nan = float("nan")
         lab, d = r.get("labels", {"oa": nan, "miou": nan, "unknown_recall": nan, "classes": {}}), r["drawn"]
         road_mark = lab["classes"].get("roadmark", (nan,))[0]
+        either = r.get("labels_either", lab)["classes"].get("roadmark", (nan,))[0]
         delta = deltas.get(r["scene"])
         change = "" if delta is None else f"{delta * 100:+.2f} [{verdict(delta >= -0.01)}]"
         print(f"{r['scene']:<17} {r['mean_3d'] * 100:6.2f}  {r['rotation_deg']:7.4f}   {d['mean_3d'] * 100:6.2f}  "
               f"{d['rotation_deg']:7.4f}  {r['plane_rmse']:.4f}    {mark:<4}  "
-              f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {road_mark:8.4f}  "
+              f"{lab['oa']:.4f}  {lab['miou']:.4f}  {lab['unknown_recall']:.4f}  {road_mark:8.4f}  {either:8.4f}  "
               f"{change:<11} {r['wall_s']:6.1f}")
     return 1 if any(drift_free_gate(r) is False or no_paint_gate(r) is False for r in rows) else 0
 
