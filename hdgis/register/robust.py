@@ -36,6 +36,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hdgis.register.degeneracy import object_jackknife, plan_view
 from hdgis.register.shrinkage import shrink_objects
 
 
@@ -166,6 +167,7 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
     converged = False
     spread: dict = {}
     object_spread = None
+    jac = None  # the last iteration's rows: the objects' jackknife below
     for number, (gate, scale, mark_gate, mark_scale) in enumerate(levels, 1):
         converged = False
         # the wide gates only bring the fit near: a few iterations each
@@ -226,6 +228,13 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
         info[f"gate_{gate:g}"] = {"inliers": int(len(hit)), "mark_pairs": mark_pairs, **spread,
                                   "structure_inliers": int((~is_ground).sum()),
                                   "structure_weight": round(structure_weight, 1)}
+    cov = object_jackknife(jac, weight, residual, object_key[hit]) \
+        if object_key is not None and jac is not None and len(jac) == len(hit) else None
+    if cov is not None:
+        # what the geometry alone pins (the marks' pairs not counted), objects' errors included
+        u = plan_view(cov)
+        info["geometry_weak_xy"] = [round(float(v), 4) for v in u["weak_xy"]]
+        info.update({f"geometry_{k}": round(u[k], 5) for k in ("weak_sd_m", "strong_sd_m", "heading_sd_deg")})
     info.update({"iterations": iterations, "converged": converged, "inliers": int(len(hit)),
                  "structure_inliers": int((~is_ground).sum()), "mark_pairs": mark_pairs,
                  "inlier_fraction": float(len(hit)) / max(len(source), 1)})
