@@ -23,6 +23,12 @@ if TYPE_CHECKING:  # numpy and geopandas are imported where arrays and frames ar
 LAYER_ORDER = ("ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal")
 #: The layers made of triangles.
 MESH_LAYERS = ("RoadMark", "RoadObject", "Lane", "RoadSignal")
+#: In a GeoPackage written by default, a mesh layer holds each feature's valid footprint and
+#: its triangles travel here: one MultiLineString Z of closed 4-point rings per feature that
+#: has any (the only core GeoPackage type valid for a triangle of any tilt), ``FeatureID``
+#: the feature's fid in the main layer.
+TRIANGLE_LAYERS = {name: f"{name}Triangles" for name in MESH_LAYERS}
+TRIANGLE_FIELDS = {"FeatureID": "int32"}
 
 
 def check_layer_names(layers: Iterable[str] | None) -> list[str]:
@@ -47,20 +53,52 @@ def check_layer_names(layers: Iterable[str] | None) -> list[str]:
 def triangles(layer: gpd.GeoDataFrame | gpd.GeoSeries) -> tuple[np.ndarray, np.ndarray]:
     """All triangles of a mesh layer: ``(vertices (M, 3, 3), feature row (M,))``.
 
-    Polygons that are not triangles (4 ring vertices, closed) are dropped; a
-    dissolved layer must be converted with ``dissolve_tin=False`` first.
+    Polygons (or rings) that are not triangles (4 ring vertices, closed) are dropped; a
+    dissolved layer must be converted with ``dissolve_tin=False`` first, a footprint layer
+    joined with its triangles (:func:`with_triangles`).
     """
     import numpy as np
     import shapely
 
     geoms = np.asarray(layer.geometry.values if hasattr(layer, "geometry") else layer.values)
     parts, feature = shapely.get_parts(geoms, return_index=True)
-    rings = shapely.get_exterior_ring(parts)
+    polygon = shapely.get_type_id(parts) == 3
+    rings = parts.copy()
+    rings[polygon] = shapely.get_exterior_ring(parts[polygon])
     counts = shapely.get_num_coordinates(rings)
     is_triangle = counts == 4
     coords = shapely.get_coordinates(rings[is_triangle], include_z=True)
     tri = coords.reshape(-1, 4, 3)[:, :3, :]
     return np.ascontiguousarray(tri), feature[is_triangle]
+
+
+def with_triangles(layer: gpd.GeoDataFrame, companion: gpd.GeoDataFrame,
+                   name: str = "triangle layer") -> gpd.GeoDataFrame:
+    """``layer`` (footprints) with each feature's geometry replaced by its triangles from
+    ``companion`` (a :data:`TRIANGLE_LAYERS` layer): the in-memory form every stage reads,
+    one MultiPolygon Z per feature, one triangle per polygon (empty where it has none).
+
+    >>> import geopandas as gpd, shapely
+    >>> main = gpd.GeoDataFrame({"LaneID": [1, 2]}, geometry=[shapely.box(0, 0, 1, 1)] * 2)
+    >>> ring = shapely.from_wkt("MULTILINESTRING Z ((0 0 5, 1 0 5, 1 1 6, 0 0 5))")
+    >>> out = with_triangles(main, gpd.GeoDataFrame({"FeatureID": [2]}, geometry=[ring]))
+    >>> out.geometry.to_wkt().tolist()
+    ['MULTIPOLYGON EMPTY', 'MULTIPOLYGON Z (((0 0 5, 1 0 5, 1 1 6, 0 0 5)))']
+    """
+    import numpy as np
+    import shapely
+
+    tri, row = triangles(companion)
+    feature = np.asarray(companion["FeatureID"], dtype=np.int64)[row] - 1  # fids count from 1
+    if len(feature) and (feature.min() < 0 or feature.max() >= len(layer)):
+        raise InputError(f"{name}: FeatureID outside 1..{len(layer)}, the fids of its main layer")
+    geoms = np.full(len(layer), shapely.from_wkt("MULTIPOLYGON Z EMPTY"), dtype=object)
+    order = np.argsort(feature, kind="stable")
+    present, compact = np.unique(feature[order], return_inverse=True)
+    if len(present):
+        polys = shapely.polygons(np.concatenate([tri[order], tri[order][:, :1]], axis=1))
+        geoms[present] = shapely.multipolygons(polys, indices=compact)
+    return layer.set_geometry(np.asarray(geoms), crs=layer.crs)
 
 
 def is_draped_surface(tri: np.ndarray, min_normal_z: float = 0.9, max_layers: float = 1.2) -> bool:

@@ -3,7 +3,10 @@ layers of :mod:`hdgis.layers`.
 
 Every stage that reads a map (synth, simulate, transfer, annotate) goes through
 :func:`read_layers`. It is kept apart from the layer contract because it depends on
-the OpenDRIVE engine, which itself depends on the contract.
+the OpenDRIVE engine, which itself depends on the contract. The stages work on the
+triangles: a GeoPackage's footprint layers are joined with their triangle layers
+(:data:`hdgis.layers.TRIANGLE_LAYERS`), and OpenDRIVE is converted with the triangles
+inline (no footprints to dissolve and throw away).
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hdgis.errors import InputError, refuse_special_file
-from hdgis.layers import check_layer_names
+from hdgis.layers import TRIANGLE_LAYERS, check_layer_names, with_triangles
 
 if TYPE_CHECKING:  # geopandas costs ~0.5 s to import: only where frames are made
     import geopandas as gpd
@@ -21,7 +24,8 @@ if TYPE_CHECKING:  # geopandas costs ~0.5 s to import: only where frames are mad
 
 def read_layers(path: str | Path, layers: Iterable[str] | None = None,
                 **xodr_options) -> dict[str, gpd.GeoDataFrame]:
-    """The map's layers, from an ``.xodr`` (converted on the fly) or a GeoPackage.
+    """The map's layers, from an ``.xodr`` (converted on the fly) or a GeoPackage, each mesh
+    layer one MultiPolygon Z of triangles per feature (:func:`hdgis.layers.triangles`).
 
     ``xodr_options`` (``epsilon``, ``compat``, ...) apply to OpenDRIVE input only.
     """
@@ -35,7 +39,7 @@ def read_layers(path: str | Path, layers: Iterable[str] | None = None,
     if path.suffix.lower() == ".xodr":
         from hdgis.xodr import read_xodr
 
-        return read_xodr(path, layers=wanted, **xodr_options)
+        return read_xodr(path, layers=wanted, **{"mesh": "inline", **xodr_options})
     import pyogrio
 
     try:
@@ -46,4 +50,8 @@ def read_layers(path: str | Path, layers: Iterable[str] | None = None,
     for name in wanted:
         if name in present:
             out[name] = pyogrio.read_dataframe(path, layer=name)
+            companion = TRIANGLE_LAYERS.get(name)
+            if companion in present:  # footprints: the stages need the triangles
+                out[name] = with_triangles(out[name], pyogrio.read_dataframe(path, layer=companion),
+                                           f"{path}: {companion}")
     return out

@@ -172,7 +172,7 @@ def test_describe_public_xodr_with_layers() -> None:
         summary = describe(path, layers=True)
     assert summary["counts"]["roads"] == 1
     names = [layer["name"] for layer in summary["layers"]]
-    assert names == ["ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal"]
+    assert names == ["ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal", *["RoadMarkTriangles", "RoadObjectTriangles", "LaneTriangles", "RoadSignalTriangles"]]
     counts = {layer["name"]: layer["features"] for layer in summary["layers"]}
     assert counts["ReferenceLine"] == 1 and counts["Lane"] == 4  # as GDAL's driver gives
 

@@ -24,6 +24,8 @@ from conftest import REPO, SHARED_XODR
 
 HDGIS = REPO / ".venv" / "bin" / "hdgis"
 LAYERS = ["ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal"]
+#: and, by default, the triangles of the four mesh layers after them
+WRITTEN = LAYERS + [f"{name}Triangles" for name in ("RoadMark", "RoadObject", "Lane", "RoadSignal")]
 GEO = "<geoReference><![CDATA[+proj=utm +zone=32 +ellps=GRS80 +units=m +no_defs]]></geoReference>"
 
 
@@ -204,9 +206,9 @@ def test_converts_a_small_map_and_prints_one_line_per_layer(tmp_path: Path) -> N
     result = invoke(write(tmp_path, make_map()), out)
     assert result.exit_code == 0, result.output
     names = [name for name, _ in pyogrio.list_layers(out) if name != "layer_styles"]
-    assert names == LAYERS
+    assert names == WRITTEN
     lines = result.stdout.strip().splitlines()
-    assert [line.split()[0] for line in lines] == LAYERS
+    assert [line.split()[0] for line in lines] == WRITTEN
     by_name = {line.split()[0]: line for line in lines}
     assert "LineString Z" in by_name["ReferenceLine"]
     assert " 1 features" in by_name["ReferenceLine"]
@@ -224,7 +226,7 @@ def test_layers_crs_and_overwrite(tmp_path: Path) -> None:
     result = invoke(src, "-o", out, "--layers", "lane,ReferenceLine", "--crs", "EPSG:32632",
                     "--overwrite", "--no-styles")
     assert result.exit_code == 0, result.output
-    assert [name for name, _ in pyogrio.list_layers(out)] == ["ReferenceLine", "Lane"]  # no styles
+    assert [name for name, _ in pyogrio.list_layers(out)] == ["ReferenceLine", "Lane", "LaneTriangles"]  # no styles
     assert "32632" in pyogrio.read_info(out, layer="Lane")["crs"]  # not the map's 25832
 
 
@@ -348,7 +350,7 @@ def test_subprocess_converts(tmp_path: Path) -> None:
     write(tmp_path, make_map(), "m.xodr")
     done = _subprocess("m.xodr", "-o", "m.gpkg", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert [line.split()[0] for line in done.stdout.splitlines()] == LAYERS
+    assert [line.split()[0] for line in done.stdout.splitlines()] == WRITTEN
     assert (tmp_path / "m.gpkg").exists()
 
 

@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import re
 import sqlite3
+import struct
 import subprocess
 
+import numpy as np
 import pyogrio
 import pytest
+import shapely
 from click.testing import CliRunner
 
 from hdgis.cli.main import cli
@@ -73,5 +76,35 @@ def test_tables_triggers_and_rows_are_what_gdal_writes(town_gpkg, tmp_path):
                       # everything but last_change, the time of writing
                       "SELECT table_name, data_type, identifier, description, min_x, min_y, max_x, max_y, "
                       "srs_id FROM gpkg_contents WHERE table_name != 'layer_styles' ORDER BY table_name",
-                      *(f'SELECT * FROM "{layer}" ORDER BY fid' for layer in layers)):
+                      *(f'SELECT * FROM "{layer}" ORDER BY fid' for layer in layers),
+                      *(f'SELECT * FROM "rtree_{layer}_geom" ORDER BY id' for layer in layers)):
             assert a.execute(query).fetchall() == b.execute(query).fetchall(), query
+
+
+#: Envelope indicator (flags bits 1-3) -> envelope length in doubles (GeoPackage 1.4, 2.1.3.1.1).
+_ENVELOPE_DOUBLES = {0: 0, 1: 4, 2: 6, 3: 6, 4: 8}
+
+
+def test_every_geometry_blob_has_a_conforming_header_and_its_own_envelope(town_gpkg):
+    """Checked without GDAL: magic, version 0, the column's srs_id, the empty flag, and an
+    XYZ envelope that is the min/max of the geometry's own coordinates (points: none)."""
+    with sqlite3.connect(town_gpkg) as db:
+        columns = db.execute("SELECT table_name, geometry_type_name, srs_id, z, m FROM gpkg_geometry_columns").fetchall()
+        assert len(columns) == 10
+        for table, kind, srs_id, has_z, has_m in columns:
+            assert (has_z, has_m) == (1, 0), table
+            blobs = [blob for (blob,) in db.execute(f'SELECT geom FROM "{table}" ORDER BY fid')]
+            assert blobs, table
+            for blob in blobs:
+                magic, version, flags, srs = struct.unpack_from("<2sBBi", blob)
+                assert (magic, version, srs, flags & 0x21) == (b"GP", 0, srs_id, 0x01), table  # LE, standard
+                doubles = _ENVELOPE_DOUBLES[(flags >> 1) & 7]
+                geometry = shapely.from_wkb(blob[8 + 8 * doubles:])
+                assert geometry.geom_type.upper() == kind and geometry.has_z, table
+                if flags & 0x10:
+                    assert geometry.is_empty, table
+                    continue
+                assert doubles == 6, table  # GDAL's choice for Z geometries: the XYZ envelope
+                xyz = shapely.get_coordinates(geometry, include_z=True)
+                expected = np.column_stack([xyz.min(axis=0), xyz.max(axis=0)]).ravel()  # minx maxx miny ...
+                assert np.array_equal(struct.unpack_from("<6d", blob, 8), expected), table

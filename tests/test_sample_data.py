@@ -392,7 +392,8 @@ def layers():
 def test_engine_reads_the_town_without_warnings(layers):
     result, caught = layers
     assert [str(w.message) for w in caught] == []
-    assert list(result) == ["ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal"]
+    assert list(result) == ["ReferenceLine", "LaneBorder", "RoadMark", "RoadObject", "Lane", "RoadSignal",
+                            *["RoadMarkTriangles", "RoadObjectTriangles", "LaneTriangles", "RoadSignalTriangles"]]
     assert all(len(gdf) > 0 for gdf in result.values())
     assert len(result["ReferenceLine"]) == 10
     assert result["Lane"].crs.utm_zone == "32N"

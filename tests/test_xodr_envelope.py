@@ -54,7 +54,7 @@ SEED = int(os.environ.get("HDGIS_FUZZ_SEED", "0") or 0)
 def _read(path, compat: str | None):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", XodrWarning)
-        layers = read_xodr(path, engine="native", compat=compat, epsilon=0.1)
+        layers = read_xodr(path, engine="native", compat=compat, epsilon=0.1, mesh="inline")
     repairs = [str(w.message) for w in caught if "envelope" in str(w.message)]
     return layers, repairs
 

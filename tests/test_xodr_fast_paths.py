@@ -140,7 +140,7 @@ def test_repeated_objects_are_placed_like_single_instances(sample):
     """Batched placements: one cylinder per 5 m, boxes only where the width is positive."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", XodrWarning)
-        objects = read_xodr(sample, engine="native")["RoadObject"].set_index("ObjectID")
+        objects = read_xodr(sample, engine="native", mesh="inline")["RoadObject"].set_index("ObjectID")
         compat = read_xodr(sample, engine="native", compat="gdal")["RoadObject"].set_index("ObjectID")
     poles = shapely.get_parts(objects.geometry["o1"])
     verts = shapely.get_coordinates(objects.geometry["o1"], include_z=True)

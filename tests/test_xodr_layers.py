@@ -55,7 +55,7 @@ def _read(path, **options):
 
 
 def test_layers_fields_and_dtypes_follow_gdal(xodr):
-    layers = _read(xodr)
+    layers = _read(xodr, mesh="inline")  # GDAL's layout: the six layers, triangles inline
     assert tuple(layers) == LAYER_ORDER
     for name, gdf in layers.items():
         fields = [c for c in gdf.columns if c != "geometry"]
@@ -77,7 +77,8 @@ def test_layers_fields_and_dtypes_follow_gdal(xodr):
 
 
 def test_selected_layers_only(xodr):
-    assert list(_read(xodr, layers=["Lane", "ReferenceLine"])) == ["ReferenceLine", "Lane"]
+    assert list(_read(xodr, layers=["Lane", "ReferenceLine"])) == ["ReferenceLine", "Lane", "LaneTriangles"]
+    assert list(_read(xodr, layers=["Lane", "ReferenceLine"], mesh="inline")) == ["ReferenceLine", "Lane"]
     with pytest.raises(InputError, match="unknown layer"):
         _read(xodr, layers=["Lanes"])
     with pytest.raises(InputError, match="epsilon"):
@@ -90,7 +91,7 @@ def test_dissolve_tin_geometry_types(xodr):
     assert set(layers["RoadMark"].geom_type) == {"Polygon"}
     assert set(layers["RoadSignal"].geom_type) == {"Point"}
     assert set(layers["RoadObject"].geom_type) == {"MultiPolygon"}  # never dissolved
-    tin = _read(xodr)
+    tin = _read(xodr, mesh="inline")
     for name in ("Lane", "RoadMark"):
         for dissolved, triangles in zip(layers[name].geometry, tin[name].geometry):
             assert dissolved.has_z
@@ -103,8 +104,8 @@ def test_dissolve_tin_geometry_types(xodr):
 def test_geopackage_round_trip_pyogrio_and_fiona(xodr, tmp_path, dissolve):
     out = convert(xodr, tmp_path / "map.gpkg", styles=False, engine="native", dissolve_tin=dissolve)
     layers = _read(xodr, dissolve_tin=dissolve)
-    assert [name for name, _ in pyogrio.list_layers(out)] == list(LAYER_ORDER)
-    for name in LAYER_ORDER:
+    assert [name for name, _ in pyogrio.list_layers(out)] == list(layers)
+    for name in layers:
         back = pyogrio.read_dataframe(out, layer=name)
         assert list(back.columns) == list(layers[name].columns), name
         assert len(back) == len(layers[name])
@@ -169,7 +170,7 @@ def test_utm_coordinates_keep_millimetres(xodr, tmp_path):
 
 
 def test_signal_box_size(xodr):
-    sig = _read(xodr)["RoadSignal"].geometry.iloc[0]
+    sig = _read(xodr, mesh="inline")["RoadSignal"].geometry.iloc[0]
     pts = shapely.get_coordinates(sig, include_z=True)
     assert pts[:, 2].max() - pts[:, 2].min() == pytest.approx(0.8, rel=0.01)  # on a 1 % slope
     extent = np.ptp(pts[:, :2], axis=0)
@@ -180,7 +181,7 @@ def test_default_mode_writes_no_zero_area_triangles():
     from hdgis.layers import triangles
 
     town = Path(__file__).resolve().parents[1] / "sample_data" / "town.xodr"
-    layers = read_xodr(town, layers=["Lane", "RoadMark"])
+    layers = read_xodr(town, layers=["Lane", "RoadMark"], mesh="inline")
     for name, frame in layers.items():
         tri, _ = triangles(frame)
         area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)

@@ -14,8 +14,10 @@ from functools import lru_cache
 
 import numpy as np
 import pytest
+import shapely
 
 from hdgis.errors import XodrWarning
+from hdgis.layers import TRIANGLE_LAYERS
 from hdgis.xodr import LAYER_ORDER, parse_xodr, read_xodr
 from hdgis.xodr.parity import compare_layer
 
@@ -59,8 +61,11 @@ def test_every_file_converts_in_default_mode(stem):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", XodrWarning)
         layers = read_xodr(DATA / f"{stem}.xodr", engine="native")
-    assert list(layers) == list(LAYER_ORDER)
+    assert list(layers) == [*LAYER_ORDER, *TRIANGLE_LAYERS.values()]
     assert len(layers["Lane"]) > 0
+    for name, frame in layers.items():  # OGC-valid by default, the footprints included
+        geoms = np.array(list(frame.geometry), dtype=object).reshape(-1)
+        assert shapely.is_valid(geoms).all(), (name, np.flatnonzero(~shapely.is_valid(geoms))[:5])
 
 
 def _cases():

@@ -83,18 +83,24 @@ def _crs(ctx: click.Context, param: click.Parameter, value: str | None):
               help="native: hdgis' own engine; gdal: GDAL's XODR driver (needs a GDAL built "
                    "with libOpenDRIVE, and --compat gdal: it gives only GDAL's output); "
                    "auto: the same as native.")
+@click.option("--mesh", type=click.Choice(["footprint", "inline"]), default=None,
+              help="How Lane, RoadMark, RoadObject and RoadSignal travel. footprint (default): "
+                   "each feature one valid MultiPolygon Z (its triangles' union in plan, z from "
+                   "the mesh), the triangles in LaneTriangles etc. (MultiLineString Z of closed "
+                   "rings, FeatureID = fid); inline (default with --compat gdal): GDAL's layout, "
+                   "a MultiPolygon Z of triangles that OGC calls invalid.")
 @click.option("--styles/--no-styles", default=True, show_default=True,
               help="Store QGIS layer styles (class colours) in the GeoPackage.")
 @overwrite_option("Replace OUT.gpkg if it exists.")
 def xodr2gpkg(map_path: Path, output_arg: Path | None, output: Path | None, epsilon: float,
               dissolve_tin: bool, layers: list[str] | None, crs, compat: str | None,
-              apply_offset: bool | None, engine: str, styles: bool, overwrite: bool) -> None:
+              apply_offset: bool | None, engine: str, mesh: str | None, styles: bool, overwrite: bool) -> None:
     """Convert MAP.xodr to a GeoPackage holding GDAL's XODR layers.
 
     The layers are ReferenceLine, LaneBorder, RoadMark, RoadObject, Lane and
-    RoadSignal, with the fields of GDAL's XODR driver; meshes are stored as
-    MultiPolygon Z, one triangle per polygon. The output is written atomically:
-    on any error nothing is left behind and an existing file is kept.
+    RoadSignal, with the fields of GDAL's XODR driver; mesh layers hold valid
+    footprints, their triangles in four more layers (see --mesh). The output is
+    written atomically: on any error nothing is left behind and an existing file is kept.
     """
     from hdgis._atomic import check_outputs
 
@@ -123,7 +129,7 @@ def xodr2gpkg(map_path: Path, output_arg: Path | None, output: Path | None, epsi
     warnings.filterwarnings("ignore", message="'crs' was not provided", category=UserWarning)
     written = convert(map_path, target, overwrite=overwrite, styles=styles, epsilon=epsilon,
                       layers=layers, dissolve_tin=dissolve_tin, compat=compat,
-                      apply_offset=apply_offset, crs=crs, engine=engine)
+                      apply_offset=apply_offset, crs=crs, engine=engine, mesh=mesh)
     for line in summary_lines(written):
         click.echo(line)
 

@@ -18,6 +18,14 @@ The native engine has two modes:
   feature (fixed 0.01 rad arc steps, spirals every 10·eps, offset ignored, shape
   ignored, broken marks without ``<line>`` solid, duplicate signal ids dropped).
 
+``mesh`` says how the triangle meshes (Lane, RoadMark, RoadObject, RoadSignal) travel:
+``"footprint"`` (the default outside compat mode) makes each feature one valid
+MultiPolygon Z, the union of its triangles in plan with the mesh's heights, and adds a
+``<Layer>Triangles`` layer per mesh layer holding the triangles unchanged (see
+:data:`hdgis.layers.TRIANGLE_LAYERS`); ``"inline"`` (the default with ``compat="gdal"``)
+is GDAL's layout: the triangles as the polygons of the feature's MultiPolygon Z, which
+OGC Simple Features calls invalid (they share edges).
+
 Example
 -------
 >>> from hdgis.xodr import read_xodr                    # doctest: +SKIP
@@ -34,7 +42,7 @@ from typing import TYPE_CHECKING
 
 from hdgis.errors import InputError
 from hdgis.layers import check_layer_names
-from hdgis.xodr.build import FIELDS, LAYER_ORDER, LayerTable, build_tables, to_frame
+from hdgis.xodr.build import FIELDS, LAYER_ORDER, MESH_MODES, LayerTable, build_tables, fields_of, to_frame
 from hdgis.xodr.model import OpenDriveMap, parse_xodr
 
 if TYPE_CHECKING:
@@ -46,6 +54,17 @@ if TYPE_CHECKING:
 __all__ = ["read_xodr", "convert", "parse_xodr", "OpenDriveMap", "LAYER_ORDER", "FIELDS"]
 
 _ENGINES = ("auto", "native", "gdal")
+
+
+def _mesh_mode(mesh: str | None, compat: str | None, engine: str) -> str:
+    """``mesh`` checked, None resolved: footprints unless GDAL's layout is asked for."""
+    if mesh is None:
+        return "inline" if compat == "gdal" or engine == "gdal" else "footprint"
+    if mesh not in MESH_MODES:
+        raise InputError(f"mesh must be one of {', '.join(MESH_MODES)}, got {mesh!r}")
+    if mesh != "inline" and engine == "gdal":
+        raise InputError("engine 'gdal' gives GDAL's layout only: mesh='inline'")
+    return mesh
 
 
 def _check_options(epsilon, layers, compat, engine) -> list[str] | None:
@@ -69,7 +88,7 @@ def _check_options(epsilon, layers, compat, engine) -> list[str] | None:
 def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | None = None,
               dissolve_tin: bool = False, compat: str | None = None,
               apply_offset: bool | None = None, crs: "str | pyproj.CRS | None" = None,
-              engine: str = "native") -> dict[str, "gpd.GeoDataFrame"]:
+              engine: str = "native", mesh: str | None = None) -> dict[str, "gpd.GeoDataFrame"]:
     """The map's layers as GeoDataFrames, in GDAL's layer order.
 
     Parameters
@@ -84,22 +103,26 @@ def read_xodr(path: str | Path, *, epsilon: float = 0.1, layers: list[str] | Non
     crs : CRS to set instead of the one from ``<geoReference>``.
     engine : ``"native"`` (also ``"auto"``) or ``"gdal"`` (GDAL's XODR driver; needs
         ``compat="gdal"``, the only output it can give).
+    mesh : ``"footprint"`` or ``"inline"`` (see the module docstring); ``None``: footprint,
+        except with ``compat="gdal"``.
 
     Returns
     -------
-    dict of layer name -> GeoDataFrame (empty layers included).
+    dict of layer name -> GeoDataFrame (empty layers included; with ``mesh="footprint"``
+    the triangle layers of the mesh layers asked for follow the six).
     """
     tables = _read_tables(path, epsilon=epsilon, layers=layers, dissolve_tin=dissolve_tin, compat=compat,
-                          apply_offset=apply_offset, crs=crs, engine=engine)
+                          apply_offset=apply_offset, crs=crs, engine=engine, mesh=mesh)
     # GDAL's engine gives GeoDataFrames already
     return {name: to_frame(t) if isinstance(t, LayerTable) else t for name, t in tables.items()}
 
 
 def _read_tables(path: str | Path, *, epsilon: float, layers: list[str] | None, dissolve_tin: bool,
                  compat: str | None, apply_offset: bool | None, crs: "str | pyproj.CRS | None",
-                 engine: str) -> dict:
+                 engine: str, mesh: str | None = None) -> dict:
     """Native :class:`LayerTable` per layer, or GeoDataFrames where GDAL's engine ran."""
     wanted = _check_options(epsilon, layers, compat, engine)
+    mesh = _mesh_mode(mesh, compat, engine)
     # GDAL only when asked: it cannot give the native defaults, so picking it because it
     # happens to be installed would change the output
     if engine == "gdal":
@@ -115,7 +138,7 @@ def _read_tables(path: str | Path, *, epsilon: float, layers: list[str] | None, 
         apply_offset = not gdal_mode
     odr = parse_xodr(path, keep_duplicate_signals=not gdal_mode)
     return build_tables(odr, eps=float(epsilon), compat=gdal_mode, layers=wanted,
-                        dissolve_tin=dissolve_tin, apply_offset=apply_offset, crs=crs)
+                        dissolve_tin=dissolve_tin, apply_offset=apply_offset, crs=crs, mesh=mesh)
 
 
 def convert(path: str | Path, output: str | Path, *, overwrite: bool = False,
@@ -151,7 +174,7 @@ def convert(path: str | Path, output: str | Path, *, overwrite: bool = False,
 
 
 _READ_DEFAULTS = {"epsilon": 0.1, "layers": None, "dissolve_tin": False, "compat": None,
-                  "apply_offset": None, "crs": None, "engine": "native"}
+                  "apply_offset": None, "crs": None, "engine": "native", "mesh": None}
 
 
 def _write_tables(tmp: Path, tables: dict[str, LayerTable], dissolve: bool) -> None:
@@ -166,10 +189,10 @@ def _write_tables(tmp: Path, tables: dict[str, LayerTable], dissolve: bool) -> N
         if table.lines is not None:
             blobs, bounds = _gpkg.line_blobs(table.lines, srs.srs_id)
         elif table.mesh is not None:
-            blobs, bounds = _gpkg.mesh_blobs(*table.mesh, srs.srs_id)
+            blobs, bounds = _gpkg.mesh_blobs(*table.mesh, srs.srs_id, rings=geometry_type == "MULTILINESTRING")
         else:
             blobs, bounds = _gpkg.shapely_blobs(table.geoms, srs.srs_id, geometry_type)
-        out.append(_gpkg.GpkgLayer(name, geometry_type, FIELDS[name], table.rows, blobs, bounds))
+        out.append(_gpkg.GpkgLayer(name, geometry_type, fields_of(name), table.rows, blobs, bounds))
     _gpkg.write_gpkg(tmp, out, srs)
 
 
@@ -212,6 +235,8 @@ def _fsync(path: Path) -> None:
 
 
 def _geometry_type(layer: str, dissolve: bool) -> str:
+    if layer.endswith("Triangles"):
+        return "MultiLineString Z"
     if layer in ("ReferenceLine", "LaneBorder"):
         return "LineString Z"
     if dissolve and layer in ("Lane", "RoadMark"):

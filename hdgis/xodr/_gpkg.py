@@ -28,11 +28,12 @@ _APPLICATION_ID = 0x47504B47  # "GPKG"
 _USER_VERSION = 10400  # GeoPackage 1.4, as GDAL 3.x writes it
 _SQL_TYPES = {"object": "TEXT", "float64": "REAL", "int32": "MEDIUMINT", "bool": "BOOLEAN"}
 # WKB geometry type codes (ISO: + 1000 for Z)
-_WKB_POLYGON_Z, _WKB_MULTIPOLYGON_Z, _WKB_LINESTRING_Z = 1003, 1006, 1002
+_WKB_POLYGON_Z, _WKB_MULTIPOLYGON_Z, _WKB_LINESTRING_Z, _WKB_MULTILINESTRING_Z = 1003, 1006, 1002, 1005
 # pyogrio/GDAL wrote shapely's empty geometries as 2-D empties: kept for identical output
-_EMPTY = {"MULTIPOLYGON": 6, "LINESTRING": 2, "POLYGON": 3, "POINT": 1}
+_EMPTY = {"MULTIPOLYGON": 6, "LINESTRING": 2, "POLYGON": 3, "POINT": 1, "MULTILINESTRING": 5}
 _TRIANGLE_RECORD = np.dtype([("order", "u1"), ("type", "<u4"), ("rings", "<u4"), ("points", "<u4"),
                              ("xyz", "<f8", (12,))])  # packed: 109 bytes
+_RING_RECORD = np.dtype([("order", "u1"), ("type", "<u4"), ("points", "<u4"), ("xyz", "<f8", (12,))])  # 105
 _HEADER = np.dtype([("magic", "S2"), ("version", "u1"), ("flags", "u1"), ("srs", "<i4"),
                     ("env", "<f8", (6,))])  # GP header + XYZ envelope (min x, max x, min y, ...)
 
@@ -87,18 +88,23 @@ def _empty_blob(srs_id: int, geometry_type: str) -> bytes:
     return out.tobytes()
 
 
-def mesh_blobs(tris: np.ndarray, owner: np.ndarray, n_features: int, srs_id: int
+def mesh_blobs(tris: np.ndarray, owner: np.ndarray, n_features: int, srs_id: int, rings: bool = False
                ) -> tuple[list[bytes], np.ndarray]:
-    """MultiPolygon Z blobs, one triangle per polygon, and (n, 4) bounds.
+    """MultiPolygon Z blobs, one triangle per polygon, and (n, 4) bounds; with ``rings``,
+    MultiLineString Z blobs, one closed 4-point ring per triangle.
 
     ``tris`` (M, 3, 3) with ``owner`` (M,) non-decreasing feature indices in [0, n).
     """
     bounds = np.full((n_features, 4), np.nan)
-    empty = _empty_blob(srs_id, "MULTIPOLYGON")
+    empty = _empty_blob(srs_id, "MULTILINESTRING" if rings else "MULTIPOLYGON")
     if not len(tris):
         return [empty] * n_features, bounds
-    records = np.zeros(len(tris), dtype=_TRIANGLE_RECORD)
-    records["order"], records["type"], records["rings"], records["points"] = 1, _WKB_POLYGON_Z, 1, 4
+    if rings:
+        records = np.zeros(len(tris), dtype=_RING_RECORD)
+        records["order"], records["type"], records["points"] = 1, _WKB_LINESTRING_Z, 4
+    else:
+        records = np.zeros(len(tris), dtype=_TRIANGLE_RECORD)
+        records["order"], records["type"], records["rings"], records["points"] = 1, _WKB_POLYGON_Z, 1, 4
     ring = records["xyz"].reshape(-1, 4, 3)
     ring[:, :3] = tris
     ring[:, 3] = tris[:, 0]  # closed ring
@@ -112,10 +118,10 @@ def mesh_blobs(tris: np.ndarray, owner: np.ndarray, n_features: int, srs_id: int
     bounds[present] = np.column_stack([lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]])
     # multipolygon header per feature: byte order, type, polygon count
     multi = np.zeros(len(present), dtype=np.dtype([("order", "u1"), ("type", "<u4"), ("count", "<u4")]))
-    multi["order"], multi["type"], multi["count"] = 1, _WKB_MULTIPOLYGON_Z, counts
+    multi["order"], multi["type"], multi["count"] = 1, _WKB_MULTILINESTRING_Z if rings else _WKB_MULTIPOLYGON_Z, counts
     multi_bytes = multi.tobytes()
     out = [empty] * n_features
-    size, hsize, msize = _TRIANGLE_RECORD.itemsize, _HEADER.itemsize, multi.dtype.itemsize
+    size, hsize, msize = records.dtype.itemsize, _HEADER.itemsize, multi.dtype.itemsize
     for k, (feature, start, count) in enumerate(zip(present.tolist(), first.tolist(), counts.tolist())):
         out[feature] = b"".join((heads[k * hsize:(k + 1) * hsize], multi_bytes[k * msize:(k + 1) * msize],
                                  body[start * size:(start + count) * size]))

@@ -2,7 +2,10 @@
 
 Field names, order and dtypes, layer order and feature order follow GDAL 3.10+
 (roads by id string, lane sections by s, lanes by id; objects and signals by id
-within their road). Mesh layers are MultiPolygon Z with one triangle per polygon.
+within their road). Mesh layers: with ``mesh="inline"`` (GDAL's layout) MultiPolygon Z
+with one triangle per polygon; with ``mesh="footprint"`` each feature's valid footprint
+(:mod:`hdgis.xodr.footprint`), the triangles in a companion layer
+(:data:`hdgis.layers.TRIANGLE_LAYERS`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from hdgis.errors import XodrError, XodrWarning
-from hdgis.layers import LAYER_ORDER
+from hdgis.layers import LAYER_ORDER, TRIANGLE_FIELDS, TRIANGLE_LAYERS
 from hdgis.xodr._poly import TooManySamples
 from hdgis.xodr.model import OpenDriveMap
 from hdgis.xodr.road import RoadGeometry
@@ -25,7 +28,12 @@ if TYPE_CHECKING:  # heavy imports only where frames or shapely geometries are m
     import geopandas as gpd
     import pyproj
 
-__all__ = ["LAYER_ORDER", "FIELDS", "LayerTable", "build_tables", "build_layers", "map_crs", "to_frame"]
+__all__ = ["LAYER_ORDER", "FIELDS", "MESH_MODES", "LayerTable", "build_tables", "build_layers", "map_crs",
+           "to_frame", "fields_of"]
+
+#: How mesh layers travel: ``"footprint"`` (valid footprints + triangle layers, the default)
+#: or ``"inline"`` (GDAL's layout: the triangles in the layer itself, invalid under OGC).
+MESH_MODES = ("footprint", "inline")
 
 
 #: Field name -> numpy/pandas dtype, per layer, in GDAL's order.
@@ -41,6 +49,14 @@ FIELDS: dict[str, dict[str, str]] = {
                    "HOffset": "float64", "Pitch": "float64", "Roll": "float64", "Orientation": "object",
                    "Name": "object", "Dynamic": "bool"},
 }
+
+
+def fields_of(layer: str) -> dict[str, str]:
+    """The fields of a layer: one of :data:`FIELDS` or a triangle layer's."""
+    return TRIANGLE_FIELDS if layer in _TRIANGLE_NAMES else FIELDS[layer]
+
+
+_TRIANGLE_NAMES = frozenset(TRIANGLE_LAYERS.values())
 
 
 def map_crs(odr: OpenDriveMap, override: pyproj.CRS | str | None = None) -> pyproj.CRS | None:
@@ -86,6 +102,7 @@ class _MeshCollector:
         self.tris: list[np.ndarray] = []
         self.owner: list[np.ndarray] = []
         self.n = 0
+        self.dropped = (np.empty((0, 3)), np.empty(0, dtype=np.int64))  # set by triangles()
 
     def add(self, tris: np.ndarray) -> None:
         if len(tris):
@@ -103,23 +120,30 @@ class _MeshCollector:
         if not self.keep_degenerate:
             area2 = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
             keep &= area2 >= 2 * self.MIN_AREA
+        # the faces dropped for lack of area, kept so that such a feature keeps its position
+        flat = ~keep & np.isfinite(tris).all(axis=(1, 2))
+        self.dropped = (transform(tris[flat].reshape(-1, 3)), np.repeat(owner[flat], 3))
         if not keep.all():
             tris, owner = tris[keep], owner[keep]
         return transform(tris.reshape(-1, 3)).reshape(-1, 3, 3), owner
 
-    def geometries(self, transform: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
-        """One shapely MultiPolygon Z per feature (empty where it has no triangle)."""
+    def geometries(self, transform: Callable[[np.ndarray], np.ndarray], rings: bool = False) -> np.ndarray:
+        """One shapely MultiPolygon Z per feature (empty where it has no triangle); with
+        ``rings``, a MultiLineString Z of the triangles' closed rings."""
         import shapely
 
         tris, owner = self.triangles(transform)
         out = np.full(self.n, None, dtype=object)
-        out[:] = shapely.from_wkt("MULTIPOLYGON Z EMPTY")
+        out[:] = shapely.from_wkt("MULTILINESTRING Z EMPTY" if rings else "MULTIPOLYGON Z EMPTY")
         if not len(tris):
             return out
-        rings = np.concatenate([tris, tris[:, :1]], axis=1)
-        polys = shapely.polygons(rings)
+        closed = np.concatenate([tris, tris[:, :1]], axis=1)
         present, compact = np.unique(owner, return_inverse=True)
-        out[present] = shapely.multipolygons(polys, indices=compact)
+        if rings:
+            lines = shapely.linestrings(closed.reshape(-1, 3), indices=np.repeat(np.arange(len(tris)), 4))
+            out[present] = shapely.multilinestrings(lines, indices=compact)
+        else:
+            out[present] = shapely.multipolygons(shapely.polygons(closed), indices=compact)
         return out
 
 
@@ -172,7 +196,7 @@ class LayerTable:
         collector = _MeshCollector(keep_degenerate=True)  # already filtered
         tris, owner, n = self.mesh
         collector.tris, collector.owner, collector.n = ([tris], [owner], n) if len(tris) else ([], [], n)
-        return collector.geometries(lambda c: c)
+        return collector.geometries(lambda c: c, rings=self.name in _TRIANGLE_NAMES)
 
 
 def to_frame(table: LayerTable) -> "gpd.GeoDataFrame":
@@ -181,7 +205,7 @@ def to_frame(table: LayerTable) -> "gpd.GeoDataFrame":
     import pandas as pd
 
     data = {name: pd.Series(table.rows.get(name, []), dtype=dtype)
-            for name, dtype in FIELDS[table.name].items()}
+            for name, dtype in fields_of(table.name).items()}
     geoms = table.geometries()
     crs = table.crs
     return gpd.GeoDataFrame(pd.DataFrame(data), geometry=gpd.GeoSeries(geoms if len(geoms) else [], crs=crs),
@@ -190,17 +214,18 @@ def to_frame(table: LayerTable) -> "gpd.GeoDataFrame":
 
 def build_layers(odr: OpenDriveMap, *, eps: float, compat: bool, layers: Iterable[str] | None = None,
                  dissolve_tin: bool = False, apply_offset: bool = False,
-                 crs: pyproj.CRS | str | None = None) -> dict[str, gpd.GeoDataFrame]:
+                 crs: pyproj.CRS | str | None = None, mesh: str = "inline") -> dict[str, gpd.GeoDataFrame]:
     """The requested layers (default: all six) as GeoDataFrames, in GDAL's layer order."""
     tables = build_tables(odr, eps=eps, compat=compat, layers=layers, dissolve_tin=dissolve_tin,
-                          apply_offset=apply_offset, crs=crs)
+                          apply_offset=apply_offset, crs=crs, mesh=mesh)
     return {name: to_frame(table) for name, table in tables.items()}
 
 
 def build_tables(odr: OpenDriveMap, *, eps: float, compat: bool, layers: Iterable[str] | None = None,
                  dissolve_tin: bool = False, apply_offset: bool = False,
-                 crs: pyproj.CRS | str | None = None) -> dict[str, LayerTable]:
-    """The requested layers (default: all six) as :class:`LayerTable`, in GDAL's layer order."""
+                 crs: pyproj.CRS | str | None = None, mesh: str = "inline") -> dict[str, LayerTable]:
+    """The requested layers (default: all six) as :class:`LayerTable`, in GDAL's layer order;
+    with ``mesh="footprint"`` the mesh layers' triangle layers follow, in the same order."""
     wanted = [name for name in LAYER_ORDER if layers is None or name in layers]
     need = set(wanted)
     crs_obj = map_crs(odr, crs)
@@ -209,18 +234,18 @@ def build_tables(odr: OpenDriveMap, *, eps: float, compat: bool, layers: Iterabl
     rows = {name: {f: [] for f in FIELDS[name]} for name in LAYER_ORDER}
     ref_lines, border_lines = [], []
     marks, objects, lanes_mesh, signals = (_MeshCollector(keep_degenerate=compat) for _ in range(4))
-    signal_points = []
+    signal_points, object_points = [], []  # each element's own position (s, t, zOffset)
     for road in odr.roads:
         try:
             _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, border_lines, marks,
-                           objects, lanes_mesh, signals, signal_points)
+                           objects, lanes_mesh, signals, signal_points, object_points)
         except TooManySamples as error:
             # numbers out of any realistic range (checked before anything is allocated): name
             # the road. Any other exception here is an engine bug, not bad input: it surfaces.
             raise XodrError(f"road {road.id!r}: cannot evaluate its geometry: {error}", odr.path,
                             road.sourceline) from None
     return _assemble(wanted, rows, ref_lines, border_lines, marks, objects, lanes_mesh, signals,
-                     signal_points, dissolve_tin, transform, crs_obj)
+                     signal_points, object_points, dissolve_tin, transform, crs_obj, mesh == "footprint")
 
 
 def _add_row(columns: dict[str, list], **values) -> None:
@@ -231,7 +256,7 @@ def _add_row(columns: dict[str, list], **values) -> None:
 
 
 def _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, border_lines, marks, objects,
-                   lanes_mesh, signals, signal_points) -> None:
+                   lanes_mesh, signals, signal_points, object_points) -> None:
     """Append one road's features to the per-layer collectors."""
     geo = RoadGeometry(road, eps, compat)
     if "ReferenceLine" in need:
@@ -263,12 +288,12 @@ def _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, borde
     if "RoadObject" in need:
         for obj in road.objects:
             pending_objects.append(geo.object_mesh(obj))
+            object_points.append(geo.xyz(np.array([obj.s0]), obj.t0, obj.z0)[0])
             _add_row(rows["RoadObject"], ObjectID=obj.id, RoadID=road.id, Type=obj.type, Name=obj.name)
     if "RoadSignal" in need:
         for sig in road.signals:
-            if dissolve_tin:
-                signal_points.append(geo.signal_point(sig))
-            else:
+            signal_points.append(geo.signal_point(sig))
+            if not dissolve_tin:
                 pending_signals.append(geo.signal_mesh(sig))
             _add_row(rows["RoadSignal"], SignalID=sig.id, RoadID=road.id, Type=sig.type, SubType=sig.subtype,
                      HOffset=sig.h_offset, Pitch=sig.pitch, Roll=sig.roll, Orientation=sig.orientation,
@@ -282,8 +307,9 @@ def _road_features(road, eps, compat, need, dissolve_tin, rows, ref_lines, borde
 
 
 def _assemble(wanted, rows, ref_lines, border_lines, marks, objects, lanes_mesh, signals, signal_points,
-              dissolve_tin, transform, crs_obj) -> dict[str, LayerTable]:
+              object_points, dissolve_tin, transform, crs_obj, footprint: bool) -> dict[str, LayerTable]:
     out: dict[str, LayerTable] = {}
+    companions: dict[str, LayerTable] = {}
     meshes = {"RoadMark": marks, "RoadObject": objects, "Lane": lanes_mesh, "RoadSignal": signals}
     for name in wanted:
         table = LayerTable(name, rows[name], crs=crs_obj)
@@ -301,9 +327,21 @@ def _assemble(wanted, rows, ref_lines, border_lines, marks, objects, lanes_mesh,
         else:
             collector = meshes[name]
             tris, owner = collector.triangles(transform)
-            table.mesh = (tris, owner, collector.n)
+            if footprint:
+                from hdgis.xodr.footprint import footprints
+
+                anchors = {"RoadSignal": signal_points, "RoadObject": object_points}.get(name)
+                if anchors is not None:
+                    anchors = transform(np.array(anchors, dtype=float).reshape(-1, 3))
+                table.geoms = footprints(tris, owner, collector.n, *collector.dropped, anchors=anchors)
+                present, compact = np.unique(owner, return_inverse=True)
+                companions[TRIANGLE_LAYERS[name]] = LayerTable(
+                    TRIANGLE_LAYERS[name], {"FeatureID": (present + 1).tolist()},
+                    mesh=(tris, compact.reshape(-1), len(present)), crs=crs_obj)
+            else:
+                table.mesh = (tris, owner, collector.n)
         out[name] = table
-    return out
+    return {**out, **companions}
 
 
 def _dissolve(geoms: np.ndarray) -> np.ndarray:
