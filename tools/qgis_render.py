@@ -206,6 +206,9 @@ def main(argv: list[str]) -> int:
         return 2
     try:
         present, styles = stored_styles(args.gpkg)
+        # the <Layer>Triangles companions repeat their layer's footprints as meshes: a map
+        # view draws the footprints (a companion is drawn only when asked for by name)
+        present = [n for n in present if not n.endswith("Triangles") or n in args.expected]
     except (sqlite3.Error, ET.ParseError) as error:
         print(json.dumps({"ok": False, "error": f"{args.gpkg}: not a readable GeoPackage: {error}"}))
         return 2
