@@ -237,14 +237,17 @@ def test_read_with_gdal_without_gdal_is_a_clear_error(tiny_xodr: Path) -> None:
 def test_auto_engine_is_native_even_where_gdal_has_the_driver(fake_gdal, tiny_xodr: Path, monkeypatch) -> None:
     """GDAL cannot give the native defaults, so finding it installed must not switch to it."""
     import hdgis.xodr as xodr
+    from hdgis.layers import TRIANGLE_LAYERS
 
+    # the native default: the six layers, then the footprints' triangle companions
+    expected = [*xodr.LAYER_ORDER, *(TRIANGLE_LAYERS[n] for n in xodr.LAYER_ORDER if n in TRIANGLE_LAYERS)]
     # the old rule switched to GDAL wherever osgeo was importable: make it so here
     monkeypatch.setattr(xodr, "_gdal_engine_present", lambda: True, raising=False)
     for engine in ("auto", "native"):
         native = xodr.read_xodr(tiny_xodr, engine=engine)
         assert fake_gdal == [], f"engine {engine!r} opened the file with GDAL"
-        assert list(native) == list(xodr.LAYER_ORDER)
-    assert list(xodr.read_xodr(tiny_xodr)) == list(xodr.LAYER_ORDER) and fake_gdal == []
+        assert list(native) == expected
+    assert list(xodr.read_xodr(tiny_xodr)) == expected and fake_gdal == []
 
 
 def test_gdal_engine_refuses_the_native_defaults_instead_of_ignoring_them(fake_gdal, tiny_xodr: Path) -> None:
