@@ -15,7 +15,7 @@ import shapely
 from hdgis.errors import PipelineError
 from hdgis.lasio import PointCloud, write_cloud
 from hdgis.pdal import parse_matrix, run_pipeline, validate_pipeline
-from hdgis.pdal.algorithms import icp, majority_vote, normals, umeyama
+from hdgis.pdal.algorithms import NearestCache, icp, majority_vote, normals, umeyama
 from hdgis.pdal.expr import parse_assignment, parse_expression, parse_range
 
 UTM32 = pyproj.CRS.from_epsg(25832)
@@ -375,6 +375,25 @@ def test_umeyama_and_icp_recover_a_known_motion():
     started = icp(fixed, moving, max_dist=2.0, init=init)
     assert started.iterations <= 2
     np.testing.assert_allclose(started.composed, truth, atol=1e-6)
+
+
+def test_nearest_cache_answers_exactly_what_the_tree_answers_as_points_move():
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(7)
+    fixed = _scene(3000, seed=3) - [600000.0, 5790000.0, 40.0]
+    tree = cKDTree(fixed)
+    cache = NearestCache(fixed)
+    points = fixed[rng.choice(len(fixed), 800)] + rng.normal(scale=0.3, size=(800, 3))
+    points[:50] += 40.0  # far from everything: nearly equal candidates, little slack
+    for size in (0.0, 1e-4, 0.003, 0.02, 0.2, 1e-6, 2.0, 0.01):  # ICP-like creeps and jumps
+        step = rng.normal(scale=size, size=3)
+        ahead = np.tile(step, (len(points), 1)) * 3.0
+        points = points + step
+        distance, index = cache.query(points, ahead)
+        want_distance, want_index = tree.query(points)
+        np.testing.assert_array_equal(index, want_index)
+        np.testing.assert_array_equal(distance, want_distance)  # to the last bit
 
 
 def test_icp_stage_metadata_and_view_count(tmp_path, scene_las):

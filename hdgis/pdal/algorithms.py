@@ -90,6 +90,104 @@ class IcpResult:
     iterations: int
 
 
+class NearestCache:
+    """Exact nearest neighbours of a cloud that moves a little between queries.
+
+    ICP asks for the nearest fixed point of every moving point once per
+    iteration, while the points move by millimetres. Each point keeps the ``k``
+    nearest fixed points of the position it was last looked up at (``d1`` the
+    nearest distance, ``dk`` the k-th). After a move by ``delta`` no other fixed
+    point can be nearer than a candidate while ``d1 + 2 delta < dk`` (triangle
+    inequality), so only the points that moved farther are looked up in the tree
+    again; the rest choose among their candidates. The answer is the tree's
+    (same neighbour, same distance up to the last bit; exact ties aside).
+
+    >>> rng = np.random.default_rng(1)
+    >>> fixed, moving = rng.uniform(size=(500, 3)), rng.uniform(size=(200, 3))
+    >>> cache, tree = NearestCache(fixed), cKDTree(fixed)
+    >>> d, i = cache.query(moving + 0.001)
+    >>> bool(np.array_equal(i, tree.query(moving + 0.001)[1]))
+    True
+    """
+
+    #: Candidates kept per point: more lets points move farther before a new lookup.
+    K = 16
+    _MARGIN = 1e-9  # m: rounding allowance in the inequality
+
+    def __init__(self, fixed: np.ndarray, tree: cKDTree | None = None) -> None:
+        self.fixed = np.ascontiguousarray(fixed, float)
+        self.tree = tree if tree is not None else cKDTree(self.fixed)
+        self.k = min(self.K, len(self.fixed))
+        self.anchor: np.ndarray | None = None  # (N, 3) where each point was last looked up
+        # per point: the candidates' indices and their x, y, z (N, k each, contiguous)
+        self.candidates = self.xyz = self.slack = None
+
+    def _moved(self, points: np.ndarray, rows: np.ndarray | slice = slice(None)) -> np.ndarray:
+        return np.sqrt(((points[rows] - self.anchor[rows]) ** 2).sum(axis=1))
+
+    def _lookup(self, points: np.ndarray, rows: np.ndarray | slice) -> None:
+        distance, index = self.tree.query(points[rows], k=self.k, workers=-1)
+        distance, index = distance.reshape(len(distance), -1), index.reshape(len(index), -1)
+        self.anchor[rows] = points[rows]
+        self.candidates[rows] = index
+        for axis in range(3):
+            self.xyz[axis][rows] = self.fixed[index, axis]
+        # with every fixed point a candidate no other can be nearer
+        far = distance[:, -1] if self.k < len(self.fixed) else np.inf
+        self.slack[rows] = (far - distance[:, 0] - self._MARGIN) / 2.0
+
+    def query(self, points: np.ndarray, ahead: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Distance to and index of the nearest fixed point of each of ``points`` (N, 3).
+
+        ``ahead`` (N, 3), optional, is where the points are expected to go next:
+        points looked up again are anchored there when that still covers where
+        they are now, so that they stay valid for longer. It affects only how
+        often the tree is asked, never the answer.
+        """
+        n = len(points)
+        if self.anchor is None or len(self.anchor) != n:
+            self.anchor = np.empty((n, 3))
+            self.candidates = np.empty((n, self.k), np.intp)
+            self.xyz = np.empty((3, n, self.k))
+            self.slack = np.empty(n)
+            self._lookup(points, slice(None))
+        else:
+            stale = np.flatnonzero(self._moved(points) >= self.slack)
+            if len(stale) and ahead is not None:
+                # no farther ahead than half the old reach, so the new one likely covers both
+                go = ahead[stale]
+                length = np.sqrt((go ** 2).sum(axis=1))
+                go *= (np.minimum(length, 0.5 * self.slack[stale]) / np.maximum(length, 1e-300))[:, None]
+                target = points.copy()
+                target[stale] += go
+                self._lookup(target, stale)
+                stale = stale[self._moved(points, stale) >= self.slack[stale]]
+            if len(stale):
+                self._lookup(points, stale)
+        # squared distances to the candidates, summed over x, y, z in the tree's order
+        squared = np.subtract(self.xyz[0], points[:, :1])
+        np.square(squared, out=squared)
+        for axis in (1, 2):
+            part = np.subtract(self.xyz[axis], points[:, axis:axis + 1])
+            squared += np.square(part, out=part)
+        best = squared.argmin(axis=1)
+        rows = np.arange(n)
+        return np.sqrt(squared[rows, best]), self.candidates[rows, best]
+
+
+def _ahead(current: np.ndarray, previous: np.ndarray | None, steps: list[float]) -> np.ndarray | None:
+    """Where ICP is expected to carry the points after this iteration, from its last two steps.
+
+    ICP's steps shrink about geometrically (ratio r), so what remains of the
+    last step's motion is about r / (1 - r) times it; half of that is where
+    a lookup serves the longest. Only a hint for :class:`NearestCache`.
+    """
+    if previous is None or len(steps) < 2 or steps[-2] <= 0:
+        return None
+    ratio = min(steps[-1] / steps[-2], 0.95)
+    return (current - previous) * (0.5 * ratio / (1.0 - ratio))
+
+
 def icp(fixed: np.ndarray, moving: np.ndarray, *, max_iter: int = 100, rt: float = 0.99999,
         tt: float = 9e-8, mse_abs: float = 1e-12, max_similar: int = 0,
         max_dist: float | None = None, init: np.ndarray | None = None,
@@ -97,12 +195,14 @@ def icp(fixed: np.ndarray, moving: np.ndarray, *, max_iter: int = 100, rt: float
     """PDAL 2.10's filters.icp on two (N, 3) arrays; see the module docstring."""
     centroid = fixed.mean(axis=0)
     fixed_c, moving_c = fixed - centroid, moving - centroid
-    tree = cKDTree(fixed_c)
+    nearest_of = NearestCache(fixed_c)
     final = np.eye(4) if init is None else init.copy()
     previous_mse, similar, converged, iteration = 0.0, 0, False, 0
+    previous, steps = None, []
     for iteration in range(max_iter):
         current = moving_c @ final[:3, :3].T + final[:3, 3]
-        distance, nearest = tree.query(current)
+        distance, nearest = nearest_of.query(current, _ahead(current, previous, steps))
+        previous = current
         keep = distance <= max_dist if max_dist is not None else np.ones(len(current), bool)
         if not keep.any():
             raise RegistrationError(f"filters.icp: no moving point lies within max_dist "
@@ -110,6 +210,7 @@ def icp(fixed: np.ndarray, moving: np.ndarray, *, max_iter: int = 100, rt: float
         mse = float(distance[keep].mean())
         step = umeyama(current[keep], fixed_c[nearest[keep]], scale)
         final = final @ step
+        steps.append(float(np.linalg.norm(step[:3, 3])))
         cos_angle = 0.5 * (np.trace(step[:3, :3]) - 1)
         translation_sqr = float(step[:3, 3] @ step[:3, 3])
         is_similar = False
@@ -126,7 +227,7 @@ def icp(fixed: np.ndarray, moving: np.ndarray, *, max_iter: int = 100, rt: float
         similar = similar + 1 if is_similar else 0
         previous_mse = mse
     moved_c = moving_c @ final[:3, :3].T + final[:3, 3]
-    fitness = float(tree.query(moved_c)[0].mean())
+    fitness = float(nearest_of.query(moved_c)[0].mean())
     pre, post = np.eye(4), np.eye(4)
     pre[:3, 3], post[:3, 3] = -centroid, centroid
     return IcpResult(final, post @ final @ pre, centroid, converged, fitness, iteration + 1)
