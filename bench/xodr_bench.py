@@ -1,18 +1,22 @@
-"""Benchmark: OpenDRIVE -> GeoPackage with hdgis, against GDAL's XODR driver.
+"""Benchmark: ``hdgis xodr2gpkg`` against GDAL's XODR driver, whole processes.
 
-Converts every file of ../shared/data/xodr (beside the repository) with
-:func:`hdgis.xodr.convert` -- the whole conversion, GeoPackage written, as the
-reference timed the whole ``ogr2ogr -f GPKG out.gpkg MAP.xodr -oo EPSILON=0.1``
-(../shared/reference/xodr/timings.tsv, measured on the same kind of 2-core
-machine). Every run is a fresh subprocess, so the peak memory (the child's
-``ru_maxrss``) is that of one file, and nothing is cached between runs.
+Times what a user runs, the way ../shared/reference/xodr/timings.tsv timed
+GDAL: the whole process, interpreter start, imports and the GeoPackage written,
 
-Columns: ``convert s`` is the median wall time of the ``convert`` call in the
-child; ``process s`` the median of the whole child (interpreter start and
-imports included, closer to what a user waits for ``hdgis xodr2gpkg``);
-``cpu s`` the median CPU time of the ``convert`` call (on a shared machine
-the wall time includes waiting for a core; the CPU time does not);
-``GDAL s`` the reference median; ``ratio`` = convert / GDAL (wall / wall).
+    hdgis xodr2gpkg MAP.xodr -o OUT.gpkg --epsilon 0.1 --overwrite
+    ogr2ogr -f GPKG OUT.gpkg MAP.xodr -oo EPSILON=0.1
+
+for every file of ../shared/data/xodr. GDAL is timed live, in the same way and
+interleaved run by run, where an ``ogr2ogr`` with the XODR driver is installed;
+otherwise its stored medians (measured on the same kind of 2-core machine) are
+used and the header says so. hdgis runs as ``python -c "...cli()"`` in this
+checkout, exactly what the ``hdgis`` entry point does.
+
+Columns: ``median s`` / ``best s`` of the whole process; ``cpu s`` its median
+user + system CPU (on a shared machine the wall time includes waiting for a
+core; the CPU time does not); ``peak MB`` its max RSS; ``GDAL s`` GDAL's median;
+``ratio`` = median / GDAL median. Goals (issue 17): ratio <= 1.0 on every file,
+<= 0.6 in total. The load average is printed before and after.
 
 Usage::
 
@@ -23,8 +27,8 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -37,15 +41,8 @@ SHARED = REPO.parent / "shared"
 DATA = SHARED / "data" / "xodr"
 TIMINGS = SHARED / "reference" / "xodr" / "timings.tsv"
 
-CHILD = r"""
-import json, resource, sys, time
-from hdgis.xodr import convert
-options = json.loads(sys.argv[3])
-start, cpu = time.perf_counter(), time.process_time()
-convert(sys.argv[1], sys.argv[2], overwrite=True, **options)
-wall, cpu = time.perf_counter() - start, time.process_time() - cpu
-print(json.dumps({"wall": wall, "cpu": cpu}))
-"""
+HDGIS = "import sys; from hdgis.cli.main import cli; sys.exit(cli())"
+PER_FILE_GOAL, TOTAL_GOAL = 1.0, 0.6
 
 
 def reference_timings(path: Path = TIMINGS) -> dict[str, float]:
@@ -60,28 +57,44 @@ def reference_timings(path: Path = TIMINGS) -> dict[str, float]:
     return out
 
 
-def run_child(source: Path, options: dict, folder: Path) -> dict:
-    """One conversion in a fresh interpreter: convert wall, process wall, peak RSS (MB)."""
-    target = folder / f"{source.stem}.gpkg"
-    log = folder / "child.log"
+def gdal_live() -> bool:
+    """Whether an ``ogr2ogr`` with the XODR driver is on PATH."""
+    if shutil.which("ogrinfo") is None or shutil.which("ogr2ogr") is None:
+        return False
+    listed = subprocess.run(["ogrinfo", "--formats"], capture_output=True, text=True).stdout
+    return any(line.strip().startswith("XODR") for line in listed.splitlines())
+
+
+def timed_process(command: list[str], target: Path) -> dict:
+    """One whole process: wall, CPU (user + system) and peak RSS (MB) of that child alone."""
     start = time.perf_counter()
-    with open(log, "w+b") as sink:
-        child = subprocess.Popen([sys.executable, "-c", CHILD, str(source), str(target),
-                                  json.dumps(options)], cwd=REPO, stdout=sink, stderr=sink)
+    with tempfile.TemporaryFile() as sink:
+        child = subprocess.Popen(command, cwd=REPO, stdout=sink, stderr=sink)
         _, status, usage = os.wait4(child.pid, 0)  # this child's own rusage, not all children's
-        child.returncode = os.waitstatus_to_exitcode(status)
-        process_wall = time.perf_counter() - start
+        wall = time.perf_counter() - start
+        code = os.waitstatus_to_exitcode(status)
         sink.seek(0)
         text = sink.read().decode(errors="replace")
-    if child.returncode != 0:
-        tail = " | ".join(line.strip() for line in text.strip().splitlines()[-2:])
-        return {"error": f"exit {child.returncode}: {tail}"}
-    result = json.loads(text.strip().splitlines()[-1])
-    result["process"] = process_wall
-    result["peak_mb"] = usage.ru_maxrss / 1024  # Linux reports KiB
-    for leftover in folder.glob(f"{source.stem}.gpkg*"):
+    for leftover in target.parent.glob(f"{target.name}*"):
         leftover.unlink()
-    return result
+    if code != 0:
+        tail = " | ".join(line.strip() for line in text.strip().splitlines()[-2:])
+        return {"error": f"exit {code}: {tail}"}
+    return {"wall": wall, "cpu": usage.ru_utime + usage.ru_stime, "peak_mb": usage.ru_maxrss / 1024}
+
+
+def hdgis_command(source: Path, target: Path, arguments: argparse.Namespace) -> list[str]:
+    command = [sys.executable, "-c", HDGIS, "xodr2gpkg", str(source), "-o", str(target),
+               "--epsilon", str(arguments.epsilon), "--engine", arguments.engine, "--overwrite"]
+    return command + (["--compat", arguments.compat] if arguments.compat else [])
+
+
+def gdal_command(source: Path, target: Path, arguments: argparse.Namespace) -> list[str]:
+    return ["ogr2ogr", "-f", "GPKG", str(target), str(source), "-oo", f"EPSILON={arguments.epsilon}"]
+
+
+def _load() -> str:
+    return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -98,46 +111,60 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{arguments.data} absent: nothing to benchmark")
         return 0
     files = sorted(p for p in arguments.data.glob("*.xodr") if arguments.match in p.name)
-    gdal = reference_timings()
-    options = {"epsilon": arguments.epsilon, "compat": arguments.compat, "engine": arguments.engine}
-    print(f"hdgis convert vs GDAL ogr2ogr (EPSILON={arguments.epsilon}"
-          f"{', compat=gdal' if arguments.compat else ''}), median of {arguments.runs} runs, "
-          f"{os.cpu_count()} CPUs")
+    live = gdal_live()
+    stored = {} if live else reference_timings()
+    runs = max(1, arguments.runs)
+    print(f"hdgis xodr2gpkg vs GDAL ogr2ogr, whole processes (EPSILON={arguments.epsilon}"
+          f"{', compat=gdal' if arguments.compat else ''}), {runs} runs each, {os.cpu_count()} CPUs, "
+          f"{_load()}")
+    print("GDAL: timed live, interleaved with hdgis" if live else
+          f"GDAL: no ogr2ogr with the XODR driver here; stored medians from {TIMINGS}")
     width = max([len(p.stem) for p in files] + [24])
-    header = f"{'file':<{width}} {'MB in':>6} {'convert s':>9} {'cpu s':>7} {'process s':>9} " \
-             f"{'peak MB':>8} {'GDAL s':>7} {'ratio':>6}"
+    header = f"{'file':<{width}} {'MB in':>6} {'median s':>8} {'best s':>7} {'cpu s':>6} " \
+             f"{'peak MB':>7} {'GDAL s':>7} {'ratio':>6}"
     print(header)
     print("-" * len(header))
-    total_ours = total_cpu = total_gdal = matched_ours = 0.0
-    failures = 0
+    total_ours = total_gdal = matched_ours = 0.0
+    failures, worst = 0, 0.0
     with tempfile.TemporaryDirectory(prefix="xodr_bench_") as tmp:
         folder = Path(tmp)
         for source in files:
-            runs = [run_child(source, options, folder) for _ in range(max(1, arguments.runs))]
-            errors = [r["error"] for r in runs if "error" in r]
+            target = folder / f"{source.stem}.gpkg"
+            ours, theirs = [], []
+            for _ in range(runs):
+                ours.append(timed_process(hdgis_command(source, target, arguments), target))
+                if live:
+                    theirs.append(timed_process(gdal_command(source, target, arguments), target))
+            errors = [r["error"] for r in ours if "error" in r]
             size = source.stat().st_size / 1e6
             if errors:
                 failures += 1
                 print(f"{source.stem:<{width}} {size:6.2f}  FAILED {errors[0][:200]}")
                 continue
-            ours = statistics.median(r["wall"] for r in runs)
-            cpu = statistics.median(r["cpu"] for r in runs)
-            process = statistics.median(r["process"] for r in runs)
-            peak = max(r["peak_mb"] for r in runs)
-            reference = gdal.get(source.stem)
-            ratio = f"{ours / reference:6.2f}" if reference else f"{'-':>6}"
+            median = statistics.median(r["wall"] for r in ours)
+            best = min(r["wall"] for r in ours)
+            cpu = statistics.median(r["cpu"] for r in ours)
+            peak = max(r["peak_mb"] for r in ours)
+            good = [r["wall"] for r in theirs if "error" not in r]
+            reference = statistics.median(good) if good else stored.get(source.stem)
+            ratio = f"{median / reference:6.2f}" if reference else f"{'-':>6}"
             shown = f"{reference:7.3f}" if reference else f"{'-':>7}"
-            print(f"{source.stem:<{width}} {size:6.2f} {ours:9.3f} {cpu:7.3f} {process:9.3f} "
-                  f"{peak:8.0f} {shown} {ratio}", flush=True)
-            total_ours += ours
-            total_cpu += cpu
+            print(f"{source.stem:<{width}} {size:6.2f} {median:8.3f} {best:7.3f} {cpu:6.3f} "
+                  f"{peak:7.0f} {shown} {ratio}", flush=True)
+            total_ours += median
             if reference:
                 total_gdal += reference
-                matched_ours += ours
+                matched_ours += median
+                worst = max(worst, median / reference)
     print("-" * len(header))
     ratio = f"{matched_ours / total_gdal:6.2f}" if total_gdal else f"{'-':>6}"  # same files only
-    print(f"{'total (files converted)':<{width}} {'':>6} {total_ours:9.3f} {total_cpu:7.3f} "
-          f"{'':>9} {'':>8} {total_gdal:7.3f} {ratio}")
+    print(f"{'total (files converted)':<{width}} {'':>6} {total_ours:8.3f} {'':>7} {'':>6} "
+          f"{'':>7} {total_gdal:7.3f} {ratio}")
+    if total_gdal:
+        total = matched_ours / total_gdal
+        print(f"goals: every file <= {PER_FILE_GOAL:.1f} x GDAL: worst {worst:.2f} x "
+              f"({'met' if worst <= PER_FILE_GOAL else 'MISSED'}); total <= {TOTAL_GOAL:.1f} x: {total:.2f} x "
+              f"({'met' if total <= TOTAL_GOAL else 'MISSED'}); {_load()}")
     if failures:
         print(f"{failures} file(s) failed")
     return 1 if failures else 0

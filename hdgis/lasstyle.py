@@ -26,7 +26,7 @@ from __future__ import annotations
 import sys
 import uuid
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
+from hdgis._xml import quoteattr
 
 from hdgis.catalog import Catalog, load_catalog
 

@@ -217,7 +217,7 @@ def _write_cog(path: Path, data: np.ndarray, grids: CloudGrids, descriptions: li
 
 def paletted_qml(catalog: Catalog | None = None) -> str:
     """QGIS' paletted raster style of the class raster: each code in its class colour and name."""
-    from xml.sax.saxutils import quoteattr
+    from hdgis._xml import quoteattr
 
     catalog = catalog or load_catalog()
     seen: dict[int, tuple[str, str]] = {}

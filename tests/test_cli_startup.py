@@ -51,3 +51,34 @@ def test_synth_package_names_resolve_lazily() -> None:
     assert hdgis.synth.SynthConfig().density > 0
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         hdgis.synth.nope  # noqa: B018
+
+
+def test_conversion_imports_only_what_it_writes_with(tmp_path) -> None:
+    """A whole ``xodr2gpkg`` run (styles included) loads no GIS stack and no URL/e-mail machinery."""
+    source = tmp_path / "straight.xodr"
+    source.write_text(
+        '<OpenDRIVE><header revMajor="1" revMinor="6"/><road id="1" length="20" junction="-1">'
+        '<planView><geometry s="0" x="0" y="0" hdg="0" length="20"><line/></geometry></planView>'
+        '<lanes><laneSection s="0"><center><lane id="0" type="none"/></center><right>'
+        '<lane id="-1" type="driving"><width sOffset="0" a="3.5" b="0" c="0" d="0"/></lane>'
+        '</right></laneSection></lanes></road></OpenDRIVE>')
+    args = ["hdgis", "xodr2gpkg", str(source), "-o", str(tmp_path / "out.gpkg"), "--overwrite"]
+    code = (f"import sys; sys.argv = {args!r}\nfrom hdgis.cli.main import cli\n"
+            "try:\n    cli()\nexcept SystemExit as done:\n    assert done.code in (0, None), done.code")
+    loaded = _heavy_after(code)
+    assert set(loaded) <= {"numpy", "lxml", "sqlite3"}, loaded  # the parser, the arrays, the writer
+    probe = code + "\nimport sys\nprint('HEAVY:' + ','.join(m for m in ('urllib.request', 'http.client', " \
+                   "'email', 'xml.sax') if m in sys.modules))"
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "out.gpkg").exists()
+    assert result.stdout.strip().splitlines()[-1] == "HEAVY:", result.stdout
+
+
+def test_quoteattr_quotes_as_the_standard_library_does() -> None:
+    from xml.sax.saxutils import quoteattr as standard
+
+    from hdgis._xml import quoteattr
+
+    for text in ["", "plain", 'a<b & "c"', "it's", "\"it's\"", "tab\there\nnew\rline", "é > ü"]:
+        assert quoteattr(text) == standard(text)

@@ -40,7 +40,7 @@ import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
+from hdgis._xml import quoteattr
 
 from hdgis.catalog import SURFACE, UNKNOWN, UNMAPPED, Catalog, Rule, load_catalog
 from hdgis.errors import InputError, OutputError
