@@ -8,13 +8,17 @@ which includes PDAL's start-up), and compares with PDAL's outputs.
 
 Usage::
 
-    .venv/bin/python bench/pdal_reference.py [--runs 3]
+    .venv/bin/python bench/pdal_reference.py [--runs 3] [--pipelines icp]
+
+``cpu s`` is the median CPU time of the pipeline (all threads): on a shared machine
+the wall time includes waiting for a core, the CPU time does not.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -34,10 +38,10 @@ overrides = {
     "join": {"readers.las.filename": f"{ref}/scene_fixed.las",
              "filters.neighborclassifier.candidate": f"{ref}/scene_candidates.las", "writers.las.filename": out},
 }[name]
-start = time.perf_counter()
+start, cpu = time.perf_counter(), time.process_time()
 result = run_pipeline(f"{ref}/{name}.json", overrides, engine="native", overwrite=True)
-wall = time.perf_counter() - start
-print(json.dumps({"wall": wall, "metadata": result.metadata}, default=str))
+wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+print(json.dumps({"wall": wall, "cpu": cpu, "metadata": result.metadata}, default=str))
 """
 
 
@@ -55,15 +59,20 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--pipelines", default="decimate,icp,join", help="comma-separated subset")
     args = parser.parse_args()
     reference = {line.split("\t")[0]: float(line.split("\t")[1])
                  for line in (REF / "timings.tsv").read_text().splitlines()[1:] if line.strip()}
     with tempfile.TemporaryDirectory() as tmp:
         rows = []
+        wanted = args.pipelines.split(",")
         for name, pdal_out in (("decimate", "decimated.las"), ("icp", "moved.las"), ("join", "joined.las")):
+            if name not in wanted:
+                continue
             out = Path(tmp) / f"{name}.las"
             runs = [_run(name, out) for _ in range(args.runs)]
             wall = statistics.median(r["wall"] for r in runs)
+            cpu = statistics.median(r["cpu"] for r in runs)
             ours, pdal = laspy.read(out), laspy.read(REF / pdal_out)
             a = np.column_stack([ours.X, ours.Y, ours.Z])
             b = np.column_stack([pdal.X, pdal.Y, pdal.Z])
@@ -85,10 +94,11 @@ def main() -> None:
             if name == "join":
                 mismatch = int((np.asarray(ours.classification) != np.asarray(pdal.classification)).sum())
                 detail += f"; labels differing: {mismatch} of {len(b)}"
-            rows.append((name, wall, reference.get(name, float("nan")), detail))
-    print(f"{'pipeline':10s} {'native s':>9s} {'PDAL s':>8s} {'ratio':>6s}")
-    for name, wall, ref_wall, detail in rows:
-        print(f"{name:10s} {wall:9.2f} {ref_wall:8.2f} {wall / ref_wall:6.2f}  {detail}")
+            rows.append((name, wall, cpu, reference.get(name, float("nan")), detail))
+    load = " ".join(f"{v:.2f}" for v in os.getloadavg())
+    print(f"{'pipeline':10s} {'native s':>9s} {'cpu s':>6s} {'PDAL s':>8s} {'ratio':>6s}  (load average {load})")
+    for name, wall, cpu, ref_wall, detail in rows:
+        print(f"{name:10s} {wall:9.2f} {cpu:6.2f} {ref_wall:8.2f} {wall / ref_wall:6.2f}  {detail}")
 
 
 if __name__ == "__main__":

@@ -83,13 +83,13 @@ def _strip_triangles(a: np.ndarray, b: np.ndarray, flip: bool) -> np.ndarray:
     if len(a) < 2:
         return np.empty((0, 3, 3))
     a0, a1, b0, b1 = a[:-1], a[1:], b[:-1], b[1:]
-    if flip:
-        t1 = np.stack([b0, a1, b1], axis=1)
-        t2 = np.stack([b0, a0, a1], axis=1)
-    else:
-        t1 = np.stack([b0, b1, a1], axis=1)
-        t2 = np.stack([b0, a1, a0], axis=1)
-    return np.stack([t1, t2], axis=1).reshape(-1, 3, 3)
+    # one array filled by corner (called thousands of times per map: no stacking temporaries)
+    out = np.empty((len(a) - 1, 2, 3, 3), np.result_type(a, b))
+    corners = ((b0, a1, b1), (b0, a0, a1)) if flip else ((b0, b1, a1), (b0, a1, a0))
+    for k, triangle in enumerate(corners):
+        for j, vertex in enumerate(triangle):
+            out[:, k, j] = vertex
+    return out.reshape(-1, 3, 3)
 
 
 class RoadGeometry:
@@ -704,8 +704,11 @@ def now(geo: "RoadGeometry", finisher):
 
 def _unique(values: np.ndarray) -> np.ndarray:
     """Sorted unique finite values (a NaN never enters libOpenDRIVE's std::set)."""
-    values = np.unique(values)
-    return values[~np.isnan(values)]
+    # np.unique's own steps (flatten, sort, drop repeats) without its per-call overhead
+    values = np.sort(values, axis=None)
+    keep = ~np.isnan(values)
+    keep[1:] &= values[1:] != values[:-1]
+    return values[keep]
 
 
 def _thin(s: np.ndarray, eps: float) -> np.ndarray:
