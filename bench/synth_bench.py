@@ -49,6 +49,7 @@ CANDIDATE_MAPS = (REPO / "sample_data" / "town.xodr",
 #: Goals of issue 3.
 SYNTH_GOAL = 10e6   # points/s on 2 cores
 RAYS_GOAL = 2e6     # rays/s
+END_TO_END_GOAL = 2.5e6  # rays/s of the whole simulation (issue 17)
 
 
 def default_map() -> Path:
@@ -227,7 +228,7 @@ def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repe
     print(f"  scan stage, 1 thread:  best {scan_one:.3f} s -> {rays / scan_one / 1e6:6.2f} M rays/s wall, "
           f"{rays / scan_one_cpu / 1e6:6.2f} M rays per CPU second")
     print(f"  end to end (world + scene + scan + georef): best {best_total:.3f} s (cold {cold:.2f} s) "
-          f"-> {_goal(rays / best_total, RAYS_GOAL, 'rays')}")
+          f"-> {_goal(rays / best_total, END_TO_END_GOAL, 'rays')}")
     print(f"  stages (best of {repeat}): world {stages['world']:.3f} s, Embree scene {stages['scene']:.3f} s, "
           f"scan {stages['scan']:.3f} s")
     print(f"  bare Embree, 1 thread, random beams: {embree / 1e6:.2f} M rays/s wall, "
@@ -288,7 +289,8 @@ def main(argv: list[str] | None = None) -> None:
     cpus = len(os.sched_getaffinity(0))
     print(f"cpus available: {cpus}, {_load()} (1/5/15 min), {min(cpus, 2)}-thread speed-up of a trivially "
           f"parallel numpy loop right now: {_parallel_speedup(min(cpus, 2)):.2f}x")
-    print(f"goals: synth >= {SYNTH_GOAL / 1e6:g} M points/s on 2 cores, simulate >= {RAYS_GOAL / 1e6:g} M rays/s")
+    print(f"goals: synth >= {SYNTH_GOAL / 1e6:g} M points/s on 2 cores, simulate >= {RAYS_GOAL / 1e6:g} M rays/s "
+          f"(scan stage), >= {END_TO_END_GOAL / 1e6:g} M rays/s end to end")
     if not args.no_synth:
         methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
         bench_synth(args.map or default_map(), args.density, args.repeat, methods, args.threads)

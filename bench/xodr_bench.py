@@ -22,6 +22,7 @@ Usage::
 
     .venv/bin/python bench/xodr_bench.py                 # all files, 3 runs each
     .venv/bin/python bench/xodr_bench.py --runs 5 --compat gdal --match esmini
+    .venv/bin/python bench/xodr_bench.py --checkout ../main    # another checkout's hdgis
 """
 
 from __future__ import annotations
@@ -65,11 +66,12 @@ def gdal_live() -> bool:
     return any(line.strip().startswith("XODR") for line in listed.splitlines())
 
 
-def timed_process(command: list[str], target: Path) -> dict:
+def timed_process(command: list[str], target: Path, checkout: Path = REPO) -> dict:
     """One whole process: wall, CPU (user + system) and peak RSS (MB) of that child alone."""
     start = time.perf_counter()
     with tempfile.TemporaryFile() as sink:
-        child = subprocess.Popen(command, cwd=REPO, stdout=sink, stderr=sink)
+        child = subprocess.Popen(command, cwd=checkout, env={**os.environ, "PYTHONPATH": str(checkout)},
+                                 stdout=sink, stderr=sink)
         _, status, usage = os.wait4(child.pid, 0)  # this child's own rusage, not all children's
         wall = time.perf_counter() - start
         code = os.waitstatus_to_exitcode(status)
@@ -106,6 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--engine", default="native")
     parser.add_argument("--match", default="", help="only files whose name contains this")
     parser.add_argument("--data", type=Path, default=DATA)
+    parser.add_argument("--checkout", type=Path, default=REPO,
+                        help="the hdgis checkout to time (default this one; another for a before/after pair)")
     arguments = parser.parse_args(argv)
     if not arguments.data.is_dir():
         print(f"{arguments.data} absent: nothing to benchmark")
@@ -117,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"hdgis xodr2gpkg vs GDAL ogr2ogr, whole processes (EPSILON={arguments.epsilon}"
           f"{', compat=gdal' if arguments.compat else ''}), {runs} runs each, {os.cpu_count()} CPUs, "
           f"{_load()}")
+    print(f"hdgis: {arguments.checkout.resolve()}")
     print("GDAL: timed live, interleaved with hdgis" if live else
           f"GDAL: no ogr2ogr with the XODR driver here; stored medians from {TIMINGS}")
     width = max([len(p.stem) for p in files] + [24])
@@ -124,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
              f"{'peak MB':>7} {'GDAL s':>7} {'ratio':>6}"
     print(header)
     print("-" * len(header))
-    total_ours = total_gdal = matched_ours = 0.0
+    total_ours = total_cpu = total_gdal = matched_ours = 0.0
     failures, worst = 0, 0.0
     with tempfile.TemporaryDirectory(prefix="xodr_bench_") as tmp:
         folder = Path(tmp)
@@ -132,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
             target = folder / f"{source.stem}.gpkg"
             ours, theirs = [], []
             for _ in range(runs):
-                ours.append(timed_process(hdgis_command(source, target, arguments), target))
+                ours.append(timed_process(hdgis_command(source, target, arguments), target, arguments.checkout))
                 if live:
                     theirs.append(timed_process(gdal_command(source, target, arguments), target))
             errors = [r["error"] for r in ours if "error" in r]
@@ -152,13 +157,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{source.stem:<{width}} {size:6.2f} {median:8.3f} {best:7.3f} {cpu:6.3f} "
                   f"{peak:7.0f} {shown} {ratio}", flush=True)
             total_ours += median
+            total_cpu += cpu
             if reference:
                 total_gdal += reference
                 matched_ours += median
                 worst = max(worst, median / reference)
     print("-" * len(header))
     ratio = f"{matched_ours / total_gdal:6.2f}" if total_gdal else f"{'-':>6}"  # same files only
-    print(f"{'total (files converted)':<{width}} {'':>6} {total_ours:8.3f} {'':>7} {'':>6} "
+    print(f"{'total (files converted)':<{width}} {'':>6} {total_ours:8.3f} {'':>7} {total_cpu:6.2f} "
           f"{'':>7} {total_gdal:7.3f} {ratio}")
     if total_gdal:
         total = matched_ours / total_gdal
