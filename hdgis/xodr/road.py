@@ -466,8 +466,11 @@ def now(geo: "RoadGeometry", finisher):
 
 def _unique(values: np.ndarray) -> np.ndarray:
     """Sorted unique finite values (a NaN never enters libOpenDRIVE's std::set)."""
-    values = np.unique(values)
-    return values[~np.isnan(values)]
+    # np.unique's own steps (flatten, sort, drop repeats) without its per-call overhead
+    values = np.sort(values, axis=None)
+    keep = ~np.isnan(values)
+    keep[1:] &= values[1:] != values[:-1]
+    return values[keep]
 
 
 def _thin(s: np.ndarray, eps: float) -> np.ndarray:
