@@ -66,7 +66,8 @@ def test_conversion_imports_only_what_it_writes_with(tmp_path) -> None:
     code = (f"import sys; sys.argv = {args!r}\nfrom hdgis.cli.main import cli\n"
             "try:\n    cli()\nexcept SystemExit as done:\n    assert done.code in (0, None), done.code")
     loaded = _heavy_after(code)
-    assert set(loaded) <= {"numpy", "lxml", "sqlite3"}, loaded  # the parser, the arrays, the writer
+    # the parser, the arrays, the valid footprints (shapely's plan union) and the writer
+    assert set(loaded) <= {"numpy", "lxml", "shapely", "sqlite3"}, loaded
     probe = code + "\nimport sys\nprint('HEAVY:' + ','.join(m for m in ('urllib.request', 'http.client', " \
                    "'email', 'xml.sax') if m in sys.modules))"
     result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
