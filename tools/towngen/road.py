@@ -222,6 +222,16 @@ def cylinder(road: Road, s: float, t: float, type_: str, name: str, radius: floa
     return obj
 
 
+def cylinder_row(road: Road, s: float, t: float, type_: str, name: str, radius: float, height: float,
+                 length: float, distance: float) -> dict:
+    """A cylinder repeated every ``distance`` m over ``length`` m at a constant t, size and height."""
+    obj = cylinder(road, s, t, type_, name, radius, height)
+    obj["repeat"] = [dict(s=s, length=length, distance=distance, tStart=t, tEnd=t,
+                          heightStart=height, heightEnd=height, zOffsetStart=0.0, zOffsetEnd=0.0,
+                          radiusStart=radius, radiusEnd=radius)]
+    return obj
+
+
 def box(road: Road, s: float, t: float, type_: str, name: str, length: float, width: float,
         height: float, hdg: float = 0.0) -> dict:
     obj = {"attrs": dict(id=next_id("object"), name=name, type=type_, s=s, t=t, zOffset=0.0,

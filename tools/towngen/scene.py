@@ -11,7 +11,7 @@ from towngen.dimensions import (BOLD_WIDTH, DASH_WIDTH, H_CURB, JUNCTION_HALF, W
                                 W_PARKING, W_SIDEWALK, W_STRIP, Z_JUNCTION)
 from towngen.geometry import Arc, Cubic, Line, Primitive, Spiral, bend, hermite, placed, ramp, s_bend, smooth
 from towngen.road import (Lane, Mark, MarkLine, Road, RoadLink, Section, box, building, chain_sections, cylinder,
-                          dashed, next_id, outline_local, reset_ids, signal, solid, standard_side, urban_lanes,
+                          cylinder_row, dashed, next_id, outline_local, reset_ids, signal, solid, standard_side, urban_lanes,
                           world_outline)
 
 
@@ -199,10 +199,7 @@ def populate(arms: dict[str, Road], every: dict[str, Road]) -> None:
 
     # ---- Road 2: bollards, traffic light, signs, guard rail, lamps, buildings
     t_bollard = r2.curb_side_t(14.0, 1, into=0.3)
-    bollards = cylinder(r2, 14.0, t_bollard, "obstacle", "bollard", 0.1, 0.9)
-    bollards["repeat"] = [dict(s=14.0, length=12.0, distance=1.5, tStart=t_bollard, tEnd=t_bollard,
-                               heightStart=0.9, heightEnd=0.9, zOffsetStart=0.0, zOffsetEnd=0.0,
-                               radiusStart=0.1, radiusEnd=0.1)]
+    cylinder_row(r2, 14.0, t_bollard, "obstacle", "bollard", 0.1, 0.9, length=12.0, distance=1.5)
     stop(r2, 3.25, 3.5, 1)
     signal(r2, 30.0, r2.curb_side_t(30.0, 1), type_="306", name="Vorfahrtstraße", orientation="-",
            z_offset=2.0, width=0.6, height=0.6, lanes=(1, 1))
@@ -233,10 +230,7 @@ def populate(arms: dict[str, Road], every: dict[str, Road]) -> None:
 
     # ---- Road 3: tree row (repeat), yield and speed signs, lamps, buildings
     t_trees = float(r3.border(30.0, 2)[0]) + W_STRIP / 2
-    trees = cylinder(r3, 26.0, t_trees, "tree", "linden", 1.4, 9.0)
-    trees["repeat"] = [dict(s=26.0, length=81.0, distance=9.0, tStart=t_trees, tEnd=t_trees,
-                            heightStart=9.0, heightEnd=9.0, zOffsetStart=0.0, zOffsetEnd=0.0,
-                            radiusStart=1.4, radiusEnd=1.4)]
+    cylinder_row(r3, 26.0, t_trees, "tree", "linden", 1.4, 9.0, length=81.0, distance=9.0)
     stop(r3, 3.25, 3.5, 1)
     signal(r3, 9.0, r3.curb_side_t(9.0, 1), type_="205", name="Vorfahrt gewähren", orientation="-",
            z_offset=2.0, width=0.9, height=0.8, lanes=(1, 1))
