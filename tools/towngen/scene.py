@@ -11,8 +11,8 @@ from towngen.dimensions import (BOLD_WIDTH, DASH_WIDTH, H_CURB, JUNCTION_HALF, W
                                 W_PARKING, W_SIDEWALK, W_STRIP, Z_JUNCTION)
 from towngen.geometry import Arc, Cubic, Line, Primitive, Spiral, bend, hermite, placed, ramp, s_bend, smooth
 from towngen.road import (Lane, Mark, MarkLine, Road, RoadLink, Section, box, building, chain_sections, cylinder,
-                          cylinder_row, dashed, next_id, outline_local, reset_ids, signal, solid, standard_side, urban_lanes,
-                          world_outline)
+                          cylinder_row, dashed, next_id, outline_local, reset_ids, signal, solid, standard_side,
+                          urban_lanes, world_outline)
 
 
 def centre_leitlinie(s_offset: float) -> Mark:
