@@ -5,7 +5,10 @@ shipped model. Peak memory is measured on the held-out scan and on a copy tiled 
 side ``--copies`` times (default 4); the
 per-point slope between the two gives the 50 M estimate, printed as an extrapolation;
 ``--copies 46`` (50.7 M points, about 10 minutes on two cores) measures it instead.
-Where CUDA is present the throughput is printed for both devices.
+Where CUDA is present the throughput is printed for both devices. Beside each wall-clock
+throughput the bench prints points per CPU-second of this process: on a shared machine the
+wall-clock figure measures the other work too, the CPU figure does not (two cores give at
+most twice it).
 
     nice .venv/bin/python bench/learn_bench.py
 """
@@ -86,20 +89,21 @@ def inference_bench(test_scan: Path, args, catalog, devices: list[str]) -> None:
     test = read_cloud(test_scan)
     for device in devices:
         predictor = Predictor(args.model, catalog, device)
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         predictor.predict_cloud(test)
-        s = time.perf_counter() - t
+        s, cpu = time.perf_counter() - t, time.process_time() - cpu
         print(f"inference on {device}: {len(test):,} points in {s:.1f} s = {len(test) / s:,.0f} points/s "
-              f"(features, blocks and network; {predictor.tile:g} m tiles; load {os.getloadavg()[0]:.1f})")
+              f"(features, blocks and network; {predictor.tile:g} m tiles; load {os.getloadavg()[0]:.1f}; "
+              f"{len(test) / cpu:,.0f} points per CPU-second)")
     # what the thread pool and the larger tiles give, back to back on the same machine state
     trained_tile = float(predictor.config["data"]["tile"])
     for tile, workers in ((trained_tile, 1), (trained_tile, None), (2 * trained_tile, 1), (2 * trained_tile, None)):
         predictor.tile = tile
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         predictor.predict(test.xyz, test.dims, workers=workers)
-        s = time.perf_counter() - t
+        s, cpu = time.perf_counter() - t, time.process_time() - cpu
         print(f"  {tile:g} m tiles, {workers or 'default'} workers: {len(test) / s:,.0f} points/s "
-              f"(load {os.getloadavg()[0]:.1f})")
+              f"(load {os.getloadavg()[0]:.1f}; {len(test) / cpu:,.0f} points per CPU-second)")
 
     # peak memory of the streamed command on two sizes
     big = CACHE / f"marcel_x{args.copies}.laz"

@@ -308,3 +308,21 @@ def test_furnished_map_adds_furniture_beside_the_lanes_only(tmp_path) -> None:
     assert not lanes.contains(points(np.c_[centres.x, centres.y])).any()
     # the rest of the map is unchanged
     assert before["Lane"].geometry.geom_equals_exact(after["Lane"].geometry, 0.0).all()
+
+
+def test_a_time_budget_shortens_the_schedule_so_the_learning_rate_still_anneals(tmp_path, monkeypatch) -> None:
+    # a clock that advances 5 s per reading: the first epoch takes 15 s, so a 60 s budget
+    # fits 4 of the 12 configured epochs, and the rate must have decayed by their end
+    ticks = iter(range(0, 10_000, 5))
+    monkeypatch.setattr("hdgis.learn.train._clock", lambda: float(next(ticks)))
+    cloud, _ = scene()
+    cfg = config(tmp_path, epochs=12, max_minutes=1.0)
+    from hdgis.catalog import load_catalog
+    from hdgis.learn.data import model_labels
+    catalog = load_catalog()
+    labels = model_labels(cloud, "truth", catalog.remap("thesis9"), catalog)
+    d = cfg["data"]
+    blocks = cloud_blocks(cloud, d["features"], d["scales"], d["k"], d["tile"], d["margin"], labels)
+    history = train(cfg, progress=False, blocks=(blocks, blocks))["history"]
+    assert len(history) == 4
+    assert history[-1]["lr"] < 1e-4 * cfg["train"]["lr"]

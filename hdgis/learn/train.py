@@ -12,12 +12,12 @@ import copy
 import logging
 import math
 import pickle
-import time
 import tomllib
 import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from time import perf_counter as _clock
 
 import numpy as np
 import torch
@@ -354,13 +354,16 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
                                                    total_steps=steps_per_epoch * tr["epochs"])
     draw = block_sampler(train_blocks, classes, tr["sampling"])
     best, best_state, stale, history = -1.0, None, 0, []
-    started = time.perf_counter()
+    planned = tr["epochs"]
+    started = _clock()
     for epoch in range(tr["epochs"]):
+        if epoch >= planned:
+            break
         model.train()
         order = draw(rng)
         steps = range(0, steps_per_epoch * tr["batch"], tr["batch"])
         bar = tqdm(steps, desc=f"epoch {epoch + 1}/{tr['epochs']}", disable=not progress, leave=False)
-        t0, losses = time.perf_counter(), []
+        t0, losses = _clock(), []
         for s in bar:
             batch = [train_blocks[i] for i in order[s:s + tr["batch"]]]
             if m["name"] == "geopointnet":
@@ -378,9 +381,17 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
             bar.set_postfix(loss=f"{np.mean(losses):.4f}")
         val = score(model, m["name"], val_blocks or train_blocks, device, classes,
                     remap.default if tr["ignore_other"] else None)
-        seconds = time.perf_counter() - t0
+        seconds = _clock() - t0
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)) if losses else 0.0,
-                        "seconds": seconds, **val})
+                        "seconds": seconds, "lr": optimiser.param_groups[0]["lr"], **val})
+        if epoch == 0 and tr["max_minutes"]:
+            planned = epochs_within(tr["epochs"], _clock() - started, 60 * tr["max_minutes"])
+            if planned < tr["epochs"]:
+                # anneal within the epochs that fit: a run cut off by the clock mid-schedule
+                # ended at a high learning rate and kept a checkpoint of chance (make demo)
+                log.info("time budget: %d of %d epochs fit; the learning rate anneals over those",
+                         planned, tr["epochs"])
+                schedule = _anneal(optimiser, steps_per_epoch * (planned - 1))
         line = (f"epoch {epoch + 1}: loss {history[-1]['loss']:.4f}, val OA {val['oa']:.4f}, "
                 f"macro-F1 {val['macro_f1']:.4f}, mIoU {val['miou']:.4f} ({seconds:.1f} s)")
         if progress:
@@ -393,7 +404,7 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
             stale += 1
             if stale >= tr["patience"]:
                 break
-        if tr["max_minutes"] and time.perf_counter() - started > 60 * tr["max_minutes"]:
+        if tr["max_minutes"] and _clock() - started > 60 * tr["max_minutes"]:
             break
     checkpoint = {
         "format": FORMAT, "model": m["name"], "state_dict": best_state or model.state_dict(),
@@ -403,6 +414,27 @@ def train(config: dict, progress: bool = True, blocks: tuple[list[Block], list[B
     }
     save_checkpoint(checkpoint, output, overwrite=True)
     return checkpoint
+
+
+def epochs_within(epochs: int, first_epoch_seconds: float, budget_seconds: float) -> int:
+    """How many of ``epochs`` fit the time budget, judged by the first (done) epoch's time.
+
+    >>> epochs_within(8, 70.0, 300.0), epochs_within(8, 30.0, 600.0), epochs_within(8, 400.0, 300.0)
+    (4, 8, 1)
+    """
+    return max(1, min(epochs, int(budget_seconds // max(first_epoch_seconds, 1e-9))))
+
+
+def _anneal(optimiser: torch.optim.Optimizer, steps: int) -> torch.optim.lr_scheduler.LambdaLR:
+    """The rest of a one-cycle schedule from its peak: a cosine decay of the current rate
+    over ``steps`` optimiser steps, to the full cycle's final rate (peak / 25 / 1e4)."""
+    final = 1.0 / (25.0 * 1e4)
+
+    def factor(step: int) -> float:
+        return final + (1.0 - final) * 0.5 * (1.0 + math.cos(math.pi * min(step, steps) / max(steps, 1)))
+    for group in optimiser.param_groups:  # LambdaLR scales the rate it finds at its start
+        group["lr"] = group["initial_lr"] = group["max_lr"]
+    return torch.optim.lr_scheduler.LambdaLR(optimiser, factor)
 
 
 def _thesis_sample(b: Block, n_points: int, rng: np.random.Generator) -> Block:
