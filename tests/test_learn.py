@@ -111,6 +111,19 @@ def test_predictions_do_not_depend_on_the_number_of_threads(trained) -> None:
     assert np.all(three.blocks == 1)
 
 
+def test_a_scan_that_writes_zero_returns_is_read_as_single_returns(trained) -> None:
+    # LAS says every echo is return 1 of at least 1; simulators and converters that write 0
+    # must not feed the model a value it never saw (on the held-out scan of the acceptance
+    # bench, zeros took the shipped model's 9-class accuracy from 0.76 to 0.42)
+    _, path, cloud = trained
+    predictor = Predictor(path)
+    ones = predictor.predict_cloud(cloud)
+    zero = {**cloud.dims, "number_of_returns": np.zeros(len(cloud), np.uint8)}
+    zeros = predictor.predict(cloud.xyz, zero)
+    assert np.array_equal(zeros.class_id, ones.class_id)
+    assert np.array_equal(zeros.confidence, ones.confidence)
+
+
 def test_feature_jitter_changes_heights_and_intensity_but_not_labels_or_shape() -> None:
     from hdgis.learn.train import jitter_features
     rng = np.random.default_rng(3)

@@ -248,7 +248,12 @@ def voxel_features(pyramid: Pyramid, dims: dict[str, np.ndarray], features: Sequ
             dim = _DIMENSIONS[name]
             if dim not in dims:
                 raise InputError(f"feature {name!r} needs the LAS dimension {dim!r}, which the cloud lacks")
-            values = mean(dims[dim])
+            raw = dims[dim]
+            if name in ("return_number", "number_of_returns"):
+                # every echo is at least return 1 of 1: files that write 0 (some simulators
+                # and converters) must read as 1, not as an input the model never saw
+                raw = np.maximum(raw, 1)
+            values = mean(raw)
             if name == "intensity":
                 values = np.log(np.maximum(values, 1.0) / max(float(np.median(values)), 1.0))
             elif name == "scan_angle":
