@@ -124,6 +124,23 @@ def test_a_scan_that_writes_zero_returns_is_read_as_single_returns(trained) -> N
     assert np.array_equal(zeros.confidence, ones.confidence)
 
 
+def test_height_features_ignore_isolated_echoes_under_the_road_and_above_it() -> None:
+    # multipath echoes under the road and dust above it: one such echo used to set the
+    # ground (or the top) of every point within 3 m around it
+    from hdgis.learn.features import build_pyramid, voxel_features
+    rng = np.random.default_rng(4)
+    floor = np.c_[rng.uniform(0, 20, (40_000, 2)), rng.normal(0, 0.01, 40_000)]
+    spots = rng.uniform(2, 18, (6, 2))
+    outliers = np.c_[np.r_[spots, spots], np.r_[np.full(6, -3.0), np.full(6, 15.0)]]
+    xyz = np.r_[floor, outliers]
+    pyramid = build_pyramid(xyz, (0.2, 0.6), 8)
+    features = voxel_features(pyramid, {}, ["height", "top"])
+    on_floor = np.abs(pyramid.levels[0].xyz[:, 2]) < 0.5
+    assert on_floor.sum() > 9000
+    assert np.abs(features[on_floor, 0]).max() < 0.1    # height above the floor, not the echo
+    assert features[on_floor, 1].max() < 0.1            # the top of the floor, not the dust
+
+
 def test_feature_jitter_changes_heights_and_intensity_but_not_labels_or_shape() -> None:
     from hdgis.learn.train import jitter_features
     rng = np.random.default_rng(3)

@@ -34,6 +34,13 @@ FEATURES: dict[str, int | None] = {
     "xyz": 3, "intensity": 1, "return_number": 1, "number_of_returns": 1, "scan_angle": 1,
     "normals": 3, "height": 1, "top": 1, **{name: None for name in EIGEN_FEATURES},
 }
+#: Echoes per ground (2 m) or top (0.5 m) cell that the height features ignore at the
+#: extreme: at least this many voxels, or those holding this share of the cell's echoes
+#: (an isolated echo is a voxel of its own, so voxels over-count outliers). Real scans hold
+#: multipath echoes under the road and dust above it, and one of them set the plain minimum
+#: of a whole window (0.05 % of the held-out scan's points placed 0.5-5 m under it took the
+#: shipped model's 9-class accuracy from 0.76 to 0.60).
+OUTLIERS = (2, 0.02)
 #: The LAS dimension each point attribute feature reads.
 _DIMENSIONS = {"intensity": "intensity", "return_number": "return_number",
                "number_of_returns": "number_of_returns", "scan_angle": "scan_angle"}
@@ -160,32 +167,76 @@ def build_pyramid(xyz: np.ndarray, scales: Sequence[float] = (0.1, 0.4, 1.6), k:
     return Pyramid(levels, point_voxel)
 
 
-def _window(xy: np.ndarray, z: np.ndarray, cell: float, reduce: np.ufunc, fill: float) -> np.ndarray:
-    """Per point: ``reduce`` (np.minimum or np.maximum) of ``z`` over the 3 x 3 cells around it."""
+def _window(xy: np.ndarray, z: np.ndarray, cell: float, reduce: np.ufunc, fill: float,
+            skip: int = 0, share: float = 0.0, weight: np.ndarray | None = None) -> np.ndarray:
+    """Per point: ``reduce`` (np.minimum or np.maximum) of ``z`` over the 3 x 3 cells around it.
+
+    ``skip`` > 0 takes in each cell the extreme after the ``skip`` most extreme points (or
+    after those that hold ``share`` of the cell's ``weight``, e.g. the echoes of voxel
+    centroids, where they are more), so that as many isolated outliers per cell (multipath echoes under the road, dust or birds
+    above it) do not set the ground or the top of a whole window; a point whose window holds
+    no cell of more than ``skip`` points falls back to the plain extreme.
+    """
     ij = np.floor(xy / cell).astype(np.int64)
     ij -= ij.min(axis=0)
     shape = tuple(ij.max(axis=0) + 3)  # one empty cell of padding each side
+    cells = (ij[:, 0] + 1, ij[:, 1] + 1)
+
+    def windowed(grid: np.ndarray) -> np.ndarray:
+        window = np.full_like(grid, fill)
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):  # nine shifted views, not a loop over points
+                reduce(window, np.roll(np.roll(grid, di, axis=0), dj, axis=1), out=window)
+        return window[cells]
+
     grid = np.full(shape, fill)
-    reduce.at(grid, (ij[:, 0] + 1, ij[:, 1] + 1), z)
-    window = np.full_like(grid, fill)
-    for di in (-1, 0, 1):
-        for dj in (-1, 0, 1):  # nine shifted views, not a loop over points
-            reduce(window, np.roll(np.roll(grid, di, axis=0), dj, axis=1), out=window)
-    return window[ij[:, 0] + 1, ij[:, 1] + 1]
+    reduce.at(grid, cells, z)
+    plain = windowed(grid)
+    if skip <= 0:
+        return plain
+    key = np.ravel_multi_index(cells, shape)
+    order = np.lexsort((z if reduce is np.minimum else -z, key))  # by cell, extreme first
+    sorted_key = key[order]
+    starts = np.flatnonzero(np.r_[True, sorted_key[1:] != sorted_key[:-1]])
+    counts = np.diff(np.r_[starts, len(order)])
+    w = np.ones(len(z)) if weight is None else np.asarray(weight, np.float64)
+    w_sorted = w[order]
+    # per cell, how many of its most extreme entries hold at most ``share`` of its weight
+    cum = np.cumsum(w_sorted)
+    before = np.repeat(cum[starts] - w_sorted[starts], counts)
+    total = np.repeat(np.add.reduceat(w_sorted, starts), counts)
+    within = np.add.reduceat((cum - before <= share * total).astype(np.int64), starts)
+    rank = np.maximum(skip, within)
+    keep = counts > rank
+    pick = order[starts[keep] + rank[keep]]
+    robust = np.full(shape, fill)
+    robust.flat[key[pick]] = z[pick]
+    robust = windowed(robust)
+    return np.where(np.isfinite(robust), robust, plain)
 
 
-def height_above_ground(xyz: np.ndarray, cell: float = 2.0) -> np.ndarray:
-    """Height of each point above the lowest point within about 1.5 cells (a 3 x 3 cell window)."""
+def height_above_ground(xyz: np.ndarray, cell: float = 2.0, skip: int = 0, share: float = 0.0,
+                        weight: np.ndarray | None = None) -> np.ndarray:
+    """Height of each point above the lowest point within about 1.5 cells (a 3 x 3 cell
+    window); ``skip``, ``share``, ``weight``: the lowest points per cell ignored (outliers,
+    see :func:`_window`).
+
+    >>> xyz = np.array([[0.5, 0.5, 0.0], [0.6, 0.5, 0.0], [0.7, 0.5, 0.01], [0.8, 0.5, -3.0], [0.5, 0.6, 1.0]])
+    >>> [height_above_ground(xyz, skip=s).astype(float).round(2).tolist() for s in (0, 1)]
+    [[3.0, 3.0, 3.01, 0.0, 4.0], [0.0, 0.0, 0.01, -3.0, 1.0]]
+    """
     if len(xyz) == 0:
         return np.zeros(0, np.float32)
-    return (xyz[:, 2] - _window(xyz[:, :2], xyz[:, 2], cell, np.minimum, np.inf)).astype(np.float32)
+    return (xyz[:, 2] - _window(xyz[:, :2], xyz[:, 2], cell, np.minimum, np.inf, skip, share, weight)).astype(np.float32)
 
 
-def column_top(xyz: np.ndarray, cell: float = 0.5, ground_cell: float = 2.0) -> np.ndarray:
+def column_top(xyz: np.ndarray, cell: float = 0.5, ground_cell: float = 2.0, skip: int = 0,
+               share: float = 0.0, weight: np.ndarray | None = None) -> np.ndarray:
     """Height above the local ground of the highest point within about 0.75 m of each point.
 
     It tells a 1 m fence from the foot of a 15 m façade, or a bollard from a lamp post,
-    where the point's own height (both near the ground) cannot.
+    where the point's own height (both near the ground) cannot. ``skip``, ``share``,
+    ``weight``: outliers per cell ignored at both ends (see :func:`_window`).
 
     >>> xyz = np.array([[0.1, 0.1, 0.0], [0.2, 0.1, 0.5], [0.2, 0.2, 9.0], [5.0, 5.0, 1.0], [5.1, 5.0, 0.0]])
     >>> column_top(xyz).tolist()
@@ -193,8 +244,8 @@ def column_top(xyz: np.ndarray, cell: float = 0.5, ground_cell: float = 2.0) -> 
     """
     if len(xyz) == 0:
         return np.zeros(0, np.float32)
-    ground = _window(xyz[:, :2], xyz[:, 2], ground_cell, np.minimum, np.inf)
-    top = _window(xyz[:, :2], xyz[:, 2], cell, np.maximum, -np.inf)
+    ground = _window(xyz[:, :2], xyz[:, 2], ground_cell, np.minimum, np.inf, skip, share, weight)
+    top = _window(xyz[:, :2], xyz[:, 2], cell, np.maximum, -np.inf, skip, share, weight)
     return (top - ground).astype(np.float32)
 
 
@@ -239,9 +290,9 @@ def voxel_features(pyramid: Pyramid, dims: dict[str, np.ndarray], features: Sequ
         elif name == "normals":
             out.append(base.normals)
         elif name == "height":
-            out.append(height_above_ground(base.xyz)[:, None])
+            out.append(height_above_ground(base.xyz, skip=OUTLIERS[0], share=OUTLIERS[1], weight=count)[:, None])
         elif name == "top":
-            out.append(column_top(base.xyz)[:, None])
+            out.append(column_top(base.xyz, skip=OUTLIERS[0], share=OUTLIERS[1], weight=count)[:, None])
         elif name in EIGEN_FEATURES:
             out.append(np.stack([lv.eigen[name][c] for lv, c in zip(levels, chain)], axis=1))
         else:
