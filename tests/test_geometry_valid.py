@@ -117,6 +117,43 @@ def test_a_footprint_is_the_union_of_its_triangles_at_the_meshs_heights(town):
             assert verts[:, 2].min() - 1e-9 <= xyz[:, 2].min() and xyz[:, 2].max() <= verts[:, 2].max() + 1e-9
 
 
+def _box(x0, y0, x1, y1, z0, z1) -> np.ndarray:
+    """A closed box as 12 outward-facing triangles (top, bottom and four walls)."""
+    c = np.array([[x, y, z] for z in (z0, z1) for y in (y0, y1) for x in (x0, x1)], float)
+    faces = [(4, 5, 7), (4, 7, 6), (0, 3, 1), (0, 2, 3), (0, 1, 5), (0, 5, 4),
+             (2, 7, 3), (2, 6, 7), (0, 4, 6), (0, 6, 2), (1, 3, 7), (1, 7, 5)]
+    return c[np.array(faces)]
+
+
+def test_footprints_of_overlapping_solids_are_their_plan_union_at_their_base():
+    """The fast paths (each orientation as a coverage, then connected pieces, top = bottom)
+    give the overlay's union: a strip, one box, three overlapping boxes (a repeated object),
+    and a box whose top folds over its bottom's edge."""
+    from hdgis.xodr.footprint import footprints
+
+    xs = np.linspace(0, 10, 11)
+    strip = np.array([[[a, 0, 1], [b, 0, 1], [b, 3, 1.5]] for a, b in zip(xs, xs[1:])] +
+                     [[[a, 0, 1], [b, 3, 1.5], [a, 3, 1.5]] for a, b in zip(xs, xs[1:])])
+    chain = np.concatenate([_box(x, 0, x + 2.5, 1, 0.5, 2) for x in (0.0, 2.0, 4.0)])
+    folded = np.concatenate([_box(0, 0, 1, 1, 0, 1), [[[0.5, 0.5, 2], [1.5, 0.5, 2], [0.5, 1.5, 2]]]])
+    meshes = [strip, _box(0, 0, 1, 2, 3, 4), chain, folded]
+    tris = np.concatenate(meshes)
+    owner = np.repeat(np.arange(len(meshes)), [len(m) for m in meshes])
+    got = footprints(tris, owner, len(meshes))
+    base = [1.0, 3.0, 0.5, 0.0]
+    for i, mesh in enumerate(meshes):
+        plan = shapely.polygons(mesh[:, :, :2])
+        union = shapely.union_all(plan[shapely.area(plan) > 0])
+        assert shapely.is_valid(got[i]) and got[i].geom_type == "MultiPolygon", i
+        assert shapely.symmetric_difference(got[i], union).area < 1e-9, i
+        z = shapely.get_coordinates(got[i], include_z=True)[:, 2]
+        assert z.min() == pytest.approx(base[i], abs=1e-9), i
+        assert i not in (1, 2) or np.allclose(z, base[i]), i  # a solid's footprint: its base height
+    outside = shapely.get_coordinates(got[3], include_z=True)
+    assert set(outside[outside[:, 0] > 1 + 1e-9, 2].tolist()) == {2.0}  # only the fold is under them
+    assert got[2].area == pytest.approx(6.5) and len(shapely.get_parts(got[2])) == 1
+
+
 def test_zero_size_signals_keep_their_position_in_a_tiny_valid_footprint(shared_dir, tmp_path):
     xodr = SHARED_XODR / f"{MARCEL}.xodr"
     gpkg = _convert(xodr, tmp_path / "marcel.gpkg", layers=["RoadSignal"])
