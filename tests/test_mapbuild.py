@@ -120,6 +120,38 @@ def test_written_gpkg_has_styles_and_reads_back(layers, tmp_path):
     assert {"RoadObject", "RoadMark", "LaneBorder", "RoadSignal"} <= styled
 
 
+def test_every_feature_mapbuild_writes_is_valid_and_of_its_layers_type(tmp_path):
+    """shapely's is_valid and GDAL's ST_IsValid on every feature of every layer, none empty;
+    a building seen as one exactly straight wall (no plan area) too."""
+    import pyogrio
+    import shapely
+    from click.testing import CliRunner
+
+    from hdgis.cli.main import cli
+    from hdgis.lasio import write_cloud
+
+    cloud = _cloud()
+    s = RNG.uniform(0, 1, 2000)
+    wall = np.column_stack([80 + 20 * s, np.full(2000, 12.0), GROUND_Z + 9 * RNG.uniform(0, 1, 2000)])
+    laz = tmp_path / "labelled.laz"
+    write_cloud(laz, PointCloud(np.vstack([cloud.xyz, wall]), {"class_id": np.concatenate(
+        [cloud.dims["class_id"], np.full(len(wall), ID["building"], np.int16)])}))
+    out = tmp_path / "e.gpkg"
+    res = CliRunner().invoke(cli, ["mapbuild", str(laz), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    kinds = {"RoadObject": 6, "RoadMark": 6, "LaneBorder": 1, "RoadSignal": 0}  # shapely type ids
+    for name, kind in kinds.items():
+        geoms = np.asarray(pyogrio.read_dataframe(out, layer=name).geometry.values)
+        gdal = pyogrio.read_dataframe(out, sql=f'SELECT count(*) AS n FROM "{name}" '
+                                      "WHERE ST_IsValid(geom) IS NOT 1")["n"].iloc[0]
+        assert name == "RoadSignal" or len(geoms), name
+        assert shapely.is_valid(geoms).all() and not shapely.is_empty(geoms).any() and gdal == 0, name
+        assert (shapely.get_type_id(geoms) == kind).all() and shapely.has_z(geoms).all(), name
+    objects = pyogrio.read_dataframe(out, layer="RoadObject")
+    wall_footprint = objects[objects.Type == "building"].geometry.area.min()
+    assert 0 < wall_footprint < 20 * 0.011  # the straight wall: a strip 2 x 5 mm wide
+
+
 def _as_map(built: Elements) -> Elements:
     """The built elements as a 'map' to edit: copies of the arrays."""
     return Elements({k: v.copy() for k, v in built.points.items()}, list(built.areas), dict(built.lines))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hdgis.mapbuild.points import PointElements, groups
+from hdgis.xodr.footprint import MIN_FOOTPRINT
 
 __all__ = ["object_frame", "signal_frame", "mark_frames", "border_frame"]
 
@@ -51,6 +52,8 @@ def object_frame(objects: list[PointElements], buildings: list[tuple], catalog, 
         c = poly.centroid
         rows.append(dict(ObjectID=f"building_{len(rows) + 1}", RoadID="", Type="building", Name="building",
                          ClassID=building, X=c.x, Y=c.y, Z=g, Height=height, Radius=np.nan, Crown=np.nan, Points=n))
+        if not poly.area:  # seen as one straight wall: its position kept in a thin valid strip
+            poly = shapely.buffer(poly, MIN_FOOTPRINT, cap_style="square", join_style="mitre")
         geoms.append(_with_z(shapely.MultiPolygon([poly]) if poly.geom_type == "Polygon" else poly, g))
     return _frame(rows, geoms, "RoadObject", crs)
 
