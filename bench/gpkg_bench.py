@@ -1,12 +1,13 @@
 """How mesh layers travel, and who writes the GeoPackage: the figures behind both choices.
 
-Run: .venv/bin/python bench/gpkg_bench.py [--only geometry|writer] [MAP.xodr ...]
+Run: .venv/bin/python bench/gpkg_bench.py [--only geometry|footprints|writer] [MAP.xodr ...]
 (default: sample_data/town.xodr and three shared maps; best of 3 runs per timing cell)
 
 Part 1 (geometry): invalid/empty features per layer (shapely ``is_valid``, GEOS' check that
 QGIS' default "stop on invalid geometry" applies) in the default output and in GDAL's layout
 (``--mesh inline``), the conversion time and file size of each; and what pyogrio makes of
 the TIN Z / PolyhedralSurface Z alternative (written by Debian's ogr2ogr, where installed).
+Part 1b (footprints): CPU time of the footprints alone and of the conversion in both layouts.
 Part 2 (writer): hdgis' sqlite3 writer against pyogrio/GDAL on the same layers: import time,
 write time, and whether the two files hold the same statements and rows.
 """
@@ -63,13 +64,17 @@ def validity(path: Path) -> tuple[int, int, int]:
 def part_geometry(maps: list[Path], tmp: Path) -> None:
     from hdgis.xodr import convert
 
-    print("map | mesh | features | invalid | empty | convert s (best of 3) | MB")
+    print("map | mesh | features | invalid | empty | convert s (best of 3) | CPU s (best of 3) | MB")
     for xodr in maps:
         for mesh in ("footprint", "inline"):
             out = tmp / f"{mesh}.gpkg"
-            seconds = best(lambda: convert(xodr, out, overwrite=True, mesh=mesh, styles=False))
+            seconds, cpu = float("inf"), float("inf")
+            for _ in range(REPEAT):  # CPU time too: on a shared machine it varies less than wall time
+                t0, c0 = time.perf_counter(), time.process_time()
+                convert(xodr, out, overwrite=True, mesh=mesh, styles=False)
+                seconds, cpu = min(seconds, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
             n, bad, empty = validity(out)
-            print(f"{xodr.stem[:40]} | {mesh} | {n} | {bad} | {empty} | {seconds:.2f} | "
+            print(f"{xodr.stem[:40]} | {mesh} | {n} | {bad} | {empty} | {seconds:.2f} | {cpu:.2f} | "
                   f"{out.stat().st_size / 1e6:.2f}")
     ogr2ogr = shutil.which("ogr2ogr")
     if ogr2ogr is None:
@@ -89,6 +94,42 @@ def part_geometry(maps: list[Path], tmp: Path) -> None:
         except pyogrio.errors.GeometryError as error:
             result = f"pyogrio: {error}"
         print(f"{kind} via ogr2ogr ({done.stderr.strip() or 'no message'}): {result}")
+
+
+def part_footprints(maps: list[Path], tmp: Path) -> None:
+    """CPU seconds of the footprints alone (hdgis.xodr.footprint.footprints, every mesh layer)
+    and of the whole conversion in both layouts: on a shared machine CPU time varies far
+    less than wall time, and the footprints' share is what the default costs."""
+    import hdgis.xodr.footprint as module
+    from hdgis.xodr import convert
+
+    spent = []
+    original = module.footprints
+
+    def timed(*args, **kwargs):
+        c0 = time.process_time()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            spent.append(time.process_time() - c0)
+
+    module.footprints = timed  # build.py imports it at call time
+    print("map | footprints CPU s | convert CPU s, default / inline (best of 3 each)")
+    try:
+        for xodr in maps:
+            best_fp = {"footprint": float("inf"), "inline": float("inf")}
+            best_cpu = dict(best_fp)
+            for _ in range(REPEAT):
+                for mesh in ("footprint", "inline"):  # interleaved: a change of load hits both
+                    spent.clear()
+                    c0 = time.process_time()
+                    convert(xodr, tmp / "fp.gpkg", overwrite=True, mesh=mesh, styles=False)
+                    best_cpu[mesh] = min(best_cpu[mesh], time.process_time() - c0)
+                    best_fp[mesh] = min(best_fp[mesh], sum(spent))
+            print(f"{xodr.stem[:40]} | {best_fp['footprint']:.3f} | {best_cpu['footprint']:.2f} / "
+                  f"{best_cpu['inline']:.2f}")
+    finally:
+        module.footprints = original
 
 
 def import_seconds(statement: str) -> float:
@@ -161,6 +202,8 @@ def main(argv: list[str]) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         if only in (None, "geometry"):
             part_geometry(maps, Path(tmp))
+        if only in (None, "footprints"):
+            part_footprints(maps, Path(tmp))
         if only in (None, "writer"):
             part_writer(maps, Path(tmp))
 
