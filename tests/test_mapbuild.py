@@ -301,3 +301,34 @@ def test_labels_without_ground_classes_take_the_lowest_echoes_as_ground():
     assert len(poles) == 3 and poles.Height.to_numpy() == pytest.approx(4.0, abs=0.05)
     assert poles.Z.to_numpy() == pytest.approx(GROUND_Z, abs=0.05)  # a post's foot is among the lowest echoes
     assert (obj.Type == "tree").sum() == 1
+
+
+def test_mark_polygon_grows_a_dense_crosswalk_in_bounded_steps():
+    """FourWaySignal's crosswalk (10,000 cells) hung in one buffer of all its points. The
+    doubling growth meets few neighbours per part at every step (one buffer of the points
+    at the full gap would meet some 800 within twice the gap), and the polygon is the one
+    the full buffer gives."""
+    import shapely
+
+    from hdgis.mapbuild.footprints import grow, mark_polygon
+
+    # a 4 x 10 m crosswalk of 0.5 m stripes seen by scan lines 0.2 m apart, 0.01 m along them
+    along = np.arange(0, 10, 0.01)
+    stripes = np.concatenate([np.arange(s, s + 0.5, 0.2) for s in np.arange(0, 4, 1.0)])
+    xy = np.column_stack([np.tile(along, len(stripes)), np.repeat(stripes, len(along))])
+    stages: list = []
+    grow(xy, 0.5, 0.5 / 8, stages)
+    assert [s for _, s in stages] == [0.0625, 0.0625, 0.125, 0.25]
+    for geom, step in stages:
+        parts = shapely.get_parts(geom)
+        near = shapely.STRtree(parts).query(parts, predicate="dwithin", distance=2 * step)
+        assert near.shape[1] / len(parts) < 15, (step, near.shape[1] / len(parts))
+    assert shapely.get_num_coordinates(stages[0][0]) <= len(np.unique(np.floor(xy / 0.0625), axis=0))
+    poly = mark_polygon(xy, 0.5)
+    assert poly.is_valid and poly.geom_type == "Polygon"  # the stripes, 0.1 m wider each side
+    assert np.allclose(poly.bounds, (-0.1, -0.1, 10.04, 3.5), atol=0.03), poly.bounds
+    corner = xy[(xy[:, 0] < 1) & (xy[:, 1] < 1.5)]  # the one buffer where it is affordable
+    kept = corner[np.unique(np.floor(corner / 0.0625), axis=0, return_index=True)[1]]
+    once = shapely.buffer(shapely.multipoints(kept), 0.5)
+    grown = grow(corner, 0.5, 0.0625)
+    assert grown.intersection(once).area / grown.union(once).area > 0.995

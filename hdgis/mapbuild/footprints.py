@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["footprint", "mark_polygon", "elongation", "spread_aspect"]
+__all__ = ["footprint", "grow", "mark_polygon", "elongation", "spread_aspect"]
 
 #: A mark at least this many times longer than wide is a line (its centre line is kept):
 #: dashes, solid lines, stop lines; not arrows or symbols.
@@ -23,6 +23,38 @@ def footprint(xy: np.ndarray):
     return shapely.minimum_rotated_rectangle(shapely.multipoints(np.asarray(xy, dtype=float)))
 
 
+def grow(xy: np.ndarray, radius: float, cell: float, stages: list | None = None):
+    """The points' disks of ``radius`` united (their buffer), one point per ``cell`` kept,
+    grown in doubling steps: first by ``cell``, then each step by at most the growth so far.
+
+    One buffer of the points nodes every pair of overlapping disks: at ``radius`` = 8
+    ``cell`` some 200 per point, hours for a crosswalk of 10,000 cells. Growing a union
+    of disks by r more gives the disks of the summed radius (Minkowski sums add), and
+    the parts a step meets are disjoint and each holds a disk of the growth so far, so a
+    part has only as many neighbours within the step as fit around it: bounded work per
+    unit of outline at every step. ``stages`` (a list) receives (geometry, step) of each.
+
+    >>> import shapely
+    >>> xy = np.array([[0.0, 0.0], [0.3, 0.0]])
+    >>> stages = []
+    >>> g = grow(xy, 0.5, 0.0625, stages)
+    >>> [s for _, s in stages], round(g.area / shapely.buffer(shapely.multipoints(xy), 0.5).area, 2)
+    ([0.0625, 0.0625, 0.125, 0.25], 1.0)
+    """
+    import shapely
+
+    xy = np.asarray(xy, dtype=float)
+    xy = xy[np.unique(np.floor(xy / cell).astype(np.int64), axis=0, return_index=True)[1]]
+    geom, done = shapely.multipoints(xy), 0.0
+    while done < radius - 1e-9:
+        step = min(max(done, cell), radius - done)
+        if stages is not None:
+            stages.append((geom, step))
+        geom = shapely.buffer(geom, step, quad_segs=8)
+        done += step
+    return geom
+
+
 def mark_polygon(xy: np.ndarray, gap: float):
     """A road mark's area: its points grown by ``gap``, then shrunk by 0.8 ``gap``.
 
@@ -36,11 +68,8 @@ def mark_polygon(xy: np.ndarray, gap: float):
     """
     import shapely
 
-    # one point per gap/8 cell: the disks of the rest add nothing wider than that, and
-    # dense marks (thousands of echoes near the scanner) would cost seconds each
-    xy = np.asarray(xy, dtype=float)
-    xy = xy[np.unique(np.floor(xy / (gap / 8)).astype(np.int64), axis=0, return_index=True)[1]]
-    grown = shapely.buffer(shapely.multipoints(xy), gap, quad_segs=8)
+    # one point per gap/8 cell: the disks of the rest add nothing wider than that
+    grown = grow(xy, gap, gap / 8)
     return shapely.buffer(grown, -0.8 * gap, quad_segs=8).simplify(0.02)
 
 
