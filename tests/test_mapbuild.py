@@ -332,3 +332,31 @@ def test_mark_polygon_grows_a_dense_crosswalk_in_bounded_steps():
     once = shapely.buffer(shapely.multipoints(kept), 0.5)
     grown = grow(corner, 0.5, 0.0625)
     assert grown.intersection(once).area / grown.union(once).area > 0.995
+
+
+def test_map_signals_on_one_post_are_one_element_and_marks_coded_as_signals_none(shared_dir):
+    """esmini's multi_intersections puts two light heads on each mast (same s, t) and codes
+    stop lines and crosswalks as 0.01-0.03 m high signals (``SgRM...``): a scan shows one
+    post per mast and no post at a mark, so the map's pole-like elements are the masts."""
+    from scipy.spatial import cKDTree
+
+    from hdgis.mapbuild.reference import from_map
+
+    p = from_map(shared_dir / "data/xodr/esmini__multi_intersections.xodr", CAT).points
+    assert (p["height"] > 0.5).all(), p["height"].min()  # no flat "signal" left
+    assert "15440+15455" in set(p["id"]) and not ({"15439", "15442"} & set(p["id"]))  # a mast; two marks
+    for cid in np.unique(p["class_id"]):
+        xy = np.column_stack([p["x"], p["y"]])[p["class_id"] == cid]
+        assert not cKDTree(xy).query_pairs(0.3)  # no two elements of a class on one post
+
+
+def test_line_recall_counts_the_samples_the_scan_saw():
+    from hdgis.mapbuild.diff import _lines
+
+    x = np.arange(0, 10, 0.25)
+    ref = (np.column_stack([x, np.zeros_like(x)]), np.zeros(len(x), np.int64), ["a"])
+    built = (np.column_stack([x[x < 5], np.zeros((x < 5).sum())]), np.zeros((x < 5).sum(), np.int64), ["b"])
+    seen = x < 6  # the scan saw the ground up to 6 m: 5-6 m is paint it missed, beyond not its to show
+    out, _ = _lines(built, ref, "laneLine", seen)
+    assert out["recall@0.5"] == pytest.approx(22 / 24) and out["recall_all@0.5"] == pytest.approx(22 / 40)
+    assert out["precision@0.5"] == 1.0 and out["seen"] == pytest.approx(24 / 40)

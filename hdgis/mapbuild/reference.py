@@ -20,6 +20,12 @@ POINT_CLASSES = ("pole", "streetLamp", "trafficSign", "trafficLight", "tree")
 AREA_CLASSES = ("building",)
 #: Spacing (m) of the samples along linear elements.
 STEP = 0.25
+#: Map elements of one class closer than this (m) stand on one post (a mast's two signal
+#: heads, a sign and its twin facing the other way): one element, as a scan shows one post.
+ONE_POST = 0.3
+#: A signal lower than this (m) and ten times wider lies on the road: a marking coded as a
+#: signal (a stop line, a crosswalk: esmini's ``SgRM...``), not a pole-like element.
+FLAT = 0.1
 
 
 @dataclass
@@ -121,8 +127,10 @@ def _map_elements(layers: dict, catalog) -> Elements:
     for sid, cid, geom in zip(signals["SignalID"].astype(str), sclasses, signals.geometry.values):
         if names.get(int(cid)) in POINT_CLASSES and geom is not None and not geom.is_empty:
             xyz = shapely.get_coordinates(geom, include_z=True)
-            rows.append((sid, int(cid), float(xyz[:, 0].mean()), float(xyz[:, 1].mean()), float(xyz[:, 2].min()),
-                         float(np.ptp(xyz[:, 2]))))
+            tall, wide = float(np.ptp(xyz[:, 2])), float(np.ptp(xyz[:, :2], axis=0).max())
+            if tall < FLAT and wide >= 10 * tall and wide > 0:
+                continue
+            rows.append((sid, int(cid), float(xyz[:, 0].mean()), float(xyz[:, 1].mean()), float(xyz[:, 2].min()), tall))
     marks = layers["RoadMark"]
     outlines = _dissolved(marks.geometry.values)
     elongated = np.array([elongation(o) >= LINE_ASPECT for o in outlines], dtype=bool)
@@ -132,7 +140,41 @@ def _map_elements(layers: dict, catalog) -> Elements:
     curb = lanes[lanes["Type"].astype(str) == "curb"]
     lines["curb"] = sample_lines(_dissolved(curb.geometry.values),
                                  [f"{r}/{l}" for r, l in zip(curb["RoadID"], curb["LaneID"])])
-    return Elements(_point_table(rows), areas, lines, crs=objects.crs)
+    return Elements(_one_per_post(_point_table(rows)), areas, lines, crs=objects.crs)
+
+
+def _one_per_post(p: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The point table with each class's elements within :data:`ONE_POST` of each other
+    joined: at their mean position, from the lowest ground to the highest top, ids joined by '+'.
+
+    >>> t = _point_table([("a", 1, 0.0, 0.0, 0.0, 3.2), ("b", 1, 0.01, 0.0, 0.0, 2.6), ("c", 2, 0.0, 0.0, 3.0, 0.8)])
+    >>> j = _one_per_post(t)
+    >>> j["id"].tolist(), np.round(j["height"], 6).tolist()
+    (['a+b', 'c'], [3.2, 0.8])
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    n = len(p["x"])
+    if n < 2:
+        return p
+    xy = np.column_stack([p["x"], p["y"], p["class_id"] * 1e6])  # classes far apart: never joined
+    pairs = cKDTree(xy).query_pairs(ONE_POST, output_type="ndarray")
+    _, post = connected_components(coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)),
+                                   directed=False)
+    first = np.unique(post, return_index=True)[1]
+    order = np.argsort(first)  # posts in the order of their first element
+    count = np.bincount(post)
+    top = p["z"] + p["height"]
+    ground = np.full(len(count), np.inf)
+    np.minimum.at(ground, post, p["z"])
+    high = np.full(len(count), -np.inf)
+    np.maximum.at(high, post, top)
+    ids = ["+".join(p["id"][post == k]) if count[k] > 1 else p["id"][first[k]] for k in range(len(count))]
+    return {"id": np.array(ids, dtype=object)[order], "class_id": p["class_id"][first][order],
+            "x": (np.bincount(post, p["x"]) / count)[order], "y": (np.bincount(post, p["y"]) / count)[order],
+            "z": ground[order], "height": (high - ground)[order]}
 
 
 def _dissolved(geoms) -> np.ndarray:
