@@ -72,7 +72,9 @@ def row(name: str, diff) -> str:
         return f"{c[k]['f1']:.3f} ({c[k]['tp']}/{c[k]['map']})" if k in c else "-"
 
     def pr(k):
-        return f"{l[k]['precision@0.5']:.3f}/{l[k]['recall@0.5']:.3f}" if k in l and l[k]["map"] else "-"
+        if k not in l or not l[k]["map"]:
+            return "-"
+        return f"{l[k]['precision@0.5']:.3f}/{l[k]['recall@0.5']:.3f} ({l[k]['recall_all@0.5']:.3f})"
 
     iou = f"{a['mean_iou']:.3f} ({a['matched']}/{a['map']})" if a and a["map"] else "-"
     return f"| {name} | {f1('pole-like')} | {f1('tree')} | {iou} | {pr('laneLine')} | {pr('curb')} |"
@@ -216,6 +218,7 @@ def main() -> None:
                       scan.with_name(f"{name}.transform.json")))
     print("| scan, labels | pole-like F1 (TP/map) | trees F1 | building IoU (matched/map) | lane lines P/R @0.5 m "
           "| curbs correctness/completeness @0.5 m |")
+    print("(recall over the mapped lines' samples where the scan saw the ground; in brackets over all samples)")
     print("|---|---|---|---|---|---|")
     only = sys.argv[1:]  # optional: score only the cases whose name contains one of these
     cases = [c for c in cases if not only or any(o in c[0] for o in only)]

@@ -5,7 +5,8 @@ horizontal distance): within ``radius`` (1 m) they are the detections scored by 
 within ``move_radius`` an unmatched pair is a moved element, as is a match farther apart
 than ``moved`` (estimated from the matches themselves unless given). Buildings are matched
 by footprint IoU. Linear elements are scored as the online-mapping literature does:
-precision and recall of their samples within 0.5 / 1.0 / 1.5 m, and the Chamfer distance.
+precision and recall of their samples within 0.5 / 1.0 / 1.5 m, and the Chamfer distance;
+recall over the samples the scan saw the ground at where that is known (``Elements.seen``).
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ class MapDiff:
                        f"{a['mean_iou']:.3f}  area IoU {a['area_iou']:.3f}")
         for name, l in self.lines.items():
             pr = "  ".join(f"P/R@{t:g} {l[f'precision@{t:g}']:.3f}/{l[f'recall@{t:g}']:.3f}" for t in THRESHOLDS)
-            out.append(f"{name}: {pr}  chamfer {l['chamfer']:.3f} m")
+            out.append(f"{name}: {pr}  chamfer {l['chamfer']:.3f} m  (recall on the {100 * l['seen']:.0f} % of "
+                       f"samples the scan saw; on all R@0.5 {l['recall_all@0.5']:.3f})")
         kinds = {k: sum(c["kind"] == k for c in self.changes) for k in ("missing", "extra", "moved")}
         out.append("changes: " + ", ".join(f"{k} {v}" for k, v in kinds.items()) + " (moved: farther than "
                    + ", ".join(f"{k} {v:.2f} m" for k, v in self.moved_threshold.items()) + ")")
@@ -177,14 +179,20 @@ def _lines(built: tuple, ref: tuple, kind: str, seen: np.ndarray | None = None) 
     out: dict = {"map": len(rids), "built": len(bids)}
     if not len(bxy) or not len(rxy):
         for t in THRESHOLDS:
-            out[f"precision@{t:g}"] = out[f"recall@{t:g}"] = float("nan")
-        out["chamfer"] = float("nan")
+            out[f"precision@{t:g}"] = out[f"recall@{t:g}"] = out[f"recall_all@{t:g}"] = float("nan")
+        out["chamfer"] = out["seen"] = float("nan")
         return out, []
     d_br, _ = cKDTree(rxy).query(bxy)
     d_rb, _ = cKDTree(bxy).query(rxy)
+    # recall over the samples the scan saw the ground at (``seen``): a mapped line beyond
+    # the scanner's reach or under a parked car is not one the scan can show (as points the
+    # scan never came near are left out); ``recall_all`` counts every sample
+    seen = np.ones(len(rxy), bool) if seen is None else np.asarray(seen, bool)
+    out["seen"] = float(seen.mean())
     for t in THRESHOLDS:
         out[f"precision@{t:g}"] = float(np.mean(d_br <= t))
-        out[f"recall@{t:g}"] = float(np.mean(d_rb <= t))
+        out[f"recall@{t:g}"] = float(np.mean(d_rb[seen] <= t)) if seen.any() else float("nan")
+        out[f"recall_all@{t:g}"] = float(np.mean(d_rb <= t))
     out["chamfer"] = float((d_br.mean() + d_rb.mean()) / 2)
     changes = []
     # a map line whose samples are mostly not found (repainted, worn off) and a built line
@@ -192,7 +200,6 @@ def _lines(built: tuple, ref: tuple, kind: str, seen: np.ndarray | None = None) 
     # samples the scan saw (``seen``, :func:`~hdgis.mapbuild.reference.seen_lines`) and only
     # if it saw most of it: where the scan shows no ground, a line is neither found nor gone
     t = THRESHOLDS[0]
-    seen = np.ones(len(rxy), bool) if seen is None else np.asarray(seen, bool)
     for own, d, ids, xy, label, use in ((rown, d_rb, rids, rxy, "missing", seen),
                                         (bown, d_br, bids, bxy, "extra", np.ones(len(bxy), bool))):
         found = np.bincount(own[use], weights=(d[use] <= t).astype(float), minlength=len(ids))
