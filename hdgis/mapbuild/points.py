@@ -115,7 +115,9 @@ def tree_elements(xyz: np.ndarray, class_id: int, ground: GroundModel, min_point
     hag = xyz[:, 2] - ground.height(xyz[:, :2])
     band = (hag >= TRUNK_BAND[0]) & (hag <= TRUNK_BAND[1])
     trunk = xyz[band]
-    parts = _columns_through(groups(clusters(trunk[:, :2], _eps(trunk), min_points)), hag[band])
+    candidates = groups(clusters(trunk[:, :2], _eps(trunk), min_points))
+    parts = _columns_through(candidates, hag[band])
+    parts += _lone(candidates, parts, trunk, xyz, hag)
     found = [(*_centre(trunk[idx, :2]), len(idx)) for idx in parts]
     if not found:
         return _columns([])
@@ -152,6 +154,31 @@ def _columns_through(parts: list[np.ndarray], hag: np.ndarray) -> list[np.ndarra
     filled = np.array([len(np.unique(np.clip(((hag[idx] - TRUNK_BAND[0]) / _SLICE).astype(int), 0, n_slices - 1)))
                        for idx in parts])
     return [idx for idx, f in zip(parts, filled) if f >= 2 / 3 * np.median(filled)]
+
+
+def _lone(candidates: list[np.ndarray], trunks: list[np.ndarray], trunk: np.ndarray, xyz: np.ndarray,
+          hag: np.ndarray) -> list[np.ndarray]:
+    """The candidates :func:`_columns_through` left out that are a tree of their own: the
+    tree points joined to them in the plane reach up into a crown and down to no kept
+    trunk. A bush or branch beside a trunk is under that tree's crown (a lone bush has no
+    crown); a trunk far from the scanner, seen by one or two scan lines, fills few slices
+    but is its crown's only one."""
+    kept = {id(p) for p in trunks}
+    rest = [p for p in candidates if id(p) not in kept]
+    if not rest:
+        return []
+    thin = voxel_thin(xyz, 0.2)  # the crowns' connectivity, not their detail
+    plan = np.vstack([xyz[thin, :2], trunk[:, :2]])
+    tree_of = clusters(plan, _eps(xyz[thin]), 1)
+    crowned = set(np.unique(tree_of[:len(thin)][hag[thin] > TRUNK_BAND[1] + 0.5]).tolist())
+    tree_of = tree_of[len(thin):]  # each band point's whole tree
+    held = {int(t) for p in trunks for t in np.unique(tree_of[p])}
+    out = []
+    for p in rest:
+        mine = set(np.unique(tree_of[p]).tolist())
+        if mine & crowned and not mine & held:
+            out.append(p)
+    return out
 
 
 _NAMES = ("class_id", "x", "y", "z", "height", "radius", "crown", "points", "bottom")
