@@ -11,7 +11,8 @@ Per class of the catalog (the point labels, ``class_id`` by default):
   circle, a building's footprint; fields X, Y, Z (ground), Height, Radius, Crown);
 * trafficSign, trafficLight -> ``RoadSignal`` (Point Z at the sign's centre, Height, ZOffset);
 * roadmark, crosswalk -> ``RoadMark`` (MultiPolygon Z), and each elongated mark's centre line
-  as a ``LaneBorder`` of Type ``laneLine``;
+  as a ``LaneBorder`` of Type ``laneLine``: of the points the scan's intensity shows as paint
+  (:mod:`hdgis.mapbuild.paint`), not a mapped line transferred onto bare road;
 * curb -> ``LaneBorder`` of Type ``curb``.
 
 Clusters are DBSCAN's in the horizontal plane with a radius from the cloud's own point
@@ -79,12 +80,27 @@ def build_elements(cloud: "PointCloud", catalog: "Catalog | None" = None, dim: s
     from hdgis.mapbuild.layers import border_frame, mark_frames, object_frame, signal_frame
 
     buildings = _buildings(points_of("building"), ground, min_points) if "building" in ids else []
-    marks, lines = mark_frames({n: points_of(n) for n in MARK_CLASSES if n in ids}, ids, ground, min_points)
+    marks, lines = mark_frames({n: _paint(cloud, labels, ids, n) for n in MARK_CLASSES if n in ids}, ids, ground,
+                               min_points)
     curbs = _curbs(points_of("curb"), ids.get("curb", -1), min_points, ground) if "curb" in ids else []
     crs = cloud.crs
     return {"LaneBorder": border_frame(lines + curbs, crs), "RoadMark": marks.set_crs(crs, allow_override=True),
             "RoadObject": object_frame(objects, buildings, catalog, crs),
             "RoadSignal": signal_frame(signals, catalog, crs)}
+
+
+def _paint(cloud: "PointCloud", labels: np.ndarray, ids: dict[str, int], name: str) -> np.ndarray:
+    """The points of mark class ``name`` that the scan's intensity shows as paint
+    (:func:`~hdgis.mapbuild.paint.painted`); all of them without intensity or bare road."""
+    from hdgis.mapbuild.paint import ROAD_CLASSES, painted
+
+    mark = labels == ids[name]
+    if "intensity" not in cloud.dims or not mark.any():
+        return cloud.xyz[mark]
+    intensity = np.asarray(cloud.dims["intensity"], dtype=float)
+    road = np.isin(labels, [ids[n] for n in ROAD_CLASSES if n in ids])
+    keep = painted(cloud.xyz[mark, :2], intensity[mark], cloud.xyz[road, :2], intensity[road])
+    return cloud.xyz[mark][keep]
 
 
 def _buildings(xyz: np.ndarray, ground, min_points: int) -> list[tuple]:
