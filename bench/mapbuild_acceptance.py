@@ -128,7 +128,11 @@ def change_detection(built, xyz, work: Path) -> str:
     for k, o in enumerate(added):
         twin = copy.deepcopy(o)
         twin.set("id", f"9{k}{o.get('id')}")
-        twin.set("s", f"{float(o.get('s')) + 6.0:.3f}")  # a new object 6 m on: not in the scan
+        # a new object 6 m on (not in the scan), 6 m back where on would pass the road's end
+        # (the reader drops an object beyond its road: no edit at all)
+        length = float(next(r for r in o.iterancestors("road")).get("length"))
+        s_new = float(o.get("s")) + 6.0
+        twin.set("s", f"{s_new if s_new <= length else s_new - 12.0:.3f}")
         o.addnext(twin)
         edits["added"].append(twin.get("id"))
     # a lane line repainted: the first broken mark becomes none (the scan still shows it)
@@ -216,9 +220,9 @@ def main() -> None:
         cases.append((f"{name}, predicted", SHARED / f"{name}.xodr", scan.with_name(f"{name}.predicted.laz"), "class_id", reg))
         cases.append((f"{name}, truth", SHARED / f"{name}.xodr", scan.with_name(f"{name}.laz"), "truth",
                       scan.with_name(f"{name}.transform.json")))
+    print("(line recall over the mapped lines' samples where the scan saw the ground; in brackets over all samples)\n")
     print("| scan, labels | pole-like F1 (TP/map) | trees F1 | building IoU (matched/map) | lane lines P/R @0.5 m "
           "| curbs correctness/completeness @0.5 m |")
-    print("(recall over the mapped lines' samples where the scan saw the ground; in brackets over all samples)")
     print("|---|---|---|---|---|---|")
     only = sys.argv[1:]  # optional: score only the cases whose name contains one of these
     cases = [c for c in cases if not only or any(o in c[0] for o in only)]

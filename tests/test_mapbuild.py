@@ -265,9 +265,13 @@ def test_low_clusters_beside_a_trunk_are_not_trees():
 
     g = np.column_stack([RNG.uniform(-10, 30, (20000, 2)), np.zeros(20000)])
     trunks = [_cylinder(x, 0.0, 0.2, 0.0, 3.0, 600) for x in (0.0, 10.0, 20.0)]
+    rng = np.random.default_rng(3)  # the module's RNG draws unchanged: later tests' clouds stay the same
+    crowns = [rng.normal(size=(1500, 3)) for _ in range(3)]
+    crowns = [c / np.linalg.norm(c, axis=1, keepdims=True) * 2.5 + [x, 0.0, 5.0] for c, x in zip(crowns, (0, 10, 20))]
     bush = np.column_stack([RNG.uniform(1.0, 2.4, 300), RNG.uniform(-0.3, 0.3, 300), RNG.uniform(0.3, 0.9, 300)])
     branch = np.column_stack([RNG.uniform(11.2, 11.4, 200), RNG.uniform(-0.4, 0.4, 200), RNG.uniform(1.2, 1.6, 200)])
-    trees = tree_elements(np.vstack(trunks + [bush, branch]), ID["tree"], GroundModel(g))
+    lone_bush = bush + [25.0, 0.0, 0.0]  # no crown above it: no tree either
+    trees = tree_elements(np.vstack(trunks + crowns + [bush, branch, lone_bush]), ID["tree"], GroundModel(g))
     assert np.sort(trees["x"]) == pytest.approx([0.0, 10.0, 20.0], abs=0.05)
 
 
@@ -360,3 +364,42 @@ def test_line_recall_counts_the_samples_the_scan_saw():
     out, _ = _lines(built, ref, "laneLine", seen)
     assert out["recall@0.5"] == pytest.approx(22 / 24) and out["recall_all@0.5"] == pytest.approx(22 / 40)
     assert out["precision@0.5"] == 1.0 and out["seen"] == pytest.approx(24 / 40)
+
+
+def test_a_far_trunk_seen_by_few_scan_lines_is_its_crowns_tree():
+    """A trunk 30 m off is crossed by two scan lines in the trunk band: it fills 2 of the
+    slices that the near trunks fill all of, yet it is the only trunk under its crown."""
+    from hdgis.mapbuild.ground import GroundModel
+    from hdgis.mapbuild.points import tree_elements
+
+    rng = np.random.default_rng(5)
+
+    def trunk(x, z0, z1, n, r=0.2):
+        a = rng.uniform(0, 2 * np.pi, n)
+        return np.column_stack([x + r * np.cos(a), r * np.sin(a), rng.uniform(z0, z1, n)])
+
+    g = np.column_stack([rng.uniform(-10, 40, (20000, 2)), np.zeros(20000)])
+    near = [trunk(x, 0.0, 3.0, 600) for x in (0.0, 10.0)]
+    far = np.vstack([trunk(30.0, z, z + 0.02, 6, 0.1) for z in (0.6, 1.3)])  # a young tree
+    crowns = [rng.normal(size=(800, 3)) for _ in range(3)]
+    crowns = [c / np.linalg.norm(c, axis=1, keepdims=True) * 2.5 + [x, 0.0, 5.0] for c, x in zip(crowns, (0, 10, 30))]
+    trees = tree_elements(np.vstack(near + [far] + crowns), ID["tree"], GroundModel(g))
+    assert np.sort(trees["x"]) == pytest.approx([0.0, 10.0, 30.0], abs=0.1), trees["x"]
+
+
+def test_lane_lines_only_of_marks_the_intensity_shows_as_paint():
+    """Transferred labels put a map's two lines on the scan; the site shows paint on one:
+    the line on bare road (as dull as the asphalt) is not built, so mapdiff can call it gone."""
+    rng = np.random.default_rng(11)
+    road = np.column_stack([rng.uniform(0, 30, 30000), rng.uniform(-4, 4, 30000), np.zeros(30000)])
+    x = np.arange(0, 30, 0.05)
+    lines = [np.column_stack([np.repeat(x, 3), np.tile([y - 0.05, y, y + 0.05], len(x)), np.zeros(3 * len(x))])
+             for y in (-2.0, 2.0)]
+    xyz = np.vstack([road] + lines)
+    labels = np.concatenate([np.full(len(road), ID["driving"]), np.full(2 * len(lines[0]), ID["roadmark"])])
+    intensity = np.concatenate([rng.normal(1000, 60, len(road)), np.full(len(lines[0]), 4000.0),  # paint
+                                rng.normal(1000, 60, len(lines[0]))]).clip(0).astype(np.uint16)  # worn off
+    borders = build_elements(PointCloud(xyz, {"class_id": labels, "intensity": intensity}), CAT)["LaneBorder"]
+    lanes = borders[borders.Type == "laneLine"]
+    assert len(lanes) == 1 and lanes.geometry.iloc[0].length > 29
+    assert np.abs(np.asarray(lanes.geometry.iloc[0].coords)[:, 1] + 2.0).max() < 0.05
