@@ -403,3 +403,15 @@ def test_lane_lines_only_of_marks_the_intensity_shows_as_paint():
     lanes = borders[borders.Type == "laneLine"]
     assert len(lanes) == 1 and lanes.geometry.iloc[0].length > 29
     assert np.abs(np.asarray(lanes.geometry.iloc[0].coords)[:, 1] + 2.0).max() < 0.05
+
+
+def test_a_masts_arm_is_part_of_its_mast(shared_dir):
+    """FourWaySignal's light masts (9.7 m) each carry a 1.3 m high arm, a pole object of its
+    own starting 5 m up: the scan shows one post per mast, and the map's element stands
+    where the mast does."""
+    from hdgis.mapbuild.reference import from_map
+
+    p = from_map(shared_dir / "data/xodr/commonroad-scenario-designer__FourWaySignal.xodr", CAT).points
+    poles = p["class_id"] == ID["pole"]
+    assert sorted(p["id"][poles]) == ["118+119", "120+121", "122+123", "124+125"]
+    assert (p["height"][poles] > 9).all() and (np.abs(p["z"][poles]) < 0.5).all()

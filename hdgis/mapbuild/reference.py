@@ -20,8 +20,9 @@ POINT_CLASSES = ("pole", "streetLamp", "trafficSign", "trafficLight", "tree")
 AREA_CLASSES = ("building",)
 #: Spacing (m) of the samples along linear elements.
 STEP = 0.25
-#: Map elements of one class closer than this (m) stand on one post (a mast's two signal
-#: heads, a sign and its twin facing the other way): one element, as a scan shows one post.
+#: Map elements of one class whose plan footprints come closer than this (m) are one
+#: structure (a mast's two signal heads, a sign and its twin facing the other way, a mast and
+#: the arm it carries): one element where its lowest part stands, as a scan shows one post.
 ONE_POST = 0.3
 #: A signal lower than this (m) and ten times wider lies on the road: a marking coded as a
 #: signal (a stop line, a crosswalk: esmini's ``SgRM...``), not a pole-like element.
@@ -110,14 +111,15 @@ def _map_elements(layers: dict, catalog) -> Elements:
     from hdgis.mapbuild.footprints import elongation
 
     names = {c.id: c.name for c in catalog.classes}
-    rows, areas = [], []
+    rows, areas, plans = [], [], []
     objects = layers["RoadObject"]
     classes = catalog.classify("RoadObject", objects["Type"].astype(str).values, objects["Name"].astype(str).values)
     for oid, cid, geom in zip(objects["ObjectID"].astype(str), classes, objects.geometry.values):
         name = names.get(int(cid))
         if name in POINT_CLASSES:
-            for k, part in enumerate(_instances(geom)):
+            for k, (*part, plan) in enumerate(_instances(geom)):
                 rows.append((f"{oid}#{k}" if k else oid, int(cid), *part))
+                plans.append(plan)
         elif name in AREA_CLASSES and geom is not None:
             z = shapely.get_coordinates(geom, include_z=True)[:, 2]
             areas.append((oid, int(cid), _footprint(geom), float(z.max() - z.min())))
@@ -131,6 +133,7 @@ def _map_elements(layers: dict, catalog) -> Elements:
             if tall < FLAT and wide >= 10 * tall and wide > 0:
                 continue
             rows.append((sid, int(cid), float(xyz[:, 0].mean()), float(xyz[:, 1].mean()), float(xyz[:, 2].min()), tall))
+            plans.append(shapely.multipoints(xyz[:, :2]).convex_hull)
     marks = layers["RoadMark"]
     outlines = _dissolved(marks.geometry.values)
     elongated = np.array([elongation(o) >= LINE_ASPECT for o in outlines], dtype=bool)
@@ -140,41 +143,41 @@ def _map_elements(layers: dict, catalog) -> Elements:
     curb = lanes[lanes["Type"].astype(str) == "curb"]
     lines["curb"] = sample_lines(_dissolved(curb.geometry.values),
                                  [f"{r}/{l}" for r, l in zip(curb["RoadID"], curb["LaneID"])])
-    return Elements(_one_per_post(_point_table(rows)), areas, lines, crs=objects.crs)
+    return Elements(_one_per_post(_point_table(rows), plans), areas, lines, crs=objects.crs)
 
 
-def _one_per_post(p: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The point table with each class's elements within :data:`ONE_POST` of each other
-    joined: at their mean position, from the lowest ground to the highest top, ids joined by '+'.
+def _one_per_post(p: dict[str, np.ndarray], plans: list) -> dict[str, np.ndarray]:
+    """The point table with each class's elements whose plan footprints ``plans`` come
+    within :data:`ONE_POST` of each other joined: where the lowest of them stands, from the
+    lowest ground to the highest top, ids joined by '+'.
 
-    >>> t = _point_table([("a", 1, 0.0, 0.0, 0.0, 3.2), ("b", 1, 0.01, 0.0, 0.0, 2.6), ("c", 2, 0.0, 0.0, 3.0, 0.8)])
-    >>> j = _one_per_post(t)
-    >>> j["id"].tolist(), np.round(j["height"], 6).tolist()
-    (['a+b', 'c'], [3.2, 0.8])
+    >>> import shapely
+    >>> t = _point_table([("mast", 1, 0.0, 0.0, 0.0, 9.7), ("arm", 1, 2.0, 0.0, 5.0, 1.3), ("c", 2, 0.0, 0.0, 3.0, 0.8)])
+    >>> plans = [shapely.Point(0, 0).buffer(0.1), shapely.box(0.1, -0.05, 4.0, 0.05), shapely.Point(0, 0)]
+    >>> j = _one_per_post(t, plans)
+    >>> j["id"].tolist(), j["x"].tolist(), np.round(j["height"], 6).tolist()
+    (['mast+arm', 'c'], [0.0, 0.0], [9.7, 0.8])
     """
+    import shapely
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
 
     n = len(p["x"])
     if n < 2:
         return p
-    xy = np.column_stack([p["x"], p["y"], p["class_id"] * 1e6])  # classes far apart: never joined
-    pairs = cKDTree(xy).query_pairs(ONE_POST, output_type="ndarray")
-    _, post = connected_components(coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)),
+    plans = np.asarray(plans, dtype=object)
+    i, j = shapely.STRtree(plans).query(plans, predicate="dwithin", distance=ONE_POST)
+    same = (p["class_id"][i] == p["class_id"][j]) & (i != j)
+    _, post = connected_components(coo_matrix((np.ones(same.sum()), (i[same], j[same])), shape=(n, n)),
                                    directed=False)
-    first = np.unique(post, return_index=True)[1]
-    order = np.argsort(first)  # posts in the order of their first element
-    count = np.bincount(post)
-    top = p["z"] + p["height"]
-    ground = np.full(len(count), np.inf)
-    np.minimum.at(ground, post, p["z"])
-    high = np.full(len(count), -np.inf)
-    np.maximum.at(high, post, top)
-    ids = ["+".join(p["id"][post == k]) if count[k] > 1 else p["id"][first[k]] for k in range(len(count))]
-    return {"id": np.array(ids, dtype=object)[order], "class_id": p["class_id"][first][order],
-            "x": (np.bincount(post, p["x"]) / count)[order], "y": (np.bincount(post, p["y"]) / count)[order],
-            "z": ground[order], "height": (high - ground)[order]}
+    by_foot = np.lexsort((p["z"], post))  # per structure, its lowest element first
+    foot = by_foot[np.flatnonzero(np.r_[True, post[by_foot][1:] != post[by_foot][:-1]])]
+    order = foot[np.argsort([np.flatnonzero(post == post[f])[0] for f in foot])]  # in the order first met
+    high = np.full(post.max() + 1, -np.inf)
+    np.maximum.at(high, post, p["z"] + p["height"])
+    ids = np.array(["+".join(p["id"][post == post[f]]) for f in order], dtype=object)
+    return {"id": ids, "class_id": p["class_id"][order], "x": p["x"][order], "y": p["y"][order],
+            "z": p["z"][order], "height": high[post[order]] - p["z"][order]}
 
 
 def _dissolved(geoms) -> np.ndarray:
@@ -195,9 +198,10 @@ def _footprint(geom):
     return _dissolved([geom])[0]
 
 
-def _instances(geom) -> list[tuple[float, float, float, float]]:
-    """(x, y, ground z, height) of each connected part of a mesh (a repeated object has many):
-    x, y from the part's lower 40 %, as the builder measures a post rather than its arm."""
+def _instances(geom) -> list[tuple]:
+    """(x, y, ground z, height, plan footprint) of each connected part of a mesh (a repeated
+    object has many): x, y from the part's lower 40 %, as the builder measures a post rather
+    than its arm."""
     import shapely
 
     if geom is None or geom.is_empty:
@@ -218,7 +222,7 @@ def _instances(geom) -> list[tuple[float, float, float, float]]:
         g, top = float(p[:, 2].min()), float(p[:, 2].max())
         low = p[p[:, 2] <= g + max(0.4 * (top - g), 0.5)]
         lo, hi = low[:, :2].min(axis=0), low[:, :2].max(axis=0)
-        out.append((float((lo[0] + hi[0]) / 2), float((lo[1] + hi[1]) / 2), g, top - g))
+        out.append((float((lo[0] + hi[0]) / 2), float((lo[1] + hi[1]) / 2), g, top - g, merged[k]))
     return out
 
 
