@@ -5,7 +5,8 @@ Inputs are labelled scans made first (each command prints its own figures too):
     hdgis annotate sample_data/town.xodr sample_data/town_scan.laz -o build/town_labelled.laz \\
         --transform build/town_annotate_transform.json
     hdgis predict sample_data/town_scan.laz -o build/town_predicted.laz      # the shipped model
-    # per shared map NAME (commonroad-scenario-designer__FourWaySignal, esmini__multi_intersections):
+    # per shared map NAME (commonroad-scenario-designer__FourWaySignal, esmini__multi_intersections,
+    # MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6):
     hdgis simulate ../shared/data/xodr/NAME.xodr -o build/sim/NAME.laz --max-length 600 --beams 16
     hdgis annotate ../shared/data/xodr/NAME.xodr build/sim/NAME.laz -o build/sim/NAME.labelled.laz \\
         --transform build/sim/NAME.annotate.json
