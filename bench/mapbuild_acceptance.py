@@ -5,7 +5,8 @@ Inputs are labelled scans made first (each command prints its own figures too):
     hdgis annotate sample_data/town.xodr sample_data/town_scan.laz -o build/town_labelled.laz \\
         --transform build/town_annotate_transform.json
     hdgis predict sample_data/town_scan.laz -o build/town_predicted.laz      # the shipped model
-    # per shared map NAME (commonroad-scenario-designer__FourWaySignal, esmini__multi_intersections):
+    # per shared map NAME (commonroad-scenario-designer__FourWaySignal, esmini__multi_intersections,
+    # MarcelBruckner-OpenDRIVE__test_map_opendrive_1_6):
     hdgis simulate ../shared/data/xodr/NAME.xodr -o build/sim/NAME.laz --max-length 600 --beams 16
     hdgis annotate ../shared/data/xodr/NAME.xodr build/sim/NAME.laz -o build/sim/NAME.labelled.laz \\
         --transform build/sim/NAME.annotate.json
@@ -72,7 +73,9 @@ def row(name: str, diff) -> str:
         return f"{c[k]['f1']:.3f} ({c[k]['tp']}/{c[k]['map']})" if k in c else "-"
 
     def pr(k):
-        return f"{l[k]['precision@0.5']:.3f}/{l[k]['recall@0.5']:.3f}" if k in l and l[k]["map"] else "-"
+        if k not in l or not l[k]["map"]:
+            return "-"
+        return f"{l[k]['precision@0.5']:.3f}/{l[k]['recall@0.5']:.3f} ({l[k]['recall_all@0.5']:.3f})"
 
     iou = f"{a['mean_iou']:.3f} ({a['matched']}/{a['map']})" if a and a["map"] else "-"
     return f"| {name} | {f1('pole-like')} | {f1('tree')} | {iou} | {pr('laneLine')} | {pr('curb')} |"
@@ -126,7 +129,11 @@ def change_detection(built, xyz, work: Path) -> str:
     for k, o in enumerate(added):
         twin = copy.deepcopy(o)
         twin.set("id", f"9{k}{o.get('id')}")
-        twin.set("s", f"{float(o.get('s')) + 6.0:.3f}")  # a new object 6 m on: not in the scan
+        # a new object 6 m on (not in the scan), 6 m back where on would pass the road's end
+        # (the reader drops an object beyond its road: no edit at all)
+        length = float(next(r for r in o.iterancestors("road")).get("length"))
+        s_new = float(o.get("s")) + 6.0
+        twin.set("s", f"{s_new if s_new <= length else s_new - 12.0:.3f}")
         o.addnext(twin)
         edits["added"].append(twin.get("id"))
     # a lane line repainted: the first broken mark becomes none (the scan still shows it)
@@ -214,6 +221,7 @@ def main() -> None:
         cases.append((f"{name}, predicted", SHARED / f"{name}.xodr", scan.with_name(f"{name}.predicted.laz"), "class_id", reg))
         cases.append((f"{name}, truth", SHARED / f"{name}.xodr", scan.with_name(f"{name}.laz"), "truth",
                       scan.with_name(f"{name}.transform.json")))
+    print("(line recall over the mapped lines' samples where the scan saw the ground; in brackets over all samples)\n")
     print("| scan, labels | pole-like F1 (TP/map) | trees F1 | building IoU (matched/map) | lane lines P/R @0.5 m "
           "| curbs correctness/completeness @0.5 m |")
     print("|---|---|---|---|---|---|")

@@ -297,9 +297,13 @@ def test_low_clusters_beside_a_trunk_are_not_trees():
 
     g = np.column_stack([RNG.uniform(-10, 30, (20000, 2)), np.zeros(20000)])
     trunks = [_cylinder(x, 0.0, 0.2, 0.0, 3.0, 600) for x in (0.0, 10.0, 20.0)]
+    rng = np.random.default_rng(3)  # the module's RNG draws unchanged: later tests' clouds stay the same
+    crowns = [rng.normal(size=(1500, 3)) for _ in range(3)]
+    crowns = [c / np.linalg.norm(c, axis=1, keepdims=True) * 2.5 + [x, 0.0, 5.0] for c, x in zip(crowns, (0, 10, 20))]
     bush = np.column_stack([RNG.uniform(1.0, 2.4, 300), RNG.uniform(-0.3, 0.3, 300), RNG.uniform(0.3, 0.9, 300)])
     branch = np.column_stack([RNG.uniform(11.2, 11.4, 200), RNG.uniform(-0.4, 0.4, 200), RNG.uniform(1.2, 1.6, 200)])
-    trees = tree_elements(np.vstack(trunks + [bush, branch]), ID["tree"], GroundModel(g))
+    lone_bush = bush + [25.0, 0.0, 0.0]  # no crown above it: no tree either
+    trees = tree_elements(np.vstack(trunks + crowns + [bush, branch, lone_bush]), ID["tree"], GroundModel(g))
     assert np.sort(trees["x"]) == pytest.approx([0.0, 10.0, 20.0], abs=0.05)
 
 
@@ -333,3 +337,113 @@ def test_labels_without_ground_classes_take_the_lowest_echoes_as_ground():
     assert len(poles) == 3 and poles.Height.to_numpy() == pytest.approx(4.0, abs=0.05)
     assert poles.Z.to_numpy() == pytest.approx(GROUND_Z, abs=0.05)  # a post's foot is among the lowest echoes
     assert (obj.Type == "tree").sum() == 1
+
+
+def test_mark_polygon_grows_a_dense_crosswalk_in_bounded_steps():
+    """FourWaySignal's crosswalk (10,000 cells) hung in one buffer of all its points. The
+    doubling growth meets few neighbours per part at every step (one buffer of the points
+    at the full gap would meet some 800 within twice the gap), and the polygon is the one
+    the full buffer gives."""
+    import shapely
+
+    from hdgis.mapbuild.footprints import grow, mark_polygon
+
+    # a 4 x 10 m crosswalk of 0.5 m stripes seen by scan lines 0.2 m apart, 0.01 m along them
+    along = np.arange(0, 10, 0.01)
+    stripes = np.concatenate([np.arange(s, s + 0.5, 0.2) for s in np.arange(0, 4, 1.0)])
+    xy = np.column_stack([np.tile(along, len(stripes)), np.repeat(stripes, len(along))])
+    stages: list = []
+    grow(xy, 0.5, 0.5 / 8, stages)
+    assert [s for _, s in stages] == [0.0625, 0.0625, 0.125, 0.25]
+    for geom, step in stages:
+        parts = shapely.get_parts(geom)
+        near = shapely.STRtree(parts).query(parts, predicate="dwithin", distance=2 * step)
+        assert near.shape[1] / len(parts) < 15, (step, near.shape[1] / len(parts))
+    assert shapely.get_num_coordinates(stages[0][0]) <= len(np.unique(np.floor(xy / 0.0625), axis=0))
+    poly = mark_polygon(xy, 0.5)
+    assert poly.is_valid and poly.geom_type == "Polygon"  # the stripes, 0.1 m wider each side
+    assert np.allclose(poly.bounds, (-0.1, -0.1, 10.04, 3.5), atol=0.03), poly.bounds
+    corner = xy[(xy[:, 0] < 1) & (xy[:, 1] < 1.5)]  # the one buffer where it is affordable
+    kept = corner[np.unique(np.floor(corner / 0.0625), axis=0, return_index=True)[1]]
+    once = shapely.buffer(shapely.multipoints(kept), 0.5)
+    grown = grow(corner, 0.5, 0.0625)
+    assert grown.intersection(once).area / grown.union(once).area > 0.995
+
+
+def test_map_signals_on_one_post_are_one_element_and_marks_coded_as_signals_none(shared_dir):
+    """esmini's multi_intersections puts two light heads on each mast (same s, t) and codes
+    stop lines and crosswalks as 0.01-0.03 m high signals (``SgRM...``): a scan shows one
+    post per mast and no post at a mark, so the map's pole-like elements are the masts."""
+    from scipy.spatial import cKDTree
+
+    from hdgis.mapbuild.reference import from_map
+
+    p = from_map(shared_dir / "data/xodr/esmini__multi_intersections.xodr", CAT).points
+    assert (p["height"] > 0.5).all(), p["height"].min()  # no flat "signal" left
+    assert "15440+15455" in set(p["id"]) and not ({"15439", "15442"} & set(p["id"]))  # a mast; two marks
+    for cid in np.unique(p["class_id"]):
+        xy = np.column_stack([p["x"], p["y"]])[p["class_id"] == cid]
+        assert not cKDTree(xy).query_pairs(0.3)  # no two elements of a class on one post
+
+
+def test_line_recall_counts_the_samples_the_scan_saw():
+    from hdgis.mapbuild.diff import _lines
+
+    x = np.arange(0, 10, 0.25)
+    ref = (np.column_stack([x, np.zeros_like(x)]), np.zeros(len(x), np.int64), ["a"])
+    built = (np.column_stack([x[x < 5], np.zeros((x < 5).sum())]), np.zeros((x < 5).sum(), np.int64), ["b"])
+    seen = x < 6  # the scan saw the ground up to 6 m: 5-6 m is paint it missed, beyond not its to show
+    out, _ = _lines(built, ref, "laneLine", seen)
+    assert out["recall@0.5"] == pytest.approx(22 / 24) and out["recall_all@0.5"] == pytest.approx(22 / 40)
+    assert out["precision@0.5"] == 1.0 and out["seen"] == pytest.approx(24 / 40)
+
+
+def test_a_far_trunk_seen_by_few_scan_lines_is_its_crowns_tree():
+    """A trunk 30 m off is crossed by two scan lines in the trunk band: it fills 2 of the
+    slices that the near trunks fill all of, yet it is the only trunk under its crown."""
+    from hdgis.mapbuild.ground import GroundModel
+    from hdgis.mapbuild.points import tree_elements
+
+    rng = np.random.default_rng(5)
+
+    def trunk(x, z0, z1, n, r=0.2):
+        a = rng.uniform(0, 2 * np.pi, n)
+        return np.column_stack([x + r * np.cos(a), r * np.sin(a), rng.uniform(z0, z1, n)])
+
+    g = np.column_stack([rng.uniform(-10, 40, (20000, 2)), np.zeros(20000)])
+    near = [trunk(x, 0.0, 3.0, 600) for x in (0.0, 10.0)]
+    far = np.vstack([trunk(30.0, z, z + 0.02, 6, 0.1) for z in (0.6, 1.3)])  # a young tree
+    crowns = [rng.normal(size=(800, 3)) for _ in range(3)]
+    crowns = [c / np.linalg.norm(c, axis=1, keepdims=True) * 2.5 + [x, 0.0, 5.0] for c, x in zip(crowns, (0, 10, 30))]
+    trees = tree_elements(np.vstack(near + [far] + crowns), ID["tree"], GroundModel(g))
+    assert np.sort(trees["x"]) == pytest.approx([0.0, 10.0, 30.0], abs=0.1), trees["x"]
+
+
+def test_lane_lines_only_of_marks_the_intensity_shows_as_paint():
+    """Transferred labels put a map's two lines on the scan; the site shows paint on one:
+    the line on bare road (as dull as the asphalt) is not built, so mapdiff can call it gone."""
+    rng = np.random.default_rng(11)
+    road = np.column_stack([rng.uniform(0, 30, 30000), rng.uniform(-4, 4, 30000), np.zeros(30000)])
+    x = np.arange(0, 30, 0.05)
+    lines = [np.column_stack([np.repeat(x, 3), np.tile([y - 0.05, y, y + 0.05], len(x)), np.zeros(3 * len(x))])
+             for y in (-2.0, 2.0)]
+    xyz = np.vstack([road] + lines)
+    labels = np.concatenate([np.full(len(road), ID["driving"]), np.full(2 * len(lines[0]), ID["roadmark"])])
+    intensity = np.concatenate([rng.normal(1000, 60, len(road)), np.full(len(lines[0]), 4000.0),  # paint
+                                rng.normal(1000, 60, len(lines[0]))]).clip(0).astype(np.uint16)  # worn off
+    borders = build_elements(PointCloud(xyz, {"class_id": labels, "intensity": intensity}), CAT)["LaneBorder"]
+    lanes = borders[borders.Type == "laneLine"]
+    assert len(lanes) == 1 and lanes.geometry.iloc[0].length > 29
+    assert np.abs(np.asarray(lanes.geometry.iloc[0].coords)[:, 1] + 2.0).max() < 0.05
+
+
+def test_a_masts_arm_is_part_of_its_mast(shared_dir):
+    """FourWaySignal's light masts (9.7 m) each carry a 1.3 m high arm, a pole object of its
+    own starting 5 m up: the scan shows one post per mast, and the map's element stands
+    where the mast does."""
+    from hdgis.mapbuild.reference import from_map
+
+    p = from_map(shared_dir / "data/xodr/commonroad-scenario-designer__FourWaySignal.xodr", CAT).points
+    poles = p["class_id"] == ID["pole"]
+    assert sorted(p["id"][poles]) == ["118+119", "120+121", "122+123", "124+125"]
+    assert (p["height"][poles] > 9).all() and (np.abs(p["z"][poles]) < 0.5).all()
