@@ -519,3 +519,32 @@ def test_objects_are_weighted_by_their_spread_estimated_from_the_scan():
     assert totals.max() <= cap * 1.01 and totals[40] < 0.1  # the wall: a fraction of a point
     ground = np.r_[key[:10], -1]  # points of no object keep their weight
     assert shrink_objects(np.ones(11), np.zeros(11), np.tile([1.0, 0, 0], (11, 1)), ground)[0][-1] == 1.0
+
+
+def test_objects_drawn_smaller_than_they_are_do_not_slide_the_fit():
+    # Without paint, four light-like boxes (0.3 m deep, seen from both sides) are the only
+    # surfaces facing x; the real ones are 4 cm larger per face than the map draws them.
+    # A kernel on the raw residuals made the true pose unstable: the fit slid until one
+    # face of each box matched (about 4 cm). Each object's dilation is now its own.
+    from hdgis.register.robust import _robust_refine
+
+    rng = np.random.default_rng(8)
+    road = np.column_stack([rng.uniform(0, 40, 6000), rng.uniform(-8, 8, 6000), np.zeros(6000)])
+    walls = np.column_stack([rng.uniform(0, 40, 4000), np.repeat([-8.0, 8.0], 2000), rng.uniform(0, 3, 4000)])
+    faces, face_normals, keys = [], [], []
+    for k, cx in enumerate((8.0, 16.0, 24.0, 32.0)):
+        for side in (-1.0, 1.0):  # the faces towards and away from the x axis' origin
+            y, z = rng.uniform(-0.15, 0.15, 150), rng.uniform(4.0, 4.8, 150)
+            faces.append(np.column_stack([np.full(150, cx + side * 0.15), y, z]))
+            face_normals.append(np.tile([side, 0.0, 0.0], (150, 1)))
+            keys.append(np.full(150, k + 1))
+    box = np.concatenate(faces)
+    source = np.vstack([road, walls, box])
+    normals = np.vstack([np.tile([0.0, 0, 1], (6000, 1)), np.column_stack([np.zeros(4000), np.ones(4000), np.zeros(4000)]),
+                         np.concatenate(face_normals)])
+    key = np.r_[np.full(6000, -1), np.repeat([0, 5], 2000), np.concatenate(keys)].astype(np.int64)
+    target = source + rng.normal(0, 0.01, source.shape)
+    target[10000:] += np.concatenate(face_normals) * 0.04  # every face 4 cm out
+    fit, info = _robust_refine(source, normals, target, cKDTree(target), np.eye(4), object_key=key)
+    assert abs(fit[0, 3]) < 0.005 and rotation_angle_deg(fit) < 0.005
+    assert info["object_fit"] == "offset and dilation per object"

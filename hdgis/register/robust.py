@@ -37,6 +37,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from hdgis.register.degeneracy import object_jackknife, plan_view
+from hdgis.register.objectfit import outward_sign, profile_dilation, within_object
 from hdgis.register.shrinkage import shrink_objects
 
 
@@ -56,6 +57,11 @@ _DENSITY_RADIUS = 0.3
 _MARK_INNER = 10
 #: Iteration cap of the levels before the last.
 _WARMUP_ITERATIONS = 5
+#: Correspondence gate (m) of object points in a fit without paint, at every level: an
+#: object is off by its own placement and size error (centimetres, up to a decimetre),
+#: which :mod:`hdgis.register.objectfit` models; a tighter gate would cut its farther
+#: faces off and bring back the pull towards the nearer ones.
+_OBJECT_GATE = 0.25
 
 
 def _geman_mcclure(residual: np.ndarray, scale: float) -> np.ndarray:
@@ -163,6 +169,14 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
                   "bright_points": int(len(bright)) if use_marks else 0,
                   "balanced_objects": int(len(np.unique(object_key[object_key >= 0])))
                   if object_key is not None else 0}
+    # Without paint the objects alone fix x, y and heading: each is measured about its
+    # own offset and size (hdgis.register.objectfit), not against the others'.
+    own_fit = object_key is not None and not use_marks
+    if own_fit:
+        outward = outward_sign(source, normals, object_key)
+        object_index = np.unique(object_key, return_inverse=True)[1] - int((object_key < 0).any())
+        is_object = object_key >= 0
+        info["object_fit"] = "offset and dilation per object"
     iterations = 0
     converged = False
     spread: dict = {}
@@ -177,14 +191,26 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
             rot, shift = transform[:3, :3], transform[:3, 3]
             moved = source @ rot.T + shift
             normal = normals @ rot.T
-            dist, idx = target_tree.query(moved, k=1, distance_upper_bound=gate, workers=-1)
-            hit = np.flatnonzero(np.isfinite(dist))
+            reach = max(gate, _OBJECT_GATE) if own_fit else gate
+            dist, idx = target_tree.query(moved, k=1, distance_upper_bound=reach, workers=-1)
+            inside = dist <= gate
+            if own_fit:
+                inside |= is_object & np.isfinite(dist)
+            hit = np.flatnonzero(inside)
             if len(hit) < 6:
                 break
             p, n = moved[hit], normal[hit]
             residual = np.einsum("ij,ij->i", p - target[idx[hit]], n)
             is_ground = ground[hit]
-            weight = _geman_mcclure(residual, np.where(is_ground, max(scale, _GROUND_SCALE), scale))
+            kernel_scale = np.where(is_ground, max(scale, _GROUND_SCALE), scale)
+            measured = residual
+            if own_fit:
+                group = object_index[hit]
+                own = np.ones(len(hit))
+                for _ in range(3):  # the object's own fit, itself robust to clutter
+                    measured = within_object(residual, n, outward[hit], group, own)
+                    own = _geman_mcclure(measured, scale)
+            weight = _geman_mcclure(measured, kernel_scale)
             if object_key is not None:
                 # tau measured at the widest gate, where no object's offset is cut off
                 weight, spread = shrink_objects(weight, residual, n, object_key[hit],
@@ -194,6 +220,8 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
             # the ground and the structures each keep their natural (per-point) weight
             h = (jac * weight[:, None]).T @ jac
             g = (jac * weight[:, None]).T @ residual
+            if own_fit:
+                h, g = profile_dilation(h, g, jac, weight, residual, outward[hit], group)
             structure_weight = float(weight[~is_ground].sum())
             # Marks: re-associated in an inner loop against the geometry's quadratic
             # model (g + H xi). Geometry barely changes its pairs under a centimetre
