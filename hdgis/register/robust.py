@@ -205,11 +205,10 @@ def _robust_refine(source: np.ndarray, normals: np.ndarray, target: np.ndarray, 
             kernel_scale = np.where(is_ground, max(scale, _GROUND_SCALE), scale)
             measured = residual
             if own_fit:
+                # one plain least-squares fit per object: an iterated robust one made the
+                # weights chase the pose, and the final stage oscillated (MarcelBruckner)
                 group = object_index[hit]
-                own = np.ones(len(hit))
-                for _ in range(3):  # the object's own fit, itself robust to clutter
-                    measured = within_object(residual, n, outward[hit], group, own)
-                    own = _geman_mcclure(measured, scale)
+                measured = within_object(residual, n, outward[hit], group, np.ones(len(hit)))
             weight = _geman_mcclure(measured, kernel_scale)
             if object_key is not None:
                 # tau measured at the widest gate, where no object's offset is cut off
