@@ -18,6 +18,11 @@ Why not one more small_gicp stage:
   estimated from the scan (:mod:`hdgis.register.shrinkage`): a gantry's or long wall's
   own placement error does not become the fit's, nor do a few dozen objects outweigh
   the road marks.
+- **Without paint, each object about its own fit** (:mod:`hdgis.register.objectfit`):
+  the kernel weighs an object's points about that object's own offset and dilation
+  (so it rejects clutter, not objects drawn a few centimetres off or at the wrong
+  size), and each compact object's dilation is eliminated from the normal equations
+  (a light drawn smaller than it is no longer slides the fit along the street).
 - **Road marks in the same solve.** The scan's bright ground points (paint) are
   matched in plan view to the map's mark points; their x, y residuals enter the normal
   equations beside the geometry's. Marks are surveyed with the lanes; they fix x, y and
