@@ -4,24 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+# one voxel decimation for every stage: bounds DBSCAN's cost on dense classes (facades)
+# without changing their extent
+from hdgis.voxel import voxel_decimate as voxel_thin
+
 __all__ = ["clusters", "groups", "voxel_thin", "sparse_clusters", "FEWEST"]
 
 #: Fewest points of any element, however sparse the scan.
 FEWEST = 3
-
-
-def voxel_thin(xyz: np.ndarray, size: float) -> np.ndarray:
-    """Indices of one point per ``size`` voxel (the first met): bounds DBSCAN's cost on dense
-    classes (facades) without changing their extent.
-
-    >>> voxel_thin(np.array([[0.0, 0, 0], [0.01, 0, 0], [1, 0, 0]]), 0.1).tolist()
-    [0, 2]
-    """
-    if not len(xyz):
-        return np.zeros(0, np.int64)
-    keys = np.floor((xyz - xyz.min(axis=0)) / size).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    return np.sort(first)
 
 
 def clusters(xy: np.ndarray, eps: float, min_points: int) -> np.ndarray:
