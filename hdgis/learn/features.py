@@ -25,6 +25,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from hdgis.errors import InputError
+from hdgis.voxel import voxel_keys
 
 #: Eigen-features of a neighbourhood, one column per scale.
 EIGEN_FEATURES = ("linearity", "planarity", "scattering", "verticality")
@@ -67,11 +68,10 @@ def voxelize(xyz: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
     >>> c[:, 0].round(2).tolist(), inv.tolist()
     ([0.2, 1.5], [0, 0, 1])
     """
-    cell = np.floor(xyz / size).astype(np.int64)
-    cell -= cell.min(axis=0, initial=0) if len(cell) else 0
-    span = cell.max(axis=0) + 1 if len(cell) else np.ones(3, np.int64)
-    key = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
-    _, inverse = np.unique(key, return_inverse=True)
+    if not len(xyz):
+        return np.zeros((0, 3)), np.zeros(0, np.int64)
+    # voxels ordered lexicographically, as the shipped models were trained with
+    _, inverse = np.unique(voxel_keys(np.floor(xyz / size).astype(np.int64)), return_inverse=True)
     inverse = inverse.reshape(-1)
     count = np.bincount(inverse).astype(np.float64)
     centroids = np.stack([np.bincount(inverse, xyz[:, i]) / count for i in range(3)], axis=1)
