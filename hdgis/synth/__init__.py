@@ -19,16 +19,8 @@ from hdgis.synth.config import SAMPLING_METHODS, SynthConfig
 
 if TYPE_CHECKING:
     from hdgis.synth.c2c import C2CStats, c2c_distances, c2c_table, format_c2c_table, symmetric
-    from hdgis.synth.sampler import (
-        LAYER_CODES,
-        ClassStats,
-        LayerStats,
-        SynthResult,
-        SynthSummary,
-        sample,
-        sample_layers,
-        synthesize,
-    )
+    from hdgis.synth.sampler import LAYER_CODES, SynthResult, sample, sample_layers, synthesize
+    from hdgis.synth.summary import ClassStats, LayerStats, SynthSummary
 
 # The sampler and c2c pull in geopandas, trimesh and scipy (~0.8 s); the
 # ``hdgis synth`` CLI only needs the config at import time (for --help), so
@@ -36,8 +28,9 @@ if TYPE_CHECKING:
 _LAZY = {
     **dict.fromkeys(("C2CStats", "c2c_distances", "c2c_table", "format_c2c_table", "symmetric"),
                     "hdgis.synth.c2c"),
-    **dict.fromkeys(("LAYER_CODES", "ClassStats", "LayerStats", "SynthResult", "SynthSummary",
-                     "sample", "sample_layers", "synthesize"), "hdgis.synth.sampler"),
+    **dict.fromkeys(("LAYER_CODES", "SynthResult", "sample", "sample_layers", "synthesize"),
+                    "hdgis.synth.sampler"),
+    **dict.fromkeys(("ClassStats", "LayerStats", "SynthSummary"), "hdgis.synth.summary"),
 }
 
 __getattr__, __dir__ = lazy_exports(__name__, _LAZY)

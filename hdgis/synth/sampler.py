@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import warnings
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
@@ -41,83 +41,13 @@ from hdgis.layers import LAYER_ORDER, triangles
 from hdgis.mapio import read_layers
 from hdgis.synth import overlay, surface, volume
 from hdgis.synth.config import SynthConfig
+from hdgis.synth.summary import LayerStats, SynthSummary, class_stats
 
 #: Internal class of features left out on purpose (never written): unpainted marks and
 #: the catalog's surface treatments alike.
 _SKIPPED = SURFACE
 #: Layer code of the ``layer_id`` dimension: index in GDAL's layer order.
 LAYER_CODES = {name: i for i, name in enumerate(LAYER_ORDER)}
-
-
-@dataclass
-class LayerStats:
-    """What happened to one layer's triangles."""
-
-    layer: str
-    features: int = 0
-    triangles: int = 0
-    degenerate: int = 0        # zero-area or non-finite triangles, skipped
-    unmapped: int = 0          # triangles of features no catalog rule matches, skipped
-    unmapped_types: dict[str, int] = field(default_factory=dict)  # type -> features
-    skipped: int = 0           # triangles left out on purpose (unpainted marks, surface treatments)
-    area: float = 0.0          # m² sampled
-    volume: float = 0.0        # m³ filled
-    points: int = 0
-    overlay_removed: int = 0   # lane points removed under marks/crosswalks/parking
-    open_volumes: int = 0      # bodies of volumetric features that are not closed meshes
-
-
-@dataclass
-class ClassStats:
-    """Points, sampled area and filled volume of one class."""
-
-    class_id: int
-    name: str
-    points: int
-    area: float
-    volume: float
-
-
-@dataclass
-class SynthSummary:
-    """Per-layer and per-class figures of one synthesis."""
-
-    layers: dict[str, LayerStats]
-    classes: list[ClassStats]
-
-    @property
-    def points(self) -> int:
-        return sum(c.points for c in self.classes)
-
-    @property
-    def degenerate(self) -> int:
-        return sum(s.degenerate for s in self.layers.values())
-
-    @property
-    def unmapped(self) -> int:
-        return sum(s.unmapped for s in self.layers.values())
-
-    def table(self) -> str:
-        """A plain-text per-class table (what ``hdgis synth`` prints)."""
-        lines = [f"{'id':>4}  {'class':<14} {'points':>12} {'area m2':>12} {'volume m3':>10}"]
-        for c in self.classes:
-            lines.append(f"{c.class_id:>4}  {c.name:<14} {c.points:>12,} {c.area:>12,.1f} {c.volume:>10,.1f}")
-        total_area = sum(c.area for c in self.classes)
-        total_volume = sum(c.volume for c in self.classes)
-        lines.append(f"{'':>4}  {'total':<14} {self.points:>12,} {total_area:>12,.1f} {total_volume:>10,.1f}")
-        notes = []
-        for s in self.layers.values():
-            if s.degenerate:
-                notes.append(f"{s.layer}: {s.degenerate} degenerate triangles skipped")
-            if s.unmapped:
-                notes.append(f"{s.layer}: {s.unmapped} triangles of unmapped features skipped")
-            if s.skipped:
-                notes.append(f"{s.layer}: {s.skipped} triangles of unpainted marks or surface treatments left out")
-            if s.overlay_removed:
-                notes.append(f"{s.layer}: {s.overlay_removed:,} points under marks/overlays removed")
-            if s.open_volumes:
-                notes.append(f"{s.layer}: {s.open_volumes} bodies of volumetric objects not closed (surface only)")
-        return "\n".join(lines + notes)
 
 
 @dataclass
@@ -260,7 +190,7 @@ def sample(layers: dict[str, gpd.GeoDataFrame], config: SynthConfig | None = Non
                 cid = int(part["class_id"][0])  # one class per body
                 class_points[cid] = class_points.get(cid, 0) + len(part["xyz"])
     cloud = out.cloud(crs)
-    return SynthResult(cloud, SynthSummary(stats, _class_stats(class_points, catalog, class_area, class_volume)))
+    return SynthResult(cloud, SynthSummary(stats, class_stats(class_points, catalog, class_area, class_volume)))
 
 
 #: Bytes a sampled point costs until it is written: the output arrays, the
@@ -461,12 +391,3 @@ def _fill(tris, row, tri_class, is_volumetric, config, rng, layer, class_volume,
             class_volume[cls] = class_volume.get(cls, 0.0) + vol
             total += vol
     return parts, total, open_count
-
-
-def _class_stats(points: dict[int, int], catalog: Catalog, area: dict, vol: dict) -> list[ClassStats]:
-    out = []
-    for cid in sorted(set(points) | set(area) | set(vol)):
-        cls = catalog.by_id.get(cid)
-        out.append(ClassStats(cid, cls.name if cls else str(cid), points.get(cid, 0),
-                              area.get(cid, 0.0), vol.get(cid, 0.0)))
-    return out
