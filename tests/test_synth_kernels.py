@@ -6,7 +6,7 @@ import geopandas as gpd
 import numpy as np
 import pytest
 
-from hdgis.synth import SynthConfig, sample, surface
+from hdgis.synth import SynthConfig, gaussian, sample, surface
 from hdgis.synth.overlay import TriangleIndex
 from hdgis.synth.volume import closed_bodies
 
@@ -118,12 +118,12 @@ def test_cache_blocks_do_not_change_the_points(monkeypatch):
     ok, area = surface.valid_mask(tris)
     tris, area = tris[ok], area[ok]
     counts = np.random.default_rng(1).multinomial(20000, area / area.sum())
-    whole = surface._gaussian_chunk(tris, counts, 0, len(tris), np.random.default_rng(2), 0.4)
+    whole = gaussian.gaussian_chunk(tris, counts, 0, len(tris), np.random.default_rng(2), 0.4)
     index = TriangleIndex(tris[:40], cell=0.5)
     covered = index.covers(whole[0], 0.3)
-    monkeypatch.setattr(surface, "_BLOCK", 777)
+    monkeypatch.setattr(gaussian, "_BLOCK", 777)
     monkeypatch.setattr(overlay, "_POINTS", 555)
-    blocked = surface._gaussian_chunk(tris, counts, 0, len(tris), np.random.default_rng(2), 0.4)
+    blocked = gaussian.gaussian_chunk(tris, counts, 0, len(tris), np.random.default_rng(2), 0.4)
     np.testing.assert_array_equal(whole[0], blocked[0])
     np.testing.assert_array_equal(whole[1], blocked[1])
     np.testing.assert_array_equal(covered, index.covers(whole[0], 0.3))
@@ -173,15 +173,15 @@ def test_gaussian_chunk_is_its_plain_definition(sigma, monkeypatch):
     ok, area = surface.valid_mask(tris)
     tris = tris[ok]
     counts = np.random.default_rng(3).multinomial(30000, area[ok] / area[ok].sum())
-    monkeypatch.setattr(surface, "_BLOCK", 4096)
+    monkeypatch.setattr(gaussian, "_BLOCK", 4096)
     fast_rng, plain_rng = np.random.default_rng(5), np.random.default_rng(5)
-    fast = surface._gaussian_chunk(tris, counts, 0, len(tris), fast_rng, sigma)
+    fast = gaussian.gaussian_chunk(tris, counts, 0, len(tris), fast_rng, sigma)
     plain = _gaussian_plain(tris, counts, plain_rng, sigma)
     np.testing.assert_array_equal(fast[0], plain[0])
     np.testing.assert_array_equal(fast[1], plain[1])
     # The generator ends where the whole-array draws leave it.
     assert fast_rng.random() == plain_rng.random()
     # A bit generator that cannot be advanced takes the whole-array path: the same points.
-    mt = surface._gaussian_chunk(tris, counts, 0, len(tris), np.random.Generator(np.random.MT19937(5)), sigma)
+    mt = gaussian.gaussian_chunk(tris, counts, 0, len(tris), np.random.Generator(np.random.MT19937(5)), sigma)
     np.testing.assert_array_equal(mt[0], _gaussian_plain(tris, counts, np.random.Generator(np.random.MT19937(5)),
                                                          sigma)[0])
