@@ -6,19 +6,19 @@ what the six layers need, in libOpenDRIVE's order (roads, objects and signals by
 id string, lane sections by s, lanes by id), with each element's source line for
 messages. Problems inside a well-formed file never raise a traceback: an invalid
 geometry drops the road with an :class:`~hdgis.errors.XodrWarning` naming road,
-element and line; unknown elements are reported once per element name.
+element and line; unknown elements are reported once per element name. Attributes are
+read through :mod:`hdgis.xodr.attributes` (typed, with corrupt numbers refused).
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 from pathlib import Path
 
 import numpy as np
 
-from hdgis.errors import XodrWarning
 from hdgis.xodr._poly import CubicSpline
+from hdgis.xodr.attributes import Reporter, flag, integer, number, optional
 from hdgis.xodr.elements import (Lane, LaneSection, ObjectCorner, ObjectRepeat, OpenDriveMap, Road, RoadMarkGroup,
                                  RoadMarkLine, RoadObject, RoadSignal, ShapeRecord)
 from hdgis.xodr.planview import Arc, Geometry, Line, ParamPoly3, Poly3, Spiral
@@ -35,77 +35,7 @@ def load_root(source: str | Path | bytes):
     return load_xml(bytes(source) if isinstance(source, bytearray) else source)
 
 
-# -- attribute helpers -------------------------------------------------------------------------
-
-#: Coordinates, lengths and coefficients beyond this (metres) are refused as corrupt.
-MAX_ABS = 1e9
-
-
-def _sane_float(text: str) -> float | None:
-    """``text`` as a float; None when unparsable, infinite or beyond :data:`MAX_ABS`."""
-    try:
-        f = float(text)
-    except ValueError:
-        return None
-    return f if math.isfinite(f) and abs(f) <= MAX_ABS else None
-
-
-def _num(el, name: str, default: float = math.nan) -> float:
-    """The attribute as a float; ``default`` when absent, NaN when not a sane number."""
-    v = el.get(name)
-    if v is None:
-        return default
-    f = _sane_float(v)
-    return math.nan if f is None else f
-
-
-def _opt(el, name: str) -> float | None:
-    """The attribute as a float; None when absent or not a sane number."""
-    v = el.get(name)
-    return None if v is None else _sane_float(v)
-
-
-def _int(el, name: str, default: int = 0) -> int:
-    v = el.get(name)
-    if v is None:
-        return default
-    try:
-        f = float(v)
-    except ValueError:
-        return default
-    if not math.isfinite(f) or abs(f) > 2**31 - 1:
-        return default
-    return int(f)
-
-
-def _bool(el, name: str) -> bool:
-    return (el.get(name) or "").strip().lower() in ("true", "1", "yes")
-
-
-class _Reporter:
-    """Warnings for one file: one per unknown element kind, located ones otherwise."""
-
-    def __init__(self, path: str) -> None:
-        self.path = path
-        self.unknown: set[str] = set()
-
-    def warn(self, message: str, el=None) -> None:
-        line = getattr(el, "sourceline", None)
-        where = f"{self.path}:{line}" if line else self.path
-        warnings.warn(f"{where}: {message}", XodrWarning, stacklevel=4)
-
-    def unknown_child(self, el, known: set[str]) -> None:
-        for child in el:
-            tag = child.tag if isinstance(child.tag, str) else None
-            if tag is None or tag in known or tag.startswith("{") or tag in ("userData", "include",
-                                                                             "dataQuality"):
-                continue
-            key = f"{el.tag}/{tag}"
-            if key not in self.unknown:
-                self.unknown.add(key)
-                self.warn(f"unknown element <{tag}> in <{el.tag}> ignored (reported once)", child)
-
-
+#: The children each element may hold; any other is reported once (:meth:`Reporter.unknown_child`).
 _KNOWN = {
     "OpenDRIVE": {"header", "road", "controller", "junction", "junctionGroup", "station"},
     "road": {"link", "type", "planView", "elevationProfile", "lateralProfile", "lanes", "objects",
@@ -126,8 +56,8 @@ def _spline(records) -> CubicSpline:
     return CubicSpline.from_records(records)
 
 
-def _parse_geometry(g, road_id: str, rep: _Reporter, road_length: float = math.inf) -> Geometry | None:
-    s, x, y, hdg, length = (_num(g, k) for k in ("s", "x", "y", "hdg", "length"))
+def _parse_geometry(g, road_id: str, rep: Reporter, road_length: float = math.inf) -> Geometry | None:
+    s, x, y, hdg, length = (number(g, k) for k in ("s", "x", "y", "hdg", "length"))
     try:
         raw_length = float(g.get("length", "nan"))
     except ValueError:
@@ -151,13 +81,13 @@ def _parse_geometry(g, road_id: str, rep: _Reporter, road_length: float = math.i
     if kind.tag == "line":
         return Line(s, x, y, hdg, length, line)
     if kind.tag == "arc":
-        k = _num(kind, "curvature")
+        k = number(kind, "curvature")
         if math.isnan(k):
             rep.warn(f"{what} <arc> without a valid curvature; road dropped", kind)
             return None
         return Arc(s, x, y, hdg, length, line, curvature=k) if k != 0 else Line(s, x, y, hdg, length, line)
     if kind.tag == "spiral":
-        k0, k1 = _num(kind, "curvStart"), _num(kind, "curvEnd")
+        k0, k1 = number(kind, "curvStart"), number(kind, "curvEnd")
         if math.isnan(k0) or math.isnan(k1):
             rep.warn(f"{what} <spiral> without valid curvStart/curvEnd; road dropped", kind)
             return None
@@ -167,14 +97,14 @@ def _parse_geometry(g, road_id: str, rep: _Reporter, road_length: float = math.i
             return Arc(s, x, y, hdg, length, line, curvature=k0)
         return Spiral(s, x, y, hdg, length, line, curv_start=k0, curv_end=k1)
     if kind.tag == "poly3":
-        a, b, c, d = (_num(kind, k) for k in "abcd")
+        a, b, c, d = (number(kind, k) for k in "abcd")
         if any(math.isnan(v) for v in (a, b, c, d)):
             rep.warn(f"{what} <poly3> with invalid coefficients; road dropped", kind)
             return None
         return Poly3(s, x, y, hdg, length, line, a=a, b=b, c=c, d=d)
     if kind.tag == "paramPoly3":
-        cu = tuple(_num(kind, k + "U") for k in "abcd")
-        cv = tuple(_num(kind, k + "V") for k in "abcd")
+        cu = tuple(number(kind, k + "U") for k in "abcd")
+        cv = tuple(number(kind, k + "V") for k in "abcd")
         if any(math.isnan(v) for v in cu + cv):
             rep.warn(f"{what} <paramPoly3> with invalid coefficients; road dropped", kind)
             return None
@@ -187,11 +117,11 @@ def _parse_geometry(g, road_id: str, rep: _Reporter, road_length: float = math.i
     return None
 
 
-def _cubic_records(nodes, road_id: str, rep: _Reporter, what: str, s_key: str = "s", base: float = 0.0):
+def _cubic_records(nodes, road_id: str, rep: Reporter, what: str, s_key: str = "s", base: float = 0.0):
     out = []
     for n in nodes:
-        s0 = _num(n, s_key)
-        vals = [_num(n, k, 0.0) for k in "abcd"]
+        s0 = number(n, s_key)
+        vals = [number(n, k, 0.0) for k in "abcd"]
         if math.isnan(s0) or s0 < 0 or any(math.isnan(v) for v in vals):
             rep.warn(f"road {road_id}: <{what}> with invalid s/a/b/c/d ignored", n)
             continue
@@ -199,14 +129,14 @@ def _cubic_records(nodes, road_id: str, rep: _Reporter, what: str, s_key: str = 
     return out
 
 
-def _parse_lanes(road_el, road_id: str, lane_offset: CubicSpline, rep: _Reporter) -> list[LaneSection]:
+def _parse_lanes(road_el, road_id: str, lane_offset: CubicSpline, rep: Reporter) -> list[LaneSection]:
     sections: dict[float, LaneSection] = {}
     lanes_el = road_el.find("lanes")
     if lanes_el is None:
         return []
     rep.unknown_child(lanes_el, _KNOWN["lanes"])
     for ls_el in lanes_el.iterfind("laneSection"):
-        s0 = _num(ls_el, "s")
+        s0 = number(ls_el, "s")
         if math.isnan(s0) or s0 < 0:
             rep.warn(f"road {road_id}: <laneSection> with invalid s ignored", ls_el)
             continue
@@ -215,7 +145,7 @@ def _parse_lanes(road_el, road_id: str, lane_offset: CubicSpline, rep: _Reporter
         rep.unknown_child(ls_el, _KNOWN["laneSection"])
         lanes: dict[int, Lane] = {}
         for lane_el in ls_el.iter("lane"):
-            lane_id = _int(lane_el, "id", 0)
+            lane_id = integer(lane_el, "id", 0)
             if lane_id in lanes:
                 continue
             rep.unknown_child(lane_el, _KNOWN["lane"])
@@ -223,8 +153,8 @@ def _parse_lanes(road_el, road_id: str, lane_offset: CubicSpline, rep: _Reporter
             pred = succ = 0
             if link is not None:
                 p, q = link.find("predecessor"), link.find("successor")
-                pred = _int(p, "id", 0) if p is not None else 0
-                succ = _int(q, "id", 0) if q is not None else 0
+                pred = integer(p, "id", 0) if p is not None else 0
+                succ = integer(q, "id", 0) if q is not None else 0
             widths = _cubic_records(lane_el.iterfind("width"), road_id, rep, "width", "sOffset", s0)
             if not widths and lane_el.find("border") is not None:
                 # <border> gives the outer border itself; kept as a width relative to the
@@ -236,7 +166,7 @@ def _parse_lanes(road_el, road_id: str, lane_offset: CubicSpline, rep: _Reporter
             borders = _cubic_records(lane_el.iterfind("border"), road_id, rep, "border", "sOffset", s0)
             heights = []
             for h in lane_el.iterfind("height"):
-                so, inner, outer = _num(h, "sOffset"), _num(h, "inner", 0.0), _num(h, "outer", 0.0)
+                so, inner, outer = number(h, "sOffset"), number(h, "inner", 0.0), number(h, "outer", 0.0)
                 if math.isnan(so) or so < 0 or math.isnan(inner) or math.isnan(outer):
                     continue
                 if not any(k == s0 + so for k, _, _ in heights):
@@ -244,7 +174,7 @@ def _parse_lanes(road_el, road_id: str, lane_offset: CubicSpline, rep: _Reporter
             heights.sort()
             marks = []
             for rm in lane_el.iterfind("roadMark"):
-                so = _num(rm, "sOffset", 0.0)
+                so = number(rm, "sOffset", 0.0)
                 if math.isnan(so):
                     continue
                 lines = None
@@ -252,21 +182,21 @@ def _parse_lanes(road_el, road_id: str, lane_offset: CubicSpline, rep: _Reporter
                 if type_el is not None:
                     lines = []
                     for ln in type_el.iterfind("line"):
-                        lines.append(RoadMarkLine(_num(ln, "sOffset", 0.0), _num(ln, "tOffset", 0.0),
-                                                  _num(ln, "length", 0.0), _opt(ln, "width"),
-                                                  _opt(ln, "space"), ln.get("rule")))
+                        lines.append(RoadMarkLine(number(ln, "sOffset", 0.0), number(ln, "tOffset", 0.0),
+                                                  number(ln, "length", 0.0), optional(ln, "width"),
+                                                  optional(ln, "space"), ln.get("rule")))
                 explicit = None
                 ex_el = rm.find("explicit")
                 if ex_el is not None:
-                    explicit = [RoadMarkLine(_num(ln, "sOffset", 0.0), _num(ln, "tOffset", 0.0),
-                                             _num(ln, "length", 0.0), _opt(ln, "width"), None,
+                    explicit = [RoadMarkLine(number(ln, "sOffset", 0.0), number(ln, "tOffset", 0.0),
+                                             number(ln, "length", 0.0), optional(ln, "width"), None,
                                              ln.get("rule")) for ln in ex_el.iterfind("line")]
                 # a negative sOffset (seen in surveyed maps) starts the mark at the section start
                 marks.append(RoadMarkGroup(s0 + max(so, 0.0), rm.get("type") or "", rm.get("color") or "",
-                                           _opt(rm, "width"), rm.get("weight"), lines,
+                                           optional(rm, "width"), rm.get("weight"), lines,
                                            explicit=explicit, sourceline=rm.sourceline, s_raw=s0 + so,
                                            type_name=(type_el.get("name") or "") if type_el is not None else ""))
-            lane = Lane(lane_id, lane_el.get("type") or "", _bool(lane_el, "level"), pred, succ, width,
+            lane = Lane(lane_id, lane_el.get("type") or "", flag(lane_el, "level"), pred, succ, width,
                         heights, marks, sourceline=lane_el.sourceline)
             lane._border_records = borders  # type: ignore[attr-defined]
             lanes[lane_id] = lane
@@ -303,7 +233,7 @@ def _borders(lanes: dict[int, Lane], lane_offset: CubicSpline) -> None:
 
 
 def _check_crossing_borders(sections: list[LaneSection], road_length: float, road_id: str,
-                            rep: _Reporter) -> None:
+                            rep: Reporter) -> None:
     """Warn where a lane's width goes negative: its outer border crosses its inner one."""
     for i, sec in enumerate(sections):
         end = sections[i + 1].s0 if i + 1 < len(sections) else road_length
@@ -322,7 +252,7 @@ def _check_crossing_borders(sections: list[LaneSection], road_length: float, roa
                          "crosses the inner one", lane)
 
 
-def _parse_objects(road_el, road_id: str, rep: _Reporter) -> list[RoadObject]:
+def _parse_objects(road_el, road_id: str, rep: Reporter) -> list[RoadObject]:
     out: dict[str, RoadObject] = {}
     objs = road_el.find("objects")
     if objs is None:
@@ -332,22 +262,22 @@ def _parse_objects(road_el, road_id: str, rep: _Reporter) -> list[RoadObject]:
         if oid in out:
             rep.warn(f"road {road_id}: duplicate <object id={oid!r}> ignored", o)
             continue
-        s0, t0 = _num(o, "s"), _num(o, "t", 0.0)
+        s0, t0 = number(o, "s"), number(o, "t", 0.0)
         if math.isnan(s0) or math.isnan(t0):
             rep.warn(f"road {road_id}: <object id={oid!r}> without valid s/t ignored", o)
             continue
         repeats = []
-        obj_h, obj_z, obj_w = _num(o, "height", 0.0), _num(o, "zOffset", 0.0), _opt(o, "width")
+        obj_h, obj_z, obj_w = number(o, "height", 0.0), number(o, "zOffset", 0.0), optional(o, "width")
         for r in o.iterfind("repeat"):
             # absent repeat attributes fall back to the object's own values
-            vals = dict(s=_num(r, "s", s0), length=_num(r, "length", 0.0), distance=_num(r, "distance", 0.0),
-                        t_start=_num(r, "tStart", t0), t_end=_num(r, "tEnd", t0),
-                        height_start=_num(r, "heightStart", obj_h), height_end=_num(r, "heightEnd", obj_h),
-                        z_start=_num(r, "zOffsetStart", obj_z), z_end=_num(r, "zOffsetEnd", obj_z))
+            vals = dict(s=number(r, "s", s0), length=number(r, "length", 0.0), distance=number(r, "distance", 0.0),
+                        t_start=number(r, "tStart", t0), t_end=number(r, "tEnd", t0),
+                        height_start=number(r, "heightStart", obj_h), height_end=number(r, "heightEnd", obj_h),
+                        z_start=number(r, "zOffsetStart", obj_z), z_end=number(r, "zOffsetEnd", obj_z))
             if any(math.isnan(v) for v in vals.values()):
                 rep.warn(f"road {road_id}: <object id={oid!r}> <repeat> with invalid values ignored", r)
                 continue
-            w0, w1 = _opt(r, "widthStart"), _opt(r, "widthEnd")
+            w0, w1 = optional(r, "widthStart"), optional(r, "widthEnd")
             repeats.append(ObjectRepeat(vals["s"], vals["length"], vals["distance"], vals["t_start"],
                                         vals["t_end"], obj_w if w0 is None else w0,
                                         obj_w if w1 is None else w1,
@@ -358,26 +288,26 @@ def _parse_objects(road_el, road_id: str, rep: _Reporter) -> list[RoadObject]:
         for ol in parent.iterfind("outline"):
             corners = []
             for c in ol.iterfind("cornerLocal"):
-                corners.append(ObjectCorner("local", _num(c, "u", 0.0), _num(c, "v", 0.0),
-                                            _num(c, "z", 0.0), _num(c, "height", 0.0)))
+                corners.append(ObjectCorner("local", number(c, "u", 0.0), number(c, "v", 0.0),
+                                            number(c, "z", 0.0), number(c, "height", 0.0)))
             for c in ol.iterfind("cornerRoad"):
-                corners.append(ObjectCorner("road", _num(c, "s", 0.0), _num(c, "t", 0.0),
-                                            _num(c, "dz", 0.0), _num(c, "height", 0.0)))
+                corners.append(ObjectCorner("road", number(c, "s", 0.0), number(c, "t", 0.0),
+                                            number(c, "dz", 0.0), number(c, "height", 0.0)))
             bad = [c for c in corners if not all(math.isfinite(v) for v in (c.a, c.b, c.z, c.height))]
             if bad:
                 rep.warn(f"road {road_id}: <object id={oid!r}> <outline>: {len(bad)} corner(s) with "
                          "invalid coordinates ignored", ol)
                 corners = [c for c in corners if c not in bad]
             outlines.append(corners)
-        out[oid] = RoadObject(oid, road_id, s0, t0, _num(o, "zOffset", 0.0), _opt(o, "length"),
-                              _opt(o, "width"), _opt(o, "radius"), _opt(o, "height"),
-                              _num(o, "hdg", 0.0), _num(o, "pitch", 0.0), _num(o, "roll", 0.0),
+        out[oid] = RoadObject(oid, road_id, s0, t0, number(o, "zOffset", 0.0), optional(o, "length"),
+                              optional(o, "width"), optional(o, "radius"), optional(o, "height"),
+                              number(o, "hdg", 0.0), number(o, "pitch", 0.0), number(o, "roll", 0.0),
                               o.get("type") or "", o.get("name") or "", o.get("orientation") or "",
                               repeats, outlines, o.sourceline)
     return [out[k] for k in sorted(out)]
 
 
-def _parse_signals(road_el, road_id: str, rep: _Reporter, keep_duplicates: bool) -> list[RoadSignal]:
+def _parse_signals(road_el, road_id: str, rep: Reporter, keep_duplicates: bool) -> list[RoadSignal]:
     sigs = road_el.find("signals")
     if sigs is None:
         return []
@@ -389,15 +319,15 @@ def _parse_signals(road_el, road_id: str, rep: _Reporter, keep_duplicates: bool)
             sid = sid + "_dup"
             if sid in out:
                 continue
-        s0 = _num(sg, "s")
+        s0 = number(sg, "s")
         if math.isnan(s0):
             rep.warn(f"road {road_id}: <signal id={sid!r}> without valid s ignored", sg)
             continue
         out.setdefault(sid, []).append(RoadSignal(
-            sid, road_id, s0, _num(sg, "t", 0.0), _num(sg, "zOffset", 0.0), _bool(sg, "dynamic"),
+            sid, road_id, s0, number(sg, "t", 0.0), number(sg, "zOffset", 0.0), flag(sg, "dynamic"),
             sg.get("type") or "none", sg.get("subtype") or "none", sg.get("orientation") or "none",
-            _num(sg, "height", 0.0), _num(sg, "width", 0.0), _num(sg, "hOffset", 0.0),
-            _num(sg, "pitch", 0.0), _num(sg, "roll", 0.0), sg.get("name") or "", sg.sourceline))
+            number(sg, "height", 0.0), number(sg, "width", 0.0), number(sg, "hOffset", 0.0),
+            number(sg, "pitch", 0.0), number(sg, "roll", 0.0), sg.get("name") or "", sg.sourceline))
     return [sig for k in sorted(out) for sig in out[k]]
 
 
@@ -405,28 +335,28 @@ def parse_xodr(source: str | Path | bytes, *, keep_duplicate_signals: bool = Tru
     """Parse an OpenDRIVE file (path or bytes) into an :class:`OpenDriveMap`."""
     root = load_root(source)
     name = "<bytes>" if isinstance(source, (bytes, bytearray)) else str(source)
-    rep = _Reporter(name)
+    rep = Reporter(name)
     rep.unknown_child(root, _KNOWN["OpenDRIVE"])
     header = root.find("header")
     proj = None
     offset = None
     rev = (1, 4)
     if header is not None:
-        rev = (_int(header, "revMajor", 1), _int(header, "revMinor", 4))
+        rev = (integer(header, "revMajor", 1), integer(header, "revMinor", 4))
         geo = header.find("geoReference")
         if geo is not None:
             text = "".join(geo.itertext()).strip()
             proj = text or None
         off = header.find("offset")
         if off is not None:
-            offset = tuple(_num(off, k, 0.0) for k in ("x", "y", "z", "hdg"))
+            offset = tuple(number(off, k, 0.0) for k in ("x", "y", "z", "hdg"))
     roads: dict[str, Road] = {}
     for road_el in root.iterfind("road"):
         road_id = road_el.get("id") or ""
         if road_id in roads:
             rep.warn(f"duplicate road id {road_id!r} ignored", road_el)
             continue
-        length = _num(road_el, "length")
+        length = number(road_el, "length")
         if math.isnan(length) or length < 0:
             rep.warn(f"road {road_id}: invalid length {road_el.get('length')!r}; road dropped", road_el)
             continue
@@ -454,7 +384,7 @@ def parse_xodr(source: str | Path | bytes, *, keep_duplicate_signals: bool = Tru
             superelev = _spline(_cubic_records(lat.iterfind("superelevation"), road_id, rep,
                                                "superelevation"))
             for sh in lat.iterfind("shape"):
-                vals = [_num(sh, k, 0.0) for k in ("s", "t", "a", "b", "c", "d")]
+                vals = [number(sh, k, 0.0) for k in ("s", "t", "a", "b", "c", "d")]
                 if not any(math.isnan(v) for v in vals):
                     shapes.append(ShapeRecord(*vals))
         lane_offset = _spline(_cubic_records(road_el.iterfind("lanes/laneOffset"), road_id, rep,
