@@ -25,9 +25,9 @@ from hdgis.errors import PipelineError
 from hdgis.pdal import engines
 from hdgis.pdal.algorithms import IcpResult, icp, parse_matrix
 from hdgis.pdal.pipeline import (
-    PipelineResult, apply_overrides, check_files, load_spec, native_only_options, normalise,
-    parse_override_args, run_native, validate, validate_stages,
+    PipelineResult, check_files, native_only_options, run_native, validate, validate_stages,
 )
+from hdgis.pdal.spec import apply_overrides, load_spec, normalise, parse_override_args
 from hdgis.pdal.stages import NATIVE_STAGES
 
 log = logging.getLogger(__name__)
