@@ -1,7 +1,10 @@
-"""``--config FILE.toml`` and the ``<output>.config.toml`` every run writes beside its output."""
+"""``--config FILE.toml`` and the ``<output>.config.toml`` every run writes beside its output: a run
+repeated from that file gives the same output (synth, simulate, transfer, register, annotate; train
+from the ``CHECKPOINT.toml`` it writes)."""
 
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
 
@@ -114,3 +117,75 @@ def test_transfer_repeated_from_its_resolved_file_gives_the_same_labels(tmp_path
     run(["transfer", "--config", str(tmp_path / "labelled.config.toml"), "-o", str(again)])
     same_cloud(first, again)
     assert tomllib.loads((tmp_path / "again.config.toml").read_text())["transfer"]["k"] == 3
+
+
+#: Façades and poles on both sides: registration needs vertical structure to fix x, y, heading.
+FURNITURE = "".join(
+    f'<object id="b{i}" type="building" s="{s}" t="{t}" zOffset="0" length="8" width="4" height="6" hdg="0"/>'
+    f'<object id="p{i}" type="pole" s="{s + 6}" t="{t / 2}" zOffset="0" radius="0.1" height="4"/>'
+    for i, (s, t) in enumerate([(6, -12), (20, 12), (30, -12)]))
+
+
+@pytest.fixture(scope="module")
+def street(tmp_path_factory) -> tuple[Path, Path]:
+    """A furnished road and a short simulated scan of it."""
+    folder = tmp_path_factory.mktemp("street")
+    road = folder / "street.xodr"
+    road.write_text(single_road(geometry="<line/>", length=40.0, objects=FURNITURE,
+                                right=[lane_xml(-1), lane_xml(-2, 2.0, lane_type="sidewalk")]))
+    run(["simulate", str(road), "-o", str(folder / "scan.laz"), "--beams", "16", "--h-res", "1",
+         "--max-length", "40", "--seed", "1"])
+    return road, folder / "scan.laz"
+
+
+def test_register_repeated_from_its_resolved_file_gives_the_same_transform(street, tmp_path: Path) -> None:
+    road, scan = street
+    synth = tmp_path / "synth.laz"
+    run(["synth", str(road), "-o", str(synth), "--density", "20"])
+    first = tmp_path / "T.json"
+    run(["register", str(synth), str(scan), "-o", str(first), "--max-distance", "0.3", "--min-fitness", "0",
+         "--apply-to", str(tmp_path / "moved.laz")])
+    table = tomllib.loads((tmp_path / "T.config.toml").read_text())["register"]
+    assert table["max_distance"] == 0.3 and table["apply_to"] == str(tmp_path / "moved.laz")
+    again = tmp_path / "again.json"
+    run(["register", "--config", str(tmp_path / "T.config.toml"), "-o", str(again),
+         "--apply-to", str(tmp_path / "moved_again.laz")])
+    one, two = json.loads(first.read_text()), json.loads(again.read_text())
+    assert one["transform"] == two["transform"] and one["composed"] == two["composed"]
+    same_cloud(tmp_path / "moved.laz", tmp_path / "moved_again.laz")
+
+
+def test_annotate_repeated_from_its_resolved_file_gives_the_same_labels(street, tmp_path: Path) -> None:
+    road, scan = street
+    first = tmp_path / "labelled.laz"
+    run(["annotate", str(road), str(scan), "-o", str(first), "--density", "20", "--min-fitness", "0",
+         "--no-progress"])
+    table = tomllib.loads((tmp_path / "labelled.config.toml").read_text())["annotate"]
+    assert table["density"] == 20.0 and table["map_path"] == str(road)
+    again = tmp_path / "again.laz"
+    run(["annotate", "--config", str(tmp_path / "labelled.config.toml"), "-o", str(again), "--no-progress"])
+    same_cloud(first, again)
+
+
+def test_train_repeated_from_its_resolved_file_gives_the_same_weights(tmp_path: Path) -> None:
+    """``hdgis train`` writes its resolved configuration as CHECKPOINT.toml: training again
+    from it gives the same weights."""
+    torch = pytest.importorskip("torch", reason="hdgis train needs torch (the `learn` extra)")
+    rng = np.random.default_rng(0)
+    ground = np.c_[rng.uniform(0, 12, (3000, 2)), rng.normal(0, 0.01, 3000)]
+    wall = np.c_[rng.uniform(0, 12, 1500), np.full(1500, 6.0), rng.uniform(0, 5, 1500)]
+    xyz = np.concatenate([ground, wall]) + [500_000.0, 5_700_000.0, 50.0]
+    truth = np.r_[np.full(3000, 11), np.full(1500, 8)].astype(np.int16)  # driving, building
+    write_cloud(tmp_path / "scene.laz", PointCloud(xyz, {"truth": truth}))
+    (tmp_path / "train.toml").write_text(
+        f'[data]\ntrain = ["{tmp_path / "scene.laz"}"]\nlabel = "truth"\n'
+        'features = ["height", "planarity", "verticality"]\nscales = [0.3, 1.2]\nk = 8\ntile = 8.0\n'
+        'margin = 1.0\n[model]\nwidths = [16, 16]\n'
+        f'[train]\nepochs = 2\nbatch = 2\noutput = "{tmp_path / "a.pt"}"\n')
+    run(["train", str(tmp_path / "train.toml"), "--device", "cpu", "--no-progress"])
+    run(["train", str(tmp_path / "a.toml"), "-o", str(tmp_path / "b.pt"), "--no-progress"])
+    a, b = (torch.load(tmp_path / name, weights_only=True) for name in ("a.pt", "b.pt"))
+    assert a["config"] == {**b["config"], "train": {**b["config"]["train"], "output": str(tmp_path / "a.pt")}}
+    assert a["state_dict"].keys() == b["state_dict"].keys()
+    for key, value in a["state_dict"].items():
+        assert torch.equal(value, b["state_dict"][key]), key
