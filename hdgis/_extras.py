@@ -17,6 +17,7 @@ EXTRAS: dict[str, tuple[str, ...]] = {
     "simulate": ("embreex",),
     "register": ("small_gicp",),
     "learn": ("torch",),
+    "mapbuild": ("sklearn",),
 }
 
 

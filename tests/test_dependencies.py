@@ -74,6 +74,7 @@ def test_the_extras_module_names_the_extras_of_pyproject() -> None:
     (["annotate", "MAP.xodr", "scan.laz", "-o", "out.laz"], "register"),
     (["train", "config.toml"], "learn"),
     (["predict", "scan.laz", "-o", "out.laz"], "learn"),
+    (["mapbuild", "labelled.laz", "-o", "elements.gpkg"], "mapbuild"),
 ])
 def test_a_missing_extra_is_one_line_before_any_work(command, extra, monkeypatch, tmp_path) -> None:
     real = importlib.util.find_spec

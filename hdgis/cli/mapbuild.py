@@ -29,10 +29,12 @@ def mapbuild(labelled: Path, output: Path, dim: str, min_points: int, classes: P
       hdgis mapbuild labelled.laz -o elements.gpkg
     """
     from hdgis._atomic import check_outputs
+    from hdgis._extras import require_extra
     from hdgis.catalog import load_catalog
     from hdgis.lasio import read_cloud
     from hdgis.mapbuild import build_elements, write_elements
 
+    require_extra("mapbuild", "mapbuild")
     check_outputs([output], overwrite, inputs=[labelled, classes])
     catalog = load_catalog(classes)
     layers = build_elements(read_cloud(labelled), catalog, dim=dim, min_points=min_points)
