@@ -41,7 +41,9 @@ from hdgis.catalog import load_catalog
 from hdgis.evaluate import evaluate
 from hdgis.lasio import read_cloud
 from hdgis.learn.data import Block, class_names, cloud_blocks, model_labels, n_classes, split_blocks
-from hdgis.learn.train import forward_blocks, load_checkpoint, resolve_config, save_checkpoint, train
+from hdgis.learn.checkpoint import load_checkpoint, save_checkpoint
+from hdgis.learn.config import resolve_config
+from hdgis.learn.train import forward_blocks, train
 
 REPO = Path(__file__).resolve().parents[1]
 XODR = REPO.parent / "shared" / "data" / "xodr"
@@ -126,7 +128,7 @@ def point_predictions(blocks: list[Block], n: int, voxel_pred) -> np.ndarray:
 
 def network(checkpoint: dict):
     """Voxel scores (logits) of a block, from a checkpoint."""
-    from hdgis.learn.train import restore_model
+    from hdgis.learn.checkpoint import restore_model
     model = restore_model(checkpoint)
     model.eval()
     name = checkpoint["model"]

@@ -30,7 +30,8 @@ from hdgis.catalog import load_catalog
 from hdgis.lasio import PointCloud, read_cloud, write_cloud
 from hdgis.learn.data import cloud_blocks, model_labels, split_blocks
 from hdgis.learn.predict import Predictor, default_model
-from hdgis.learn.train import resolve_config, train
+from hdgis.learn.config import resolve_config
+from hdgis.learn.train import train
 
 REPO = Path(__file__).resolve().parents[1]
 CACHE = REPO / "build" / "learn"

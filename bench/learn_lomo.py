@@ -32,7 +32,7 @@ from hdgis.catalog import load_catalog  # noqa: E402
 from hdgis.evaluate import evaluate  # noqa: E402
 from hdgis.lasio import read_cloud  # noqa: E402
 from hdgis.learn.data import Block, cloud_blocks, model_labels, n_classes  # noqa: E402
-from hdgis.learn.train import resolve_config  # noqa: E402
+from hdgis.learn.config import resolve_config  # noqa: E402
 
 
 def fit_boosting(blocks: list[Block], seed: int = 0):

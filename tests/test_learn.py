@@ -19,7 +19,9 @@ from hdgis.lasio import PointCloud, write_cloud  # noqa: E402
 from hdgis.learn.data import IGNORE, cloud_blocks, tiles  # noqa: E402
 from hdgis.learn.models import focal_ce_loss  # noqa: E402
 from hdgis.learn.predict import Predictor  # noqa: E402
-from hdgis.learn.train import load_checkpoint, resolve_config, restore_model, save_checkpoint, train  # noqa: E402
+from hdgis.learn.checkpoint import load_checkpoint, restore_model, save_checkpoint  # noqa: E402
+from hdgis.learn.config import resolve_config  # noqa: E402
+from hdgis.learn.train import train  # noqa: E402
 
 # number_of_returns is a LAS bit field: predict must read it from a file too
 FEATURES = ["height", "linearity", "planarity", "scattering", "verticality", "intensity", "number_of_returns"]

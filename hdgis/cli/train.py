@@ -29,7 +29,8 @@ def train(config_path: Path, output: Path | None, epochs: int | None, device: st
     from hdgis._extras import require_extra
 
     require_extra("learn", "train")
-    from hdgis.learn.train import load_config, train as run
+    from hdgis.learn.config import load_config
+    from hdgis.learn.train import train as run
 
     config = load_config(config_path)
     if output is not None:

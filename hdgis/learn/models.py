@@ -126,3 +126,10 @@ class ContextNet(nn.Module):
         for i in range(len(self.decoders) - 1, -1, -1):
             x = self.decoders[i](torch.cat([skips[i], x[batch["parent"][i]]], dim=1))
         return self.head(x)
+
+
+def build_model(config: dict, in_features: int, classes: int) -> nn.Module:
+    """The network a resolved configuration names, untrained."""
+    if config["model"]["name"] == "geopointnet":
+        return GeoPointNet(in_features, classes)
+    return ContextNet(in_features, classes, config["data"]["scales"], config["model"]["widths"])

@@ -27,10 +27,10 @@ from hdgis._atomic import atomic_output, check_output
 from hdgis.catalog import Catalog, load_catalog
 from hdgis.errors import InputError
 from hdgis.lasio import EXTRA_DIM_DESCRIPTIONS, PointCloud, las_errors
+from hdgis.learn.checkpoint import check_classes, load_checkpoint, model_class_ids, restore_model
 from hdgis.learn.data import make_block, tiles
 from hdgis.learn.features import _DIMENSIONS, FEATURES
-from hdgis.learn.train import (check_classes, forward_blocks, load_checkpoint, model_class_ids,
-                               pick_device, restore_model)
+from hdgis.learn.train import forward_blocks, pick_device
 
 #: The model that ``hdgis predict`` uses when none is given.
 DEFAULT_MODEL = "context.pt"

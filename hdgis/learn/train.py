@@ -1,19 +1,16 @@
-"""Training: a TOML configuration in, a checkpoint (and its resolved configuration) out.
+"""Training: a resolved configuration (:mod:`hdgis.learn.config`) in, a checkpoint
+(:mod:`hdgis.learn.checkpoint`) and its resolved configuration out.
 
-The checkpoint is a plain dict of tensors, strings, numbers, lists and dicts, so that
-``torch.load(path, weights_only=True)`` reads it: the model's state_dict, the resolved
-configuration, the class map (the catalog remapping's name, version and class names) and
-the feature columns the model reads.
+The loop is Lightning-style apart from the data (:mod:`hdgis.learn.data`) and the networks
+(:mod:`hdgis.learn.models`): blocks are drawn class-balanced, jittered, collated into one
+batch of voxel pyramids, and scored on whole validation tiles after every epoch; the best
+epoch by validation macro-F1 is kept.
 """
 
 from __future__ import annotations
 
-import copy
 import logging
 import math
-import pickle
-import tomllib
-import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,109 +19,16 @@ from time import perf_counter as _clock
 import numpy as np
 import torch
 
-from hdgis._atomic import atomic_output, check_output
-from hdgis._toml import dump_toml
-from hdgis.catalog import UNKNOWN, Catalog, Remap, load_catalog
-from hdgis.errors import InputError, refuse_special_file
+from hdgis.catalog import Catalog, Remap, load_catalog
+from hdgis.errors import InputError
 from hdgis.evaluate import evaluate
 from hdgis.lasio import read_cloud
+from hdgis.learn.checkpoint import FORMAT, save_checkpoint
 from hdgis.learn.data import IGNORE, Block, class_names, cloud_blocks, model_labels, n_classes, split_blocks
-from hdgis.learn.features import FEATURES, feature_columns
-from hdgis.learn.models import ContextNet, GeoPointNet, focal_ce_loss
+from hdgis.learn.features import feature_columns
+from hdgis.learn.models import ContextNet, build_model, focal_ce_loss
 
 log = logging.getLogger(__name__)
-
-#: Checkpoint format tag; a file without it is not an hdgis model.
-FORMAT = "hdgis.learn/1"
-MODELS = ("context", "geopointnet")
-
-#: The defaults every configuration starts from (a config file overrides any of them).
-DEFAULTS: dict[str, dict] = {
-    "data": {"train": [], "val": [], "val_fraction": 0.2, "label": "class_id", "remap": "thesis9",
-             "features": ["height", "top", "linearity", "planarity", "scattering", "verticality",
-                          "intensity", "number_of_returns"],
-             "scales": [0.2, 0.6, 1.8], "k": 16, "tile": 30.0, "margin": 3.0, "classes": ""},
-    "model": {"name": "context", "widths": [32, 64, 96]},
-    "train": {"epochs": 30, "batch": 2, "lr": 0.005, "weight_decay": 1e-4, "patience": 6,
-              "seed": 0, "device": "auto", "gamma": 2.0, "alpha": 1.0, "n_points": 4096,
-              "output": "build/learn/model.pt", "max_minutes": 0.0, "weights": "sqrt",
-              "sampling": "balanced", "augment": True, "ignore_other": False},
-}
-
-#: Inclusive (low, high) bounds of the numeric settings (None: unbounded); a float must
-#: also be finite. Outside them training fails late (torch, numpy) or silently does nothing.
-LIMITS: dict[tuple[str, str], tuple[float | None, float | None]] = {
-    ("data", "val_fraction"): (0.0, 0.9), ("data", "k"): (1, 256), ("data", "tile"): (1e-3, 1e5),
-    ("data", "margin"): (0.0, 1e4), ("model", "widths"): (1, 4096), ("train", "epochs"): (1, None),
-    ("train", "batch"): (1, 4096), ("train", "lr"): (1e-12, 10.0), ("train", "weight_decay"): (0.0, 10.0),
-    ("train", "patience"): (0, None), ("train", "seed"): (0, 2**32 - 1), ("train", "gamma"): (0.0, 100.0),
-    ("train", "alpha"): (0.0, 100.0), ("train", "n_points"): (0, None), ("train", "max_minutes"): (0.0, None),
-}
-
-
-#: The settings that name one of a few choices.
-CHOICES: dict[tuple[str, str], tuple[str, ...]] = {
-    ("model", "name"): MODELS, ("train", "weights"): ("sqrt", "inverse"),
-    ("train", "sampling"): ("balanced", "uniform"),
-}
-
-
-def _check_limit(source: str, section: str, key: str, value: object) -> None:
-    low, high = LIMITS[section, key]
-    for number in value if isinstance(value, list) else [value]:
-        if not (isinstance(number, int | float) and math.isfinite(number)
-                and (low is None or number >= low) and (high is None or number <= high)):
-            raise InputError(f"{source}: [{section}] {key} = {value!r}: expected numbers in "
-                             f"{'-inf' if low is None else low}..{'inf' if high is None else high}")
-
-
-def resolve_config(doc: dict, source: str = "<config>") -> dict:
-    """``doc`` over :data:`DEFAULTS`, each value checked against the default's type."""
-    config = copy.deepcopy(DEFAULTS)
-    for section, values in doc.items():
-        if section not in config or not isinstance(values, dict):
-            raise InputError(f"{source}: unknown section [{section}] (have: {', '.join(config)})")
-        for key, value in values.items():
-            if key not in config[section]:
-                raise InputError(f"{source}: [{section}] has no key {key!r} "
-                                 f"(have: {', '.join(config[section])})")
-            default = config[section][key]
-            ok = (isinstance(value, bool) == isinstance(default, bool)) and (
-                isinstance(value, type(default)) or (isinstance(default, float) and isinstance(value, int)))
-            if not ok:
-                raise InputError(f"{source}: [{section}] {key} = {value!r}: expected a "
-                                 f"{type(default).__name__}")
-            if (section, key) in LIMITS:
-                _check_limit(source, section, key, value)
-            config[section][key] = float(value) if isinstance(default, float) else value
-    for (section, key), allowed in CHOICES.items():
-        if config[section][key] not in allowed:
-            raise InputError(f"{source}: [{section}] {key} = {config[section][key]!r}: expected one of {allowed}")
-    for name in config["data"]["features"]:
-        if name not in FEATURES:
-            raise InputError(f"{source}: [data] features: unknown feature {name!r} (have: {', '.join(FEATURES)})")
-    if config["model"]["name"] == "context" and len(config["model"]["widths"]) != len(config["data"]["scales"]):
-        raise InputError(f"{source}: [model] widths needs one width per [data] scale "
-                         f"({len(config['data']['scales'])})")
-    return config
-
-
-def load_config(path: str | Path) -> dict:
-    """Read and resolve a training configuration TOML."""
-    path = Path(path)
-    refuse_special_file(path)
-    try:
-        doc = tomllib.loads(path.read_text("utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except UnicodeDecodeError as error:
-        raise InputError(f"{path}: not a UTF-8 TOML file (byte {error.start}: {error.reason})") from None
-    except OSError as error:
-        raise InputError(f"{path}: cannot read: {error.strerror}") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML: {error}") from None
-    return resolve_config(doc, str(path))
-
 
 def pick_device(name: str = "auto") -> torch.device:
     """``auto``: CUDA when a GPU is present, else the CPU."""
@@ -200,12 +104,6 @@ def collate(blocks: Sequence[Block], device: torch.device, rotate: np.random.Gen
     return {"features": t(feats, torch.float32), "labels": t(labels, torch.int64),
             "xyz": [t(a, torch.float32) for a in xyz], "neighbours": [t(a, torch.int64) for a in nbr],
             "parent": [t(a, torch.int64) for a in parent]}
-
-
-def build_model(config: dict, in_features: int, classes: int) -> torch.nn.Module:
-    if config["model"]["name"] == "geopointnet":
-        return GeoPointNet(in_features, classes)
-    return ContextNet(in_features, classes, config["data"]["scales"], config["model"]["widths"])
 
 
 def forward_blocks(model: torch.nn.Module, name: str, blocks: Sequence[Block], device: torch.device,
@@ -443,65 +341,3 @@ def _thesis_sample(b: Block, n_points: int, rng: np.random.Generator) -> Block:
     if len(keep) > n_points:
         keep = np.sort(rng.choice(keep, n_points, replace=False))
     return Block(b.origin, b.pyramid, b.features[keep], b.labels[keep], b.points, b.core)
-
-
-# ---- checkpoints ----------------------------------------------------------------------------
-
-def save_checkpoint(checkpoint: dict, path: str | Path, overwrite: bool = False) -> Path:
-    """Write the checkpoint and its resolved configuration (``PATH.toml``) beside it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    check_output(path, overwrite)
-    with atomic_output(path, overwrite) as tmp:
-        torch.save(checkpoint, tmp)
-    with atomic_output(path.with_suffix(".toml"), True) as tmp:
-        Path(tmp).write_text(f"# The resolved configuration of {path.name} ({checkpoint['model']} model).\n"
-                             f"# Reproduce it: hdgis train {path.with_suffix('.toml')}\n"
-                             + dump_toml(checkpoint["config"]))
-    return path
-
-
-def load_checkpoint(path: str | Path) -> dict:
-    """Read a checkpoint with ``weights_only=True``; a file that is not one is an InputError."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such model file")
-    # torch.save writes a zip archive; anything else would go to torch's legacy unpickler,
-    # which fails on junk with errors such as KeyError
-    if not zipfile.is_zipfile(path):
-        raise InputError(f"{path}: not a readable hdgis model: not a torch checkpoint (zip archive)")
-    try:
-        checkpoint = torch.load(path, map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError as error:  # weights_only refused a global: loading it could run code
-        lines = [line.strip() for line in str(error).splitlines() if "global" in line.lower()] or [""]
-        raise InputError(f"{path}: refused: it holds objects other than tensors and plain data, "
-                         f"which could run code on load ({lines[-1][:120]})") from None
-    except (RuntimeError, EOFError, OSError, ValueError) as error:
-        raise InputError(f"{path}: not a readable hdgis model: {str(error).splitlines()[0]}") from None
-    if not isinstance(checkpoint, dict) or checkpoint.get("format") != FORMAT:
-        raise InputError(f"{path}: not an hdgis model (no format {FORMAT!r})")
-    return checkpoint
-
-
-def check_classes(checkpoint: dict, catalog: Catalog, source: str) -> Remap:
-    """The catalog remapping the checkpoint was trained with, refused when it differs."""
-    classes = checkpoint["classes"]
-    remap = catalog.remaps.get(classes["remap"])
-    if remap is None or remap.version != classes["version"] or class_names(remap) != classes["names"]:
-        have = "none" if remap is None else f"version {remap.version}, classes {class_names(remap)}"
-        raise InputError(f"{source}: model classes {classes['remap']!r} version {classes['version']} "
-                         f"{classes['names']} do not match the catalog's ({have})")
-    return remap
-
-
-def model_class_ids(checkpoint: dict, catalog: Catalog) -> np.ndarray:
-    """Catalog class id of each model class (``UNKNOWN`` for class 0, other)."""
-    names = checkpoint["classes"]["names"]
-    return np.array([UNKNOWN if i == 0 else catalog.by_name[n].id for i, n in enumerate(names)], np.int64)
-
-
-def restore_model(checkpoint: dict) -> torch.nn.Module:
-    config = checkpoint["config"]
-    model = build_model(config, len(checkpoint["columns"]), len(checkpoint["classes"]["names"]))
-    model.load_state_dict(checkpoint["state_dict"])
-    return model.eval()
