@@ -47,12 +47,9 @@ class World:
 
 def embree_scene(tri: np.ndarray):
     """An Embree scene of the triangle soup ``tri`` (M, 3, 3): one geometry, triangle i is primitive i."""
-    from embreex import mesh_construction, rtcore_scene
+    from hdgis.simulate.embree import triangle_scene
 
-    scene = rtcore_scene.EmbreeScene()
-    if len(tri):
-        mesh_construction.TriangleMesh(scene, np.ascontiguousarray(tri, dtype=np.float32))
-    return scene
+    return triangle_scene(tri)
 
 
 class Parts:
