@@ -176,13 +176,13 @@ def bench_c2c(map_path: Path, density: float = 100.0, seed: int = 0) -> None:
     print(format_c2c_table(table))
 
 
-def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repeat: int = 2,
+def bench_simulate(map_path: Path | None = None, max_length: float | None = 300.0, repeat: int = 2,
                    threads: int | None = None) -> dict[str, float]:
     """Rays per second of the LiDAR simulator (``hdgis simulate``) and its peak memory.
 
     Times the whole simulation and, separately, the world building, the Embree
     scene build and the scan (ray casting and everything per return), best of
-    ``repeat`` runs after a warm-up, driving at most ``max_length`` metres of
+    ``repeat`` runs after a warm-up, driving at most ``max_length`` metres (None: all) of
     the map; then the scan stage alone with ``threads`` threads (default: the
     CPUs available) and with one thread, and bare Embree on as many random
     beams, for reference.
@@ -194,7 +194,7 @@ def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repe
     map_path = map_path or default_map()
     layers = read_layers(map_path)
     config = SimulationConfig(max_length=max_length)
-    best_total, _, cold, sim = _timed(lambda: run_simulation(layers, config), repeat)
+    best_total, total_cpu, cold, sim = _timed(lambda: run_simulation(layers, config), repeat)
     stages = {key: sim.timings[key] for key in ("world", "scene", "scan")}
     for _ in range(repeat):
         timings = run_simulation(layers, config).timings
@@ -228,7 +228,8 @@ def bench_simulate(map_path: Path | None = None, max_length: float = 300.0, repe
     print(f"  scan stage, 1 thread:  best {scan_one:.3f} s -> {rays / scan_one / 1e6:6.2f} M rays/s wall, "
           f"{rays / scan_one_cpu / 1e6:6.2f} M rays per CPU second")
     print(f"  end to end (world + scene + scan + georef): best {best_total:.3f} s (cold {cold:.2f} s) "
-          f"-> {_goal(rays / best_total, END_TO_END_GOAL, 'rays')}")
+          f"-> {_goal(rays / best_total, END_TO_END_GOAL, 'rays')}; {total_cpu:.3f} CPU s "
+          f"-> {rays / total_cpu / 1e6:.2f} M rays per CPU second")
     print(f"  stages (best of {repeat}): world {stages['world']:.3f} s, Embree scene {stages['scene']:.3f} s, "
           f"scan {stages['scan']:.3f} s")
     print(f"  bare Embree, 1 thread, random beams: {embree / 1e6:.2f} M rays/s wall, "
@@ -256,7 +257,7 @@ def bench_simulate_sensor(map_path: Path | None = None, horizontal_resolution: f
     layers = read_layers(map_path)
     config = SimulationConfig(max_length=max_length, horizontal_resolution=horizontal_resolution)
     load = _load()
-    best_total, _, cold, sim = _timed(lambda: run_simulation(layers, config), repeat)
+    best_total, total_cpu, cold, sim = _timed(lambda: run_simulation(layers, config), repeat)
     t = sim.timings
     print(f"simulate {map_path.name}, {config.beams} beams every {horizontal_resolution:g} deg at "
           f"{config.rotation_rate:g} Hz ({sim.rays / (sum(p.length for p in sim.passes) / config.speed) / 1e6:.2f} M "
@@ -281,6 +282,9 @@ def main(argv: list[str] | None = None) -> None:
                         help="also print the C2C table (thesis Table 5.1) for MAP")
     parser.add_argument("--no-synth", action="store_true", help="skip the synth timing")
     parser.add_argument("--no-simulate", action="store_true", help="skip the LiDAR simulator timing")
+    parser.add_argument("--max-length", type=float, default=300.0, metavar="M",
+                        help="metres driven by the simulator timing (0: the whole map, as `hdgis simulate` "
+                             "drives it; default 300)")
     parser.add_argument("--sensor-resolution", type=float, default=0.2, metavar="DEG",
                         help="also time a drive with this horizontal resolution, a survey-grade sensor's "
                              "(0 to skip; default 0.2)")
@@ -297,7 +301,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.c2c:
         bench_c2c(args.c2c, args.density)
     if not args.no_simulate:
-        bench_simulate(args.map, repeat=args.repeat, threads=args.threads)
+        bench_simulate(args.map, args.max_length or None, repeat=args.repeat, threads=args.threads)
         if args.sensor_resolution > 0:
             bench_simulate_sensor(args.map, args.sensor_resolution, repeat=1)
 
