@@ -1,9 +1,9 @@
 """Embree scenes of whole triangle arrays, filled by numpy instead of embreex's element loop.
 
 embreex's ``TriangleMesh`` copies a soup into Embree one coordinate at a time
-through Python-object indexing (about 1.7 µs a triangle: 0.6 s for the sample
+through Python-object indexing (about 1.5 µs of CPU a triangle: 0.5 s for the sample
 town's 350 k). Here the geometry is made with Embree's own C API (the library
-embreex ships, through ctypes) and its buffers are filled by two numpy
+embreex has loaded, through ctypes) and its buffers are filled by two numpy
 assignments, in the same layout embreex uses (one float3 vertex per corner,
 16-byte stride; triangle i is corners 3i..3i+2), then attached to an embreex
 ``EmbreeScene`` so that rays are still cast by embreex: the same library, scene
@@ -94,8 +94,7 @@ def _api() -> _Api | None:
     if (rtcore_scene.EmbreeScene.__basicsize__ != _HANDLE_OFFSET + 24
             or rtcore.EmbreeDevice.__basicsize__ != _HANDLE_OFFSET + 8):
         return None
-    libs = glob.glob(os.path.join(os.path.dirname(os.path.dirname(rtcore.__file__)), "embreex.libs",
-                                  "libembree4*.so*"))
+    libs = _loaded_embree()
     if len(libs) != 1:
         return None
     try:
@@ -113,6 +112,20 @@ def _api() -> _Api | None:
     owner = api.scene_device(handle)
     api.release_device(owner)  # rtcGetSceneDevice retains it
     return api if owner == _pointer_at(device, _HANDLE_OFFSET) else None
+
+
+def _loaded_embree() -> list[str]:
+    """Paths of the Embree 4 libraries mapped into this process (embreex imported), else those it ships."""
+    from embreex import rtcore
+
+    try:
+        with open("/proc/self/maps", encoding="utf-8") as maps:
+            found = {line.split(None, 5)[5].strip() for line in maps
+                     if "libembree4" in line and len(line.split(None, 5)) == 6}
+    except OSError:  # no procfs: the wheel's own copy
+        found = set(glob.glob(os.path.join(os.path.dirname(os.path.dirname(rtcore.__file__)), "embreex.libs",
+                                           "libembree4*")))
+    return sorted(found)
 
 
 def triangle_scene(tri: np.ndarray):
