@@ -85,14 +85,11 @@ class NearestCache:
     ICP asks for the nearest fixed point of every moving point once per
     iteration, while the points move by millimetres. Each point keeps the ``k``
     nearest fixed points of the position it was last looked up at (``d1`` the
-    nearest distance, ``dk`` the k-th): after a move by ``delta`` no other fixed
+    nearest distance, ``dk`` the k-th). After a move by ``delta`` no other fixed
     point can be nearer than a candidate while ``d1 + 2 delta < dk`` (triangle
     inequality), so only the points that moved farther are looked up in the tree
-    again. Among the candidates, the best one where the point was last ranked
-    them (distance ``e1``, the runner-up ``e2``) stays the best while the point
-    has moved less than ``(e2 - e1) / 2`` from there: most points need one
-    distance per query, not ``k``. The answer is the tree's (same neighbour, same
-    distance up to the last bit; exact ties aside).
+    again; the rest choose among their candidates. The answer is the tree's
+    (same neighbour, same distance up to the last bit; exact ties aside).
 
     >>> rng = np.random.default_rng(1)
     >>> fixed, moving = rng.uniform(size=(500, 3)), rng.uniform(size=(200, 3))
@@ -103,63 +100,30 @@ class NearestCache:
     """
 
     #: Candidates kept per point: more lets points move farther before a new lookup.
-    K = 12
-    _MARGIN = 1e-9  # m: rounding allowance in the inequalities
-    _THREADED_LOOKUP = 20_000  # points: fewer are looked up in this thread (threads cost more)
+    K = 16
+    _MARGIN = 1e-9  # m: rounding allowance in the inequality
 
     def __init__(self, fixed: np.ndarray, tree: cKDTree | None = None) -> None:
         self.fixed = np.ascontiguousarray(fixed, float)
-        self._columns = [np.ascontiguousarray(self.fixed[:, axis]) for axis in range(3)]
         self.tree = tree if tree is not None else cKDTree(self.fixed)
         self.k = min(self.K, len(self.fixed))
         self.anchor: np.ndarray | None = None  # (N, 3) where each point was last looked up
-        # per point: the candidates' indices and their x, y, z (N, k each, contiguous),
-        # with the reach of the lookup (slack); the best candidate (index, x, y, z) where
-        # the point last ranked them (ranked_at) and how far it may go from there (lead)
+        # per point: the candidates' indices and their x, y, z (N, k each, contiguous)
         self.candidates = self.xyz = self.slack = None
-        self.best = self.best_xyz = self.ranked_at = self.lead = None
-        self._visit: np.ndarray | None = None  # each point's place in the order of lookups
 
-    @staticmethod
-    def _distance(points: np.ndarray, anchor: np.ndarray, rows: np.ndarray | slice = slice(None)) -> np.ndarray:
-        return np.sqrt(((points[rows] - anchor[rows]) ** 2).sum(axis=1))
+    def _moved(self, points: np.ndarray, rows: np.ndarray | slice = slice(None)) -> np.ndarray:
+        return np.sqrt(((points[rows] - self.anchor[rows]) ** 2).sum(axis=1))
 
     def _lookup(self, points: np.ndarray, rows: np.ndarray | slice) -> None:
-        query = points[rows]
-        # The tree is walked about twice as fast for points that follow each other in
-        # space (its nodes stay in cache): ask in the order of the points' first positions.
-        order = np.argsort(self._visit[rows], kind="stable")
-        workers = -1 if len(query) >= self._THREADED_LOOKUP else 1
-        distance, index = np.empty((len(query), self.k)), np.empty((len(query), self.k), np.intp)
-        found = self.tree.query(query[order], k=self.k, workers=workers)
-        distance[order], index[order] = (a.reshape(len(query), -1) for a in found)
-        self.anchor[rows] = query
-        self.ranked_at[rows] = query
+        distance, index = self.tree.query(points[rows], k=self.k, workers=-1)
+        distance, index = distance.reshape(len(distance), -1), index.reshape(len(index), -1)
+        self.anchor[rows] = points[rows]
         self.candidates[rows] = index
-        self.best[rows] = index[:, 0]
         for axis in range(3):
-            coordinate = self._columns[axis][index]
-            self.xyz[axis][rows] = coordinate
-            self.best_xyz[axis][rows] = coordinate[:, 0]
+            self.xyz[axis][rows] = self.fixed[index, axis]
         # with every fixed point a candidate no other can be nearer
         far = distance[:, -1] if self.k < len(self.fixed) else np.inf
         self.slack[rows] = (far - distance[:, 0] - self._MARGIN) / 2.0
-        second = distance[:, 1] if self.k > 1 else np.inf
-        self.lead[rows] = (second - distance[:, 0] - self._MARGIN) / 2.0
-
-    def _rank(self, points: np.ndarray, rows: np.ndarray) -> None:
-        """Choose again among the candidates of ``rows``, at ``points``."""
-        squared = _squared_distance(self.xyz[:, rows], points[rows])
-        best = squared.argmin(axis=1)
-        self.best[rows] = self.candidates[rows, best]
-        for axis in range(3):
-            self.best_xyz[axis][rows] = self.xyz[axis][rows, best]
-        self.ranked_at[rows] = points[rows]
-        if self.k > 1:
-            two = np.sqrt(np.partition(squared, 1, axis=1)[:, :2])
-            self.lead[rows] = (two[:, 1] - two[:, 0] - self._MARGIN) / 2.0
-        else:
-            self.lead[rows] = np.inf
 
     def query(self, points: np.ndarray, ahead: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Distance to and index of the nearest fixed point of each of ``points`` (N, 3).
@@ -171,16 +135,13 @@ class NearestCache:
         """
         n = len(points)
         if self.anchor is None or len(self.anchor) != n:
-            self.anchor, self.ranked_at = np.empty((n, 3)), np.empty((n, 3))
+            self.anchor = np.empty((n, 3))
             self.candidates = np.empty((n, self.k), np.intp)
-            self.xyz, self.best_xyz = np.empty((3, n, self.k)), np.empty((3, n))
-            self.best = np.empty(n, np.intp)
-            self.slack, self.lead = np.empty(n), np.empty(n)
-            self._visit = np.empty(n, np.intp)
-            self._visit[_spatial_order(points)] = np.arange(n)
+            self.xyz = np.empty((3, n, self.k))
+            self.slack = np.empty(n)
             self._lookup(points, slice(None))
         else:
-            stale = np.flatnonzero(self._distance(points, self.anchor) >= self.slack)
+            stale = np.flatnonzero(self._moved(points) >= self.slack)
             if len(stale) and ahead is not None:
                 # no farther ahead than half the old reach, so the new one likely covers both
                 go = ahead[stale]
@@ -189,32 +150,18 @@ class NearestCache:
                 target = points.copy()
                 target[stale] += go
                 self._lookup(target, stale)
-                stale = stale[self._distance(points, self.anchor, stale) >= self.slack[stale]]
+                stale = stale[self._moved(points, stale) >= self.slack[stale]]
             if len(stale):
                 self._lookup(points, stale)
-        rank = np.flatnonzero(self._distance(points, self.ranked_at) >= self.lead)
-        if len(rank):
-            self._rank(points, rank)
-        # squared distances to the best candidates, summed over x, y, z in the tree's order
-        return np.sqrt(_squared_distance(self.best_xyz, points)), self.best.copy()
-
-
-def _spatial_order(points: np.ndarray, cell: float = 2.0) -> np.ndarray:
-    """An order of ``points`` that visits them strip by strip (``cell`` wide in x, by cell in y)."""
-    low = points[:, :2].min(axis=0) if len(points) else np.zeros(2)
-    cells = np.floor((points[:, :2] - low) / cell)
-    return np.lexsort((cells[:, 1], cells[:, 0]))
-
-
-def _squared_distance(candidates: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """``candidates`` (3, N[, k]) minus ``points`` (N, 3), squared and summed as x, y, z."""
-    shape = (-1,) + (1,) * (candidates.ndim - 2)
-    squared = np.subtract(candidates[0], points[:, 0].reshape(shape))
-    np.square(squared, out=squared)
-    for axis in (1, 2):
-        part = np.subtract(candidates[axis], points[:, axis].reshape(shape))
-        squared += np.square(part, out=part)
-    return squared
+        # squared distances to the candidates, summed over x, y, z in the tree's order
+        squared = np.subtract(self.xyz[0], points[:, :1])
+        np.square(squared, out=squared)
+        for axis in (1, 2):
+            part = np.subtract(self.xyz[axis], points[:, axis:axis + 1])
+            squared += np.square(part, out=part)
+        best = squared.argmin(axis=1)
+        rows = np.arange(n)
+        return np.sqrt(squared[rows, best]), self.candidates[rows, best]
 
 
 def _ahead(current: np.ndarray, previous: np.ndarray | None, steps: list[float]) -> np.ndarray | None:
@@ -245,16 +192,12 @@ def icp(fixed: np.ndarray, moving: np.ndarray, *, max_iter: int = 100, rt: float
         current = moving_c @ final[:3, :3].T + final[:3, 3]
         distance, nearest = nearest_of.query(current, _ahead(current, previous, steps))
         previous = current
-        keep = distance <= max_dist if max_dist is not None else None
-        if keep is not None and not keep.any():
+        keep = distance <= max_dist if max_dist is not None else np.ones(len(current), bool)
+        if not keep.any():
             raise RegistrationError(f"filters.icp: no moving point lies within max_dist "
                                     f"{max_dist} of the fixed cloud (iteration {iteration + 1})")
-        if keep is not None and not keep.all():
-            distance, current_kept, nearest = distance[keep], current[keep], nearest[keep]
-        else:  # every point counts: no copies
-            current_kept = current
-        mse = float(distance.mean())
-        step = umeyama(current_kept, fixed_c[nearest], scale)
+        mse = float(distance[keep].mean())
+        step = umeyama(current[keep], fixed_c[nearest[keep]], scale)
         final = final @ step
         steps.append(float(np.linalg.norm(step[:3, 3])))
         cos_angle = 0.5 * (np.trace(step[:3, :3]) - 1)
