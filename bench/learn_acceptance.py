@@ -160,6 +160,17 @@ def scores(truth9: np.ndarray, pred9: np.ndarray, thesis9: np.ndarray, classes: 
             "per_class_f1_thesis": {NAMES[int(c.name)]: round(c.f1, 4) for c in thesis.classes if c.support}}
 
 
+def fit_boosting(blocks: list[Block], seed: int = 0):
+    """The classic baseline: gradient boosting on 200,000 labelled voxels of ``blocks``,
+    drawn at random, classes weighted by their inverse frequency."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    X = np.concatenate([b.features[b.labels >= 0] for b in blocks])
+    y = np.concatenate([b.labels[b.labels >= 0] for b in blocks])
+    keep = np.random.default_rng(seed).permutation(len(y))[:200_000]
+    return HistGradientBoostingClassifier(max_iter=60, class_weight="balanced",
+                                          random_state=seed).fit(X[keep], y[keep])
+
+
 def boosting_scores(gb, classes: int):
     """Voxel class probabilities of a fitted scikit-learn classifier, one column per class."""
     def run(b: Block) -> np.ndarray:
@@ -269,13 +280,8 @@ def main() -> None:
     ck_g = fit("geopointnet", config_g, geometric(train_auto), geometric(val_auto))
     report("GeoPointNet", network(ck_g), geo=True)
     # 4. the classic baseline: the same multi-scale features, gradient boosting
-    from sklearn.ensemble import HistGradientBoostingClassifier
-    X = np.concatenate([b.features[b.labels >= 0] for b in train_auto])
-    y = np.concatenate([b.labels[b.labels >= 0] for b in train_auto])
-    keep = np.random.default_rng(0).permutation(len(y))[:200_000]
     t = time.perf_counter()
-    gb = HistGradientBoostingClassifier(max_iter=60, class_weight="balanced", random_state=0)
-    gb.fit(X[keep], y[keep])
+    gb = fit_boosting(train_auto)
     timings["boosting"] = time.perf_counter() - t
     report("eigen-features + boosting", boosting_scores(gb, classes))
 

@@ -35,14 +35,6 @@ from hdgis.learn.data import Block, cloud_blocks, model_labels, n_classes  # noq
 from hdgis.learn.config import resolve_config  # noqa: E402
 
 
-def fit_boosting(blocks: list[Block], seed: int = 0):
-    from sklearn.ensemble import HistGradientBoostingClassifier
-    X = np.concatenate([b.features[b.labels >= 0] for b in blocks])
-    y = np.concatenate([b.labels[b.labels >= 0] for b in blocks])
-    keep = np.random.default_rng(seed).permutation(len(y))[:200_000]
-    return HistGradientBoostingClassifier(max_iter=60, class_weight="balanced", random_state=seed).fit(X[keep], y[keep])
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--min-points", type=int, default=5000)
@@ -66,10 +58,9 @@ def main() -> None:
     for held in maps:
         train = [b for name, (blocks, _, _) in maps.items() if name not in (held, acceptance.TEST) for b in blocks]
         t = time.perf_counter()
-        model = fit_boosting(train)
+        run = acceptance.boosting_scores(acceptance.fit_boosting(train), classes)
         blocks, truth, n = maps[held]
-        proba = {id(b): model.predict_proba(b.features) for b in blocks}
-        pred = acceptance.point_predictions(blocks, n, lambda b: model.classes_[proba[id(b)].argmax(axis=1)])
+        pred = acceptance.point_predictions(blocks, n, lambda b: run(b).argmax(axis=1))
         score = evaluate(truth, pred, ignore=[0], score_labels=range(1, classes))
         present = [c for c in score.classes if c.support]
         big = [c for c in present if c.support >= args.min_points]
