@@ -10,6 +10,7 @@ import pyproj
 import pytest
 from scipy.spatial import cKDTree
 
+from conftest import SHARED
 from hdgis.annotate.scene import rigid_transform, sample_synthetic, simulate_scan, street_scene
 from hdgis.catalog import load_catalog
 from hdgis.errors import HdgisWarning, InputError, OutputError, RegistrationError
@@ -245,9 +246,6 @@ def test_road_marks_fix_the_along_street_position():
     dark = scan.dims["intensity"].astype(float) * 0 + 500  # no bright paint: nothing to fit
     assert _refine_on_marks(synthetic.xyz - origin, synthetic.dims["class_id"], scan.xyz - origin,
                             dark, slid, RegistrationConfig())[0] is None
-
-
-SHARED = __import__("pathlib").Path(__file__).resolve().parents[1].parent / "shared"
 
 
 @pytest.mark.shared

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import geopandas as gpd
 import numpy as np
@@ -12,6 +11,7 @@ import pytest
 import shapely
 from click.testing import CliRunner
 
+from conftest import REFERENCE_XODR
 from hdgis.cli.main import cli
 from hdgis.errors import OutputError
 from hdgis.lasio import read_cloud, write_cloud
@@ -19,7 +19,6 @@ from hdgis.simulate import SimulationConfig, georef, read_transform, run_simulat
 from hdgis.simulate.materials import CLUTTER_PARTS, MATERIAL_ID, PART_ID, PARTS
 from hdgis.simulate.survey import trajectory_drift
 
-REFERENCE_XODR = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "xodr"
 E0, N0 = 604_000.0, 5_792_000.0  # projected coordinates: float64 precision matters
 LENGTH = 120.0
 CRS = "EPSG:25832"

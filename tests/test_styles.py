@@ -13,6 +13,7 @@ import pyogrio
 import pytest
 import shapely
 
+from conftest import REFERENCE_XODR
 from hdgis.catalog import load_catalog, parse_catalog
 from hdgis.errors import InputError
 from hdgis.xodr import styles
@@ -21,7 +22,6 @@ from hdgis.xodr.styles import (STYLE_NAME, STYLED_LAYERS, embed_styles, layer_ca
 
 REPO = Path(__file__).resolve().parents[1]
 STYLES_DIR = REPO / "styles"
-REFERENCE_XODR = REPO.parent / "shared" / "reference" / "xodr"
 CATEGORISED = ("Lane", "RoadMark", "RoadObject", "RoadSignal")
 # The columns of layer_styles as QGIS (QgsOgrUtils::saveStyle) creates them.
 QGIS_COLUMNS = ["id", "f_table_catalog", "f_table_schema", "f_table_name", "f_geometry_column",

@@ -33,9 +33,9 @@ from hypothesis import HealthCheck, given, note, settings
 from hypothesis import strategies as st
 from lxml import etree
 
+from conftest import SHARED_XODR
 from hdgis.errors import XodrError
 
-SHARED_XODR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "xodr"
 #: Small files only, so that one conversion stays well under a second.
 SMALL_FILES = ("esmini__crest-curve.xodr", "esmini__straight_500_superelevation_elevation_curve.xodr",
                "esmini__roadmarks.xodr", "commonroad-scenario-designer__poly3_and_border_record.xodr",
